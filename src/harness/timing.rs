@@ -1,0 +1,124 @@
+//! GPU timing with wgpu-profiler: warm-up frames, then median and p90 per scope.
+
+use std::collections::BTreeMap;
+
+use wgpu_profiler::{GpuProfiler, GpuProfilerSettings, GpuTimerQueryResult};
+
+use crate::error::{Error, Result};
+use crate::harness::metrics::median_p90;
+
+/// Median and p90 of one scope over the timed frames, in milliseconds.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TimingStats {
+    /// Median GPU time (ms).
+    pub median_ms: f64,
+    /// 90th percentile GPU time (ms).
+    pub p90_ms: f64,
+    /// Frames that contributed.
+    pub frames: usize,
+}
+
+/// Collects GPU scope times over many frames. Scope names are `/`-joined paths
+/// (`node` and `node/pass`).
+pub struct GpuTimer {
+    profiler: GpuProfiler,
+    samples: BTreeMap<String, Vec<f64>>,
+    recording: bool,
+}
+
+fn flatten(prefix: &str, results: &[GpuTimerQueryResult], out: &mut BTreeMap<String, Vec<f64>>) {
+    for r in results {
+        let name = if prefix.is_empty() {
+            r.label.clone()
+        } else {
+            format!("{prefix}/{}", r.label)
+        };
+        if let Some(t) = &r.time {
+            out.entry(name.clone()).or_default().push((t.end - t.start) * 1e3);
+        }
+        flatten(&name, &r.nested_queries, out);
+    }
+}
+
+impl GpuTimer {
+    /// Creates a profiler on `device` (timer queries need `TIMESTAMP_QUERY`; without it every
+    /// scope reports nothing).
+    ///
+    /// # Errors
+    /// [`Error::Profiler`] if wgpu-profiler rejects the settings.
+    pub fn new(device: &wgpu::Device) -> Result<Self> {
+        let profiler = GpuProfiler::new(
+            device,
+            GpuProfilerSettings {
+                enable_timer_queries: true,
+                enable_debug_groups: true,
+                max_num_pending_frames: 4,
+            },
+        )
+        .map_err(|e| Error::Profiler(e.to_string()))?;
+        Ok(Self {
+            profiler,
+            samples: BTreeMap::new(),
+            recording: true,
+        })
+    }
+
+    /// The profiler, to pass in [`crate::FrameTargets::with_profiler`].
+    pub fn profiler(&self) -> &GpuProfiler {
+        &self.profiler
+    }
+
+    /// Whether results of finished frames are kept (false during warm-up).
+    pub fn set_recording(&mut self, on: bool) {
+        self.recording = on;
+    }
+
+    /// Resolves this frame's queries into `encoder` (call before `finish`).
+    pub fn resolve(&mut self, encoder: &mut wgpu::CommandEncoder) {
+        self.profiler.resolve_queries(encoder);
+    }
+
+    /// Ends the frame after its submission, waits for the GPU and collects the finished results.
+    ///
+    /// # Errors
+    /// [`Error::Profiler`] if the profiler's frame bookkeeping fails, [`Error::Readback`] on
+    /// device poll failure.
+    pub fn end_frame(&mut self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<()> {
+        self.profiler
+            .end_frame()
+            .map_err(|e| Error::Profiler(e.to_string()))?;
+        crate::context::wait_idle(device)?;
+        while let Some(results) = self
+            .profiler
+            .process_finished_frame(queue.get_timestamp_period())
+        {
+            if self.recording {
+                flatten("", &results, &mut self.samples);
+            }
+        }
+        Ok(())
+    }
+
+    /// Forgets all collected samples.
+    pub fn clear(&mut self) {
+        self.samples.clear();
+    }
+
+    /// Statistics per scope path.
+    pub fn stats(&self) -> BTreeMap<String, TimingStats> {
+        self.samples
+            .iter()
+            .map(|(k, v)| {
+                let (median_ms, p90_ms) = median_p90(v);
+                (
+                    k.clone(),
+                    TimingStats {
+                        median_ms,
+                        p90_ms,
+                        frames: v.len(),
+                    },
+                )
+            })
+            .collect()
+    }
+}

@@ -1,0 +1,34 @@
+//! # sfumato
+//!
+//! Real-time GPU effects for engines built on wgpu: volumetric fog, GPU particle fire,
+//! procedural sky, water, electric flash, glow and blurred soft shadows, each a self-contained
+//! node with typed parameters, sharing one tileable noise volume.
+//!
+//! Library code borrows the host's `&wgpu::Device` and `&wgpu::Queue` and records into the
+//! host's `CommandEncoder`; it never creates a surface or owns the frame.
+//!
+//! - [`node`]: the node contract ([`node::EffectNode`], [`node::FrameTargets`], pipeline keys,
+//!   [`node::run_nodes`] for hosts without a render graph).
+//! - [`scene`]: build only the nodes a `bevy_ecs::World` asks for.
+//! - [`noise`]: the shared noise volume, its f64 reference and the noise probe node.
+//! - [`remap`], [`view`], [`fullscreen`], [`shader`]: shared building blocks (WGSL twins in
+//!   `wgsl/common/`).
+//! - [`harness`]: error metrics, GPU timing and the stability cases (used by the examples).
+#![warn(missing_docs)]
+
+pub mod context;
+pub mod error;
+pub mod fullscreen;
+pub mod harness;
+pub mod node;
+pub mod noise;
+pub mod readback;
+pub mod remap;
+pub mod scene;
+pub mod shader;
+pub mod view;
+
+pub use error::{Error, Result};
+pub use node::{EffectNode, FrameTargets, NodeStats, Slot};
+pub use scene::Scene;
+pub use view::View;

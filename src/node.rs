@@ -1,0 +1,314 @@
+//! The node contract: what every effect implements so a host can run it in its own frame.
+
+use std::collections::HashMap;
+use std::fmt;
+
+use wgpu_profiler::GpuProfiler;
+
+use crate::error::{Error, Result};
+use crate::shader::{ShaderComposer, ShaderDefs};
+use crate::view::View;
+
+/// A resource a node reads or writes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum Slot {
+    /// The host's HDR color target (read and/or written).
+    HdrColor,
+    /// The host's depth buffer (sampled).
+    Depth,
+    /// The shared tileable noise volume.
+    NoiseVolume,
+    /// An environment cubemap (sky output, water input).
+    EnvironmentCubemap,
+    /// A visibility / shadow mask.
+    Visibility,
+}
+
+impl fmt::Display for Slot {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        fmt::Debug::fmt(self, f)
+    }
+}
+
+/// The targets of one frame, borrowed from the host. Construct with [`FrameTargets::new`].
+#[derive(Clone, Copy)]
+pub struct FrameTargets<'a> {
+    color: &'a wgpu::TextureView,
+    color_format: wgpu::TextureFormat,
+    depth: Option<&'a wgpu::TextureView>,
+    width: u32,
+    height: u32,
+    profiler: Option<&'a GpuProfiler>,
+}
+
+impl std::fmt::Debug for FrameTargets<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("FrameTargets")
+            .field("color_format", &self.color_format)
+            .field("depth", &self.depth.is_some())
+            .field("width", &self.width)
+            .field("height", &self.height)
+            .field("profiler", &self.profiler.is_some())
+            .finish()
+    }
+}
+
+impl<'a> FrameTargets<'a> {
+    /// Wraps the host's color view. Any size ≥ 1×1 works, odd sizes included.
+    ///
+    /// # Errors
+    /// [`Error::InvalidTargetSize`] when `width` or `height` is 0.
+    pub fn new(
+        color: &'a wgpu::TextureView,
+        color_format: wgpu::TextureFormat,
+        width: u32,
+        height: u32,
+    ) -> Result<Self> {
+        if width == 0 || height == 0 {
+            return Err(Error::InvalidTargetSize { width, height });
+        }
+        Ok(Self {
+            color,
+            color_format,
+            depth: None,
+            width,
+            height,
+            profiler: None,
+        })
+    }
+
+    /// Adds the host's depth view (sampled as `texture_depth_2d`). Default: none.
+    pub fn with_depth(mut self, depth: &'a wgpu::TextureView) -> Self {
+        self.depth = Some(depth);
+        self
+    }
+
+    /// Times every node and pass with this profiler (GPU timestamp scopes). Default: none.
+    pub fn with_profiler(mut self, profiler: &'a GpuProfiler) -> Self {
+        self.profiler = Some(profiler);
+        self
+    }
+
+    /// The color view.
+    pub fn color(&self) -> &'a wgpu::TextureView {
+        self.color
+    }
+    /// The color format.
+    pub fn color_format(&self) -> wgpu::TextureFormat {
+        self.color_format
+    }
+    /// The depth view, if the host gave one.
+    pub fn depth(&self) -> Option<&'a wgpu::TextureView> {
+        self.depth
+    }
+    /// Width in pixels (≥ 1).
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+    /// Height in pixels (≥ 1).
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+    /// The profiler, if timing is on.
+    pub fn profiler(&self) -> Option<&'a GpuProfiler> {
+        self.profiler
+    }
+}
+
+/// What a pipeline depends on: target format, sample count and shader defs. Pipelines are cached
+/// by it, so a format change builds one new pipeline and nothing else.
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+pub struct PipelineKey {
+    /// The format the pipeline writes.
+    pub format: wgpu::TextureFormat,
+    /// MSAA sample count (1 for compute).
+    pub samples: u32,
+    /// Shader defs the module was composed with.
+    pub defs: ShaderDefs,
+}
+
+/// A cache of pipelines (or any per-key GPU object) by [`PipelineKey`].
+#[derive(Debug)]
+pub struct PipelineCache<P> {
+    map: HashMap<PipelineKey, P>,
+}
+
+impl<P> Default for PipelineCache<P> {
+    fn default() -> Self {
+        Self { map: HashMap::new() }
+    }
+}
+
+impl<P> PipelineCache<P> {
+    /// Returns the pipeline for `key`, creating it with `create` on first use.
+    ///
+    /// # Errors
+    /// Whatever `create` returns.
+    pub fn get_or_try_insert(
+        &mut self,
+        key: PipelineKey,
+        create: impl FnOnce(&PipelineKey) -> Result<P>,
+    ) -> Result<&P> {
+        use std::collections::hash_map::Entry;
+        match self.map.entry(key) {
+            Entry::Occupied(e) => Ok(e.into_mut()),
+            Entry::Vacant(v) => {
+                let p = create(v.key())?;
+                Ok(v.insert(p))
+            }
+        }
+    }
+
+    /// The pipeline for `key`, if created.
+    pub fn get(&self, key: &PipelineKey) -> Option<&P> {
+        self.map.get(key)
+    }
+
+    /// Number of pipelines created.
+    pub fn len(&self) -> usize {
+        self.map.len()
+    }
+
+    /// Whether no pipeline was created yet.
+    pub fn is_empty(&self) -> bool {
+        self.map.is_empty()
+    }
+}
+
+/// What a node (or a whole scene) has created and records.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct NodeStats {
+    /// Pipelines created (render + compute).
+    pub pipelines: usize,
+    /// GPU memory owned: buffers + textures, in bytes.
+    pub gpu_bytes: u64,
+    /// Passes recorded per frame with the current parameters.
+    pub passes_per_frame: u32,
+    /// Whether the shared noise volume exists (for a scene) / is read (for a node).
+    pub noise_volume: bool,
+}
+
+impl std::ops::Add for NodeStats {
+    type Output = NodeStats;
+    fn add(self, o: NodeStats) -> NodeStats {
+        NodeStats {
+            pipelines: self.pipelines + o.pipelines,
+            gpu_bytes: self.gpu_bytes + o.gpu_bytes,
+            passes_per_frame: self.passes_per_frame + o.passes_per_frame,
+            noise_volume: self.noise_volume || o.noise_volume,
+        }
+    }
+}
+
+/// Device, queue and composer lent to [`EffectNode::prepare`].
+pub struct PrepareContext<'a> {
+    /// The host's device.
+    pub device: &'a wgpu::Device,
+    /// The host's queue (uniform uploads).
+    pub queue: &'a wgpu::Queue,
+    /// The shader composer (pipelines are built on first use of a key).
+    pub composer: &'a mut ShaderComposer,
+    /// This frame's camera and clock.
+    pub view: &'a View,
+}
+
+/// An effect node: declared slots, `prepare` (uploads; no per-frame allocation once warm) and
+/// `encode` (records passes into the host's encoder).
+pub trait EffectNode {
+    /// Short name, used for timing scopes and reports (e.g. `"glow"`).
+    fn label(&self) -> &'static str;
+    /// Slots read.
+    fn inputs(&self) -> &'static [Slot];
+    /// Slots written.
+    fn outputs(&self) -> &'static [Slot];
+    /// Uploads this frame's uniforms and (re)builds pipelines and bind groups when the key or the
+    /// target views changed. Warm frames allocate nothing.
+    ///
+    /// # Errors
+    /// Validation errors of the node's parameters, [`Error::MissingInput`], shader errors.
+    fn prepare(&mut self, cx: &mut PrepareContext<'_>, targets: &FrameTargets<'_>) -> Result<()>;
+    /// Records the node's passes. Must follow a successful `prepare` with the same targets.
+    ///
+    /// # Errors
+    /// [`Error::MissingInput`] if `prepare` was not called for these targets.
+    fn encode(
+        &mut self,
+        encoder: &mut wgpu::CommandEncoder,
+        targets: &FrameTargets<'_>,
+    ) -> Result<()>;
+    /// What the node has created and records per frame.
+    fn stats(&self) -> NodeStats;
+}
+
+/// Checks that `targets` provide everything in `inputs` that lives in the frame.
+///
+/// # Errors
+/// [`Error::MissingInput`] naming the first absent slot.
+pub fn check_inputs(node: &'static str, inputs: &[Slot], targets: &FrameTargets<'_>) -> Result<()> {
+    for s in inputs {
+        if *s == Slot::Depth && targets.depth().is_none() {
+            return Err(Error::MissingInput { node, slot: *s });
+        }
+    }
+    Ok(())
+}
+
+/// Runs `nodes` in order for hosts without a render graph: prepares all, then encodes all into
+/// `encoder`, each inside a timing scope named by its label when the targets carry a profiler.
+///
+/// # Errors
+/// The first error a node returns; nothing is encoded if any `prepare` fails.
+pub fn run_nodes(
+    nodes: &mut [Box<dyn EffectNode>],
+    cx: &mut PrepareContext<'_>,
+    encoder: &mut wgpu::CommandEncoder,
+    targets: &FrameTargets<'_>,
+) -> Result<()> {
+    for n in nodes.iter_mut() {
+        check_inputs(n.label(), n.inputs(), targets)?;
+        n.prepare(cx, targets)?;
+    }
+    for n in nodes.iter_mut() {
+        match targets.profiler() {
+            Some(p) => {
+                let q = p.begin_query(n.label(), encoder);
+                let r = n.encode(encoder, targets);
+                p.end_query(encoder, q);
+                r?;
+            }
+            None => n.encode(encoder, targets)?,
+        }
+    }
+    Ok(())
+}
+
+/// Begins a compute pass labelled `label`, with timestamp writes when `targets` carry a profiler,
+/// runs `record` on it and closes the timing query.
+pub fn compute_pass(
+    encoder: &mut wgpu::CommandEncoder,
+    targets: &FrameTargets<'_>,
+    label: &str,
+    record: impl FnOnce(&mut wgpu::ComputePass<'_>),
+) {
+    match targets.profiler() {
+        Some(p) => {
+            let q = p.begin_pass_query(label, encoder);
+            {
+                let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                    label: Some(label),
+                    timestamp_writes: q.compute_pass_timestamp_writes(),
+                });
+                record(&mut pass);
+            }
+            p.end_query(encoder, q);
+        }
+        None => {
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some(label),
+                timestamp_writes: None,
+            });
+            record(&mut pass);
+        }
+    }
+}

@@ -1,0 +1,158 @@
+//! The per-view uniform shared by every effect: matrices and inverses, camera position, viewport
+//! size and time (wrapped on the CPU in f64 so a game running for days keeps full precision).
+
+use glam::camera::rh::proj::directx::perspective;
+use glam::camera::rh::view::look_at_mat4;
+use glam::{DVec3, Mat4, Vec3, Vec4};
+
+/// Default period (seconds) that shader time wraps to: 2^12 s ≈ 68 min. Effects that scroll
+/// noise derive their offsets with [`View::phase`] instead, so they never see the wrap.
+pub const DEFAULT_TIME_PERIOD: f64 = 4096.0;
+
+/// A camera and clock, as the host knows them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct View {
+    /// World to view (camera) transform. Default: identity.
+    pub view_from_world: Mat4,
+    /// View to clip projection (wgpu depth convention, 0..1). Default: 60° perspective, aspect 1.
+    pub clip_from_view: Mat4,
+    /// Camera position in world space, f64 so huge worlds stay exact until upload. Default: origin.
+    pub camera_position: DVec3,
+    /// Viewport size in pixels (≥ 1 each). Default: 1×1.
+    pub viewport: [u32; 2],
+    /// Time since start in seconds, any finite value ≥ 0 (days are fine). Default: 0.
+    pub time: f64,
+    /// Frame delta in seconds, ≥ 0. Default: 1/60.
+    pub delta_time: f64,
+    /// Period that [`ViewUniform::time`]`.x` wraps to, > 0. Default: [`DEFAULT_TIME_PERIOD`].
+    pub time_period: f64,
+    /// Frame counter. Default: 0.
+    pub frame: u64,
+}
+
+impl Default for View {
+    fn default() -> Self {
+        Self {
+            view_from_world: Mat4::IDENTITY,
+            clip_from_view: perspective(std::f32::consts::FRAC_PI_3, 1.0, 0.1, 1000.0),
+            camera_position: DVec3::ZERO,
+            viewport: [1, 1],
+            time: 0.0,
+            delta_time: 1.0 / 60.0,
+            time_period: DEFAULT_TIME_PERIOD,
+            frame: 0,
+        }
+    }
+}
+
+/// Wraps `t` into `[0, period)` in f64; non-finite `t` or `period` gives 0.
+pub fn wrap_time(t: f64, period: f64) -> f64 {
+    if !t.is_finite() || !period.is_finite() || period <= 0.0 {
+        return 0.0;
+    }
+    let w = t.rem_euclid(period);
+    if w >= period {
+        0.0
+    } else {
+        w
+    }
+}
+
+impl View {
+    /// A view looking from `eye` at `target` (+Y up) with a vertical field of view in radians.
+    pub fn look_at(eye: Vec3, target: Vec3, fov_y: f32, viewport: [u32; 2], near: f32, far: f32) -> Self {
+        let aspect = viewport[0].max(1) as f32 / viewport[1].max(1) as f32;
+        Self {
+            view_from_world: look_at_mat4(eye, target, Vec3::Y),
+            clip_from_view: perspective(fov_y, aspect, near, far),
+            camera_position: eye.as_dvec3(),
+            viewport,
+            ..Self::default()
+        }
+    }
+
+    /// Fractional phase of a motion at `speed` cycles per second, `(time · speed) mod 1`, computed
+    /// in f64: the way effects scroll noise without losing precision at huge times.
+    pub fn phase(&self, speed: f64) -> f32 {
+        wrap_time(self.time * speed, 1.0) as f32
+    }
+
+    /// The uniform as uploaded to the GPU.
+    pub fn uniform(&self) -> ViewUniform {
+        let clip_from_world = self.clip_from_view * self.view_from_world;
+        let w = self.viewport[0].max(1) as f32;
+        let h = self.viewport[1].max(1) as f32;
+        ViewUniform {
+            view_from_world: self.view_from_world.to_cols_array_2d(),
+            clip_from_world: clip_from_world.to_cols_array_2d(),
+            world_from_view: self.view_from_world.inverse().to_cols_array_2d(),
+            world_from_clip: clip_from_world.inverse().to_cols_array_2d(),
+            camera_position: self.camera_position.as_vec3().extend(1.0).to_array(),
+            viewport: [w, h, 1.0 / w, 1.0 / h],
+            time: Vec4::new(
+                wrap_time(self.time, self.time_period) as f32,
+                if self.delta_time.is_finite() { self.delta_time.max(0.0) as f32 } else { 0.0 },
+                self.time_period as f32,
+                (self.frame % (1 << 24)) as f32,
+            )
+            .to_array(),
+        }
+    }
+}
+
+/// GPU layout of the view. Must be kept in sync with `struct View` in `wgsl/common/view.wgsl`
+/// (a test compares `size_of` with the size naga reports).
+#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Zeroable, bytemuck::Pod)]
+#[repr(C)]
+pub struct ViewUniform {
+    /// World to view.
+    pub view_from_world: [[f32; 4]; 4],
+    /// World to clip.
+    pub clip_from_world: [[f32; 4]; 4],
+    /// View to world.
+    pub world_from_view: [[f32; 4]; 4],
+    /// Clip to world.
+    pub world_from_clip: [[f32; 4]; 4],
+    /// Camera position, w = 1.
+    pub camera_position: [f32; 4],
+    /// width, height, 1/width, 1/height.
+    pub viewport: [f32; 4],
+    /// wrapped time, delta, period, frame mod 2^24.
+    pub time: [f32; 4],
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn time_wraps_in_f64() {
+        let days = 3.0 * 86400.0 + 0.125;
+        let v = View { time: days, ..View::default() };
+        let u = v.uniform();
+        assert_eq!(u.time[0] as f64, wrap_time(days, DEFAULT_TIME_PERIOD));
+        assert!(u.time[0] >= 0.0 && (u.time[0] as f64) < DEFAULT_TIME_PERIOD);
+        // 3 days + 0.125 s: 259200.125 mod 4096 = 1152.125 exactly
+        assert_eq!(u.time[0], 1152.125);
+        assert_eq!(wrap_time(f64::NAN, 10.0), 0.0);
+        assert_eq!(wrap_time(-1.0, 10.0), 9.0);
+        // phase keeps sub-millisecond precision after a year
+        let year = View { time: 365.0 * 86400.0 + 0.25, ..View::default() };
+        assert!((year.phase(1.0) - 0.25).abs() < 1e-6);
+    }
+
+    #[test]
+    fn uniform_size_matches_wgsl() {
+        let mut c = crate::shader::ShaderComposer::new().unwrap();
+        let src = "#import sfumato::view::View\n@group(0) @binding(0) var<uniform> v: View;\n\
+                   @compute @workgroup_size(1) fn main() { let x = v.time.x; }";
+        let m = c.compose("view_size.wgsl", src, &Default::default()).unwrap();
+        let ty = m
+            .types
+            .iter()
+            .find(|(_, t)| matches!(t.inner, wgpu::naga::TypeInner::Struct { .. }) && t.name.as_deref().is_some_and(|n| n.contains("View")))
+            .map(|(_, t)| t.inner.size(m.to_ctx()))
+            .unwrap();
+        assert_eq!(ty as usize, std::mem::size_of::<ViewUniform>());
+    }
+}
