@@ -40,7 +40,10 @@ fn test_args() {
     .unwrap();
     assert!(a.quick);
     assert_eq!(a.size, Some((1920, 1080)));
-    assert_eq!(a.effects, Some(vec!["fog".into(), "fire".into(), "sky".into()]));
+    assert_eq!(
+        a.effects,
+        Some(vec!["fog".into(), "fire".into(), "sky".into()])
+    );
     assert_eq!(a.out, Some(PathBuf::from("target/out")));
     assert_eq!(a.time, Some(-1.5));
     assert_eq!(a.frames, Some(10));
@@ -81,10 +84,20 @@ fn test_args() {
 
 fn test_image(dir: &std::path::Path) {
     assert_eq!(tonemap([1.0, 0.0, 3.0, 0.5]), [0.5, 0.0, 0.75]);
-    assert_eq!(tonemap([f32::NAN, -2.0, f32::INFINITY, f32::NAN]), [0.0, 0.0, 1.0]);
-    assert_eq!(tonemap([f32::NEG_INFINITY, f32::MAX, 1e30, 0.0]), [0.0, 1.0, 1.0]);
     assert_eq!(
-        count_nonfinite(&[[0.0; 4], [f32::NAN, 0.0, 0.0, 0.0], [0.0, f32::INFINITY, f32::NAN, 1.0]]),
+        tonemap([f32::NAN, -2.0, f32::INFINITY, f32::NAN]),
+        [0.0, 0.0, 1.0]
+    );
+    assert_eq!(
+        tonemap([f32::NEG_INFINITY, f32::MAX, 1e30, 0.0]),
+        [0.0, 1.0, 1.0]
+    );
+    assert_eq!(
+        count_nonfinite(&[
+            [0.0; 4],
+            [f32::NAN, 0.0, 0.0, 0.0],
+            [0.0, f32::INFINITY, f32::NAN, 1.0]
+        ]),
         (2, 1)
     );
     assert_eq!(linear_to_srgb8(0.5), 188);
@@ -117,7 +130,15 @@ fn test_image(dir: &std::path::Path) {
     assert_eq!((w, h), (2 * 4 + 3 * 2, 2 * 5 + 3 * 2));
     assert_eq!(rgba.len(), (w * h * 4) as usize);
     let at = |x: u32, y: u32| &rgba[((y * w + x) * 4) as usize..((y * w + x) * 4 + 4) as usize];
-    assert_eq!(at(0, 0), &[GRID_BACKGROUND[0], GRID_BACKGROUND[1], GRID_BACKGROUND[2], 255]);
+    assert_eq!(
+        at(0, 0),
+        &[
+            GRID_BACKGROUND[0],
+            GRID_BACKGROUND[1],
+            GRID_BACKGROUND[2],
+            255
+        ]
+    );
     assert_eq!(at(2, 2), &[200, 200, 200, 255]);
     assert_eq!(at(5, 4), &[200, 200, 200, 255]);
     assert_eq!(at(5, 5), &[24, 24, 24, 255]); // below the 4x3 panel, inside its cell
@@ -129,22 +150,31 @@ fn test_image(dir: &std::path::Path) {
 
     // Labels: white 2x font on a black strip at the panel's top-left.
     let labelled = vec![
-        Panel { label: "fog q=1.5x".into(), ..solid(200, 40, 128) },
-        Panel { label: "A~".into(), ..solid(200, 40, 128) },
+        Panel {
+            label: "fog q=1.5x".into(),
+            ..solid(200, 40, 128)
+        },
+        Panel {
+            label: "A~".into(),
+            ..solid(200, 40, 128)
+        },
     ];
     let (w, h, rgba) = compose_grid(&labelled, 1, 4);
     assert_eq!((w, h), (208, 92));
     let at = |x: u32, y: u32| &rgba[((y * w + x) * 4) as usize..((y * w + x) * 4 + 4) as usize];
     assert_eq!(at(4, 4), &[0, 0, 0, 255]); // strip padding
-    assert_eq!(at(4 + 2 + 1 * 2, 4 + 2), &[255, 255, 255, 255]); // top bar of 'F'
+    assert_eq!(at(4 + 2 + 2, 4 + 2), &[255, 255, 255, 255]); // top bar of 'F'
     let strip_w = text_width("fog q=1.5x", 2) + 4;
-    assert_eq!(at(4 + strip_w - 1, 4 + LABEL_STRIP_HEIGHT - 1), &[0, 0, 0, 255]);
+    assert_eq!(
+        at(4 + strip_w - 1, 4 + LABEL_STRIP_HEIGHT - 1),
+        &[0, 0, 0, 255]
+    );
     assert_eq!(at(4 + strip_w, 4), &[128, 128, 128, 255]);
     assert_eq!(at(4, 4 + LABEL_STRIP_HEIGHT), &[128, 128, 128, 255]);
     // 'A' then an unknown char drawn as a box: box top-left pixel is white.
     assert_eq!(at(4 + 2 + 12, 48 + 2), &[255, 255, 255, 255]);
     assert_eq!(at(4 + 2 + 12 + 2, 48 + 2 + 2), &[0, 0, 0, 255]); // inside the box
-    // draw_text clips at the image border without panicking.
+                                                                 // draw_text clips at the image border without panicking.
     let mut small = vec![0u8; 3 * 3 * 4];
     draw_text(&mut small, 3, 3, 1, 1, "W", 2, [255, 0, 0]);
     assert_eq!(&small[(4 + 1) * 4..(4 + 1) * 4 + 4], &[255, 0, 0, 255]);
@@ -162,10 +192,15 @@ fn test_image(dir: &std::path::Path) {
 
 fn test_flip() {
     let img = |w: u32, h: u32, f: &dyn Fn(u32, u32) -> [f32; 4]| -> Vec<[f32; 4]> {
-        (0..h).flat_map(|y| (0..w).map(move |x| (x, y))).map(|(x, y)| f(x, y)).collect()
+        (0..h)
+            .flat_map(|y| (0..w).map(move |x| (x, y)))
+            .map(|(x, y)| f(x, y))
+            .collect()
     };
     let a = img(32, 24, &|x, y| [x as f32 / 32.0, y as f32 / 24.0, 0.3, 1.0]);
-    let b = img(32, 24, &|x, y| [x as f32 / 32.0, 1.0 - y as f32 / 24.0, 0.3, 1.0]);
+    let b = img(32, 24, &|x, y| {
+        [x as f32 / 32.0, 1.0 - y as f32 / 24.0, 0.3, 1.0]
+    });
     assert_eq!(flip_mean(&a, &a, 32, 24), 0.0);
     let d = flip_mean(&b, &a, 32, 24);
     assert!(d > 0.0 && d <= 1.0, "flip of different images: {d}");
@@ -174,12 +209,25 @@ fn test_flip() {
     assert_eq!(flip_mean(&one, &one, 1, 1), 0.0);
     let d1 = flip_mean(&[[5.0, 0.0, 0.0, 1.0]], &one, 1, 1);
     assert!(d1 > 0.0 && d1 <= 1.0, "flip 1x1: {d1}");
-    let d2 = flip_mean(&[[f32::NAN, f32::INFINITY, -1.0, 1.0]; 3], &[[0.0; 4]; 3], 3, 1);
+    let d2 = flip_mean(
+        &[[f32::NAN, f32::INFINITY, -1.0, 1.0]; 3],
+        &[[0.0; 4]; 3],
+        3,
+        1,
+    );
     assert!(d2 > 0.0 && d2.is_finite(), "flip 3x1: {d2}");
 }
 
 fn test_plot(dir: &std::path::Path) {
-    let pts = [(1.0, 0.5), (2.0, 0.1), (3.0, 0.2), (0.5, 0.9), (2.0, 0.1), (4.0, 0.01), (f64::NAN, 0.0)];
+    let pts = [
+        (1.0, 0.5),
+        (2.0, 0.1),
+        (3.0, 0.2),
+        (0.5, 0.9),
+        (2.0, 0.1),
+        (4.0, 0.01),
+        (f64::NAN, 0.0),
+    ];
     assert_eq!(pareto_front(&pts), vec![3, 0, 1, 4, 5]);
     assert_eq!(pareto_front(&[]), Vec::<usize>::new());
     assert_eq!(pareto_front(&[(1.0, 1.0), (1.0, 2.0), (2.0, 1.0)]), vec![0]);
@@ -194,20 +242,31 @@ fn test_plot(dir: &std::path::Path) {
         ("broken", f64::NAN, 1.0, false),
     ]
     .iter()
-    .map(|&(label, ms, error, is_default)| PlotPoint { label: label.into(), ms, error, is_default })
+    .map(|&(label, ms, error, is_default)| PlotPoint {
+        label: label.into(),
+        ms,
+        error,
+        is_default,
+    })
     .collect();
     // Without text first: no font has been registered yet at this point.
     for (name, with_text) in [("plot_notext.png", false), ("plot.png", true)] {
         let path = dir.join(name);
         support::plot::render_plot(&path, "fog: steps sweep", "rel RMSE", &points, with_text)
             .unwrap();
-        assert!(std::fs::metadata(&path).unwrap().len() > 1000, "{name} too small");
+        assert!(
+            std::fs::metadata(&path).unwrap().len() > 1000,
+            "{name} too small"
+        );
     }
     let path = dir.join("sub/plot_public.png");
     plot_error_vs_time(&path, "fog: steps sweep", "rel RMSE", &points).unwrap();
     assert!(std::fs::metadata(&path).unwrap().len() > 1000);
     plot_error_vs_time(&dir.join("empty.png"), "empty", "FLIP", &[]).unwrap();
-    assert!(support::plot::font_available(), "no font found (plots will lack text)");
+    assert!(
+        support::plot::font_available(),
+        "no font found (plots will lack text)"
+    );
 }
 
 fn test_table(dir: &std::path::Path) {
@@ -244,11 +303,22 @@ fn test_table(dir: &std::path::Path) {
         row.csv_line(),
         "fog,\"steps, max\",\"say \"\"hi\"\"\",1920,1080,0.0133,0.02,1.2e-5,0.5,0,3,0,NVIDIA H100 | PCIe,Vulkan"
     );
-    assert_eq!(row.csv_line().split(',').count(), BENCH_HEADER.split(',').count() + 1); // one quoted comma
+    assert_eq!(
+        row.csv_line().split(',').count(),
+        BENCH_HEADER.split(',').count() + 1
+    ); // one quoted comma
     let rows = vec![
         row.clone(),
-        BenchRow { effect: "fire".into(), knob: "octaves".into(), value: "4".into(), ..row.clone() },
-        BenchRow { value: "8".into(), ..row.clone() },
+        BenchRow {
+            effect: "fire".into(),
+            knob: "octaves".into(),
+            value: "4".into(),
+            ..row.clone()
+        },
+        BenchRow {
+            value: "8".into(),
+            ..row.clone()
+        },
     ];
     let csv = dir.join("out/bench.csv");
     write_csv(&csv, &rows).unwrap();
@@ -266,8 +336,12 @@ fn test_table(dir: &std::path::Path) {
     assert!(text.contains("Some notes."));
     assert_eq!(text.matches("## ").count(), 2);
     assert!(text.find("## fog").unwrap() < text.find("## fire").unwrap());
-    assert!(text.contains("| knob | value | size | median ms | p90 ms | rel RMSE | max abs | FLIP | NaN | Inf |"));
-    assert!(text.contains("| steps, max | say \"hi\" | 1920x1080 | 0.0133 | 0.02 | 1.2e-5 | 0.5 | 0 | 3 | 0 |"));
+    assert!(text.contains(
+        "| knob | value | size | median ms | p90 ms | rel RMSE | max abs | FLIP | NaN | Inf |"
+    ));
+    assert!(text.contains(
+        "| steps, max | say \"hi\" | 1920x1080 | 0.0133 | 0.02 | 1.2e-5 | 0.5 | 0 | 3 | 0 |"
+    ));
     assert_eq!(text.matches("| 1920x1080 |").count(), 3);
 
     let bar = progress(3, "selftest");

@@ -29,7 +29,8 @@ pub struct HeadlessContext {
 }
 
 impl HeadlessContext {
-    /// Picks an adapter honouring `WGPU_BACKEND` (e.g. `vulkan`) and `WGPU_ADAPTER_NAME`
+    /// Picks an adapter honouring `WGPU_BACKEND` (e.g. `vulkan`; default: Vulkan, Metal or DX12)
+    /// and `WGPU_ADAPTER_NAME`
     /// (case-insensitive substring), preferring discrete over integrated over CPU adapters, and
     /// creates a device with `TIMESTAMP_QUERY` (and the in-pass/in-encoder variants) where the
     /// adapter has them.
@@ -38,7 +39,8 @@ impl HeadlessContext {
     /// [`Error::NoAdapter`] when nothing matches (the message names the fix),
     /// [`Error::RequestDevice`] when the device cannot be created.
     pub fn new() -> Result<Self> {
-        let backends = wgpu::Backends::from_env().unwrap_or(wgpu::Backends::all());
+        // Default: the primary native backends (Vulkan, Metal, DX12); GL only when asked for.
+        let backends = wgpu::Backends::from_env().unwrap_or(wgpu::Backends::PRIMARY);
         let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
         desc.backends = backends;
         let instance = wgpu::Instance::new(desc);

@@ -140,7 +140,9 @@ fn parse_list(v: &str) -> Result<Vec<String>, String> {
 fn parse_time(v: &str) -> Result<f64, String> {
     match v.trim().parse::<f64>() {
         Ok(t) if t.is_finite() => Ok(t),
-        _ => Err(format!("--time expects a finite number of seconds, got `{v}`")),
+        _ => Err(format!(
+            "--time expects a finite number of seconds, got `{v}`"
+        )),
     }
 }
 

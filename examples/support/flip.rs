@@ -13,8 +13,16 @@ use super::image::{linear_to_srgb8, tonemap};
 /// a size is 0.
 pub fn flip_mean(test: &[[f32; 4]], reference: &[[f32; 4]], width: u32, height: u32) -> f32 {
     let n = width as usize * height as usize;
-    assert!(width > 0 && height > 0, "flip_mean: empty image {width}x{height}");
-    assert_eq!(test.len(), n, "flip_mean: test has {} pixels, expected {width}x{height}", test.len());
+    assert!(
+        width > 0 && height > 0,
+        "flip_mean: empty image {width}x{height}"
+    );
+    assert_eq!(
+        test.len(),
+        n,
+        "flip_mean: test has {} pixels, expected {width}x{height}",
+        test.len()
+    );
     assert_eq!(
         reference.len(),
         n,

@@ -192,7 +192,12 @@ pub fn compose_grid(panels: &[Panel], columns: u32, gap: u32) -> (u32, u32, Vec<
     let height = rows * cell_h + (rows + 1) * gap;
     let mut out = Vec::with_capacity(width as usize * height as usize * 4);
     for _ in 0..(width as usize * height as usize) {
-        out.extend_from_slice(&[GRID_BACKGROUND[0], GRID_BACKGROUND[1], GRID_BACKGROUND[2], 255]);
+        out.extend_from_slice(&[
+            GRID_BACKGROUND[0],
+            GRID_BACKGROUND[1],
+            GRID_BACKGROUND[2],
+            255,
+        ]);
     }
     for (i, p) in panels.iter().enumerate() {
         let i = i as u32;
@@ -255,12 +260,27 @@ pub fn draw_text(
     scale: u32,
     color: [u8; 3],
 ) {
-    draw_text_clipped(rgba8, width, x, y, text, scale, color, (0, 0, width, height));
+    draw_text_clipped(
+        rgba8,
+        width,
+        x,
+        y,
+        text,
+        scale,
+        color,
+        (0, 0, width, height),
+    );
 }
 
 /// Fills `rect` (x0, y0, x1, y1; exclusive end) intersected with `clip` and
 /// the image bounds.
-fn fill_rect(rgba8: &mut [u8], width: u32, rect: (u32, u32, u32, u32), clip: (u32, u32, u32, u32), color: [u8; 3]) {
+fn fill_rect(
+    rgba8: &mut [u8],
+    width: u32,
+    rect: (u32, u32, u32, u32),
+    clip: (u32, u32, u32, u32),
+    color: [u8; 3],
+) {
     let height = (rgba8.len() / 4) as u32 / width.max(1);
     let x0 = rect.0.max(clip.0);
     let y0 = rect.1.max(clip.1);

@@ -34,9 +34,9 @@ pub fn pareto_front(points: &[(f64, f64)]) -> Vec<usize> {
         .filter(|&i| finite(&points[i]))
         .filter(|&i| {
             let p = points[i];
-            !points.iter().any(|q| {
-                finite(q) && q.0 <= p.0 && q.1 <= p.1 && (q.0 < p.0 || q.1 < p.1)
-            })
+            !points
+                .iter()
+                .any(|q| finite(q) && q.0 <= p.0 && q.1 <= p.1 && (q.0 < p.0 || q.1 < p.1))
         })
         .collect();
     front.sort_by(|&a, &b| {
@@ -153,8 +153,14 @@ fn draw_plot(
     let (lo, hi) = if pts.is_empty() {
         (1e-4f64.log10(), 1.0f64.log10())
     } else {
-        let lo = pts.iter().map(|p| y_of(p.error).log10()).fold(f64::INFINITY, f64::min);
-        let hi = pts.iter().map(|p| y_of(p.error).log10()).fold(f64::NEG_INFINITY, f64::max);
+        let lo = pts
+            .iter()
+            .map(|p| y_of(p.error).log10())
+            .fold(f64::INFINITY, f64::min);
+        let hi = pts
+            .iter()
+            .map(|p| y_of(p.error).log10())
+            .fold(f64::NEG_INFINITY, f64::max);
         (lo, hi)
     };
     let pad = ((hi - lo) * 0.1).max(0.15);
@@ -219,9 +225,9 @@ fn draw_plot(
         ))
         .map_err(|e| err(&e))?;
     if with_text {
-        front_series
-            .label("Pareto front")
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], front_color.stroke_width(2)));
+        front_series.label("Pareto front").legend(move |(x, y)| {
+            PathElement::new(vec![(x, y), (x + 20, y)], front_color.stroke_width(2))
+        });
     }
 
     let defaults: Vec<&&PlotPoint> = pts.iter().filter(|p| p.is_default).collect();

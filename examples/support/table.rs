@@ -137,7 +137,12 @@ fn md_cell(s: &str) -> String {
 /// (if non-empty), then one `## effect` section per effect (first-appearance
 /// order) with a table of knob, value, size, median ms, p90 ms, rel RMSE,
 /// max abs, FLIP, NaN, Inf. Creates parent dirs.
-pub fn write_markdown(path: &Path, title: &str, rows: &[BenchRow], notes: &str) -> std::io::Result<()> {
+pub fn write_markdown(
+    path: &Path,
+    title: &str,
+    rows: &[BenchRow],
+    notes: &str,
+) -> std::io::Result<()> {
     let mut s = String::new();
     let _ = writeln!(s, "# {title}\n");
     let mut adapters: Vec<(&str, &str)> = Vec::new();
@@ -150,7 +155,12 @@ pub fn write_markdown(path: &Path, title: &str, rows: &[BenchRow], notes: &str) 
         let _ = writeln!(s, "Adapter: n/a\n");
     }
     for (adapter, backend) in &adapters {
-        let _ = writeln!(s, "Adapter: {}, backend: {}\n", md_cell(adapter), md_cell(backend));
+        let _ = writeln!(
+            s,
+            "Adapter: {}, backend: {}\n",
+            md_cell(adapter),
+            md_cell(backend)
+        );
     }
     if !notes.trim().is_empty() {
         let _ = writeln!(s, "{}\n", notes.trim_end());
@@ -200,7 +210,10 @@ pub fn progress(len: u64, msg: &str) -> indicatif::ProgressBar {
     )
     .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
     .progress_chars("=> ");
-    let bar = indicatif::ProgressBar::with_draw_target(Some(len), indicatif::ProgressDrawTarget::stderr());
+    let bar = indicatif::ProgressBar::with_draw_target(
+        Some(len),
+        indicatif::ProgressDrawTarget::stderr(),
+    );
     bar.set_style(style);
     bar.set_message(msg.to_string());
     bar

@@ -28,6 +28,46 @@ struct Gen {
 @group(0) @binding(2) var src_level: texture_3d<f32>;
 #endif
 
+/// f32 -> IEEE binary16 bits, round to nearest even (twin of `readback::f32_to_f16`; written
+/// out so no f16 shader capability is needed).
+fn f16_bits(f: f32) -> u32 {
+    let x = bitcast<u32>(f);
+    let sign = (x >> 16u) & 0x8000u;
+    let exp = i32((x >> 23u) & 0xffu);
+    let man = x & 0x7fffffu;
+    if (exp == 0xff) {
+        return sign | 0x7c00u | select(0u, 0x200u, man != 0u);
+    }
+    let e = exp - 127 + 15;
+    if (e >= 0x1f) {
+        return sign | 0x7c00u;
+    }
+    if (e <= 0) {
+        if (e < -10) {
+            return sign;
+        }
+        let m = man | 0x800000u;
+        let shift = u32(14 - e);
+        let half = 1u << (shift - 1u);
+        let rem = m & ((1u << shift) - 1u);
+        var r = m >> shift;
+        if (rem > half || (rem == half && (r & 1u) == 1u)) {
+            r += 1u;
+        }
+        return sign | r;
+    }
+    let rem = man & 0x1fffu;
+    var r = (u32(e) << 10u) | (man >> 13u);
+    if (rem > 0x1000u || (rem == 0x1000u && (r & 1u) == 1u)) {
+        r += 1u;
+    }
+    return sign | r;
+}
+
+fn pack_half2(v: vec2<f32>) -> u32 {
+    return f16_bits(v.x) | (f16_bits(v.y) << 16u);
+}
+
 fn texel_value(p: vec3<u32>) -> vec4<f32> {
 #ifdef MIP
     let b = vec3<i32>(p) * 2;
@@ -65,8 +105,8 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
 #else
 #ifdef FORMAT_RGBA16F
     let v = texel_value(vec3<u32>(id.x, id.y, z));
-    out_words[row + 2u * id.x] = pack2x16float(v.xy);
-    out_words[row + 2u * id.x + 1u] = pack2x16float(v.zw);
+    out_words[row + 2u * id.x] = pack_half2(v.xy);
+    out_words[row + 2u * id.x + 1u] = pack_half2(v.zw);
 #else
     out_words[row + id.x] = pack4x8unorm(texel_value(vec3<u32>(id.x, id.y, z)));
 #endif
