@@ -352,7 +352,14 @@ fn test_table(dir: &std::path::Path) {
     bar.finish_and_clear();
 }
 
+const USAGE: &str = "usage: support_selftest [--quick] [--size WxH] [--effects a,b] [--out DIR]
+                        [--time T] [--frames N] [--screenshot FILE] [--timed-frames N]
+
+Runs asserts over the example support helpers; flags are parsed and ignored.";
+
 fn main() {
+    // Exercises `parse` itself: `-- --help` exits 0, `-- --bogus` exits 2.
+    let _cli = support::args::parse(USAGE);
     let dir = std::env::temp_dir().join(format!("sfumato_support_selftest_{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     test_args();

@@ -17,6 +17,7 @@
 #![warn(missing_docs)]
 
 pub mod context;
+pub mod effects;
 pub mod error;
 pub mod fullscreen;
 pub mod harness;

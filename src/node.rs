@@ -136,7 +136,9 @@ pub struct PipelineCache<P> {
 
 impl<P> Default for PipelineCache<P> {
     fn default() -> Self {
-        Self { map: HashMap::new() }
+        Self {
+            map: HashMap::new(),
+        }
     }
 }
 

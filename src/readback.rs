@@ -31,16 +31,15 @@ pub fn read_texture_bytes(
         format,
         reason: "no texel size known for readback",
     })?;
-    let size = texture
-        .size()
-        .mip_level_size(mip, texture.dimension());
+    let size = texture.size().mip_level_size(mip, texture.dimension());
     let depth = if texture.dimension() == wgpu::TextureDimension::D3 {
         size.depth_or_array_layers
     } else {
         1
     };
     let row = size.width * bpp;
-    let padded = row.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+    let padded =
+        row.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
     let buf = device.create_buffer(&wgpu::BufferDescriptor {
         label: Some("sfumato readback"),
         size: u64::from(padded) * u64::from(size.height) * u64::from(depth),
@@ -183,7 +182,9 @@ pub fn decode_rgba(format: wgpu::TextureFormat, bytes: &[u8]) -> Result<Vec<[f32
             .collect(),
         F::Rgba16Float => bytes
             .chunks_exact(8)
-            .map(|c| std::array::from_fn(|i| f16_to_f32(u16::from_le_bytes([c[2 * i], c[2 * i + 1]]))))
+            .map(|c| {
+                std::array::from_fn(|i| f16_to_f32(u16::from_le_bytes([c[2 * i], c[2 * i + 1]])))
+            })
             .collect(),
         F::Rgba32Float => bytes
             .chunks_exact(16)
@@ -223,7 +224,15 @@ mod tests {
 
     #[test]
     fn half_round_trip() {
-        for v in [0.0f32, 1.0, -2.5, 65504.0, 6.1035156e-5, 5.9604645e-8, 0.333] {
+        for v in [
+            0.0f32,
+            1.0,
+            -2.5,
+            65504.0,
+            6.1035156e-5,
+            5.9604645e-8,
+            0.333,
+        ] {
             let h = f32_to_f16(v);
             let back = f16_to_f32(h);
             assert!((back - v).abs() <= v.abs() * 1e-3 + 6e-8, "{v} -> {back}");

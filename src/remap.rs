@@ -127,7 +127,11 @@ mod tests {
             // independent check: f_max at x* = a^(-1/(a-1)), computed directly
             let xs = a.powf(-1.0 / (a - 1.0));
             let fmax = xs - xs.powf(a);
-            assert!(((1.0 / fmax) / inv - 1.0).abs() < 1e-6, "a={a}: {inv} vs {}", 1.0 / fmax);
+            assert!(
+                ((1.0 / fmax) / inv - 1.0).abs() < 1e-6,
+                "a={a}: {inv} vs {}",
+                1.0 / fmax
+            );
             assert!((plywood(xs, a).unwrap() - 1.0).abs() < 1e-6);
         }
     }
@@ -138,7 +142,10 @@ mod tests {
         for eps in [1e-6, 1e-9, 1e-12] {
             let inv = plywood_inv_max(1.0 + eps).unwrap();
             assert!(inv.is_finite());
-            assert!((inv * eps / std::f64::consts::E - 1.0).abs() < 1e-3, "eps={eps}: {inv}");
+            assert!(
+                (inv * eps / std::f64::consts::E - 1.0).abs() < 1e-3,
+                "eps={eps}: {inv}"
+            );
         }
         assert!(plywood_inv_max(1.0).is_err());
         assert!(plywood_inv_max(0.5).is_err());

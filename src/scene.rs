@@ -76,6 +76,10 @@ impl SceneEffect for ProbeEffect {
 pub fn registry() -> Vec<&'static dyn SceneEffect> {
     #[allow(unused_mut)]
     let mut v: Vec<&'static dyn SceneEffect> = vec![&ProbeEffect];
+    #[cfg(feature = "fog")]
+    v.push(&crate::effects::fog::FogSceneEffect);
+    #[cfg(feature = "glow")]
+    v.push(&crate::effects::glow::GlowSceneEffect);
     v
 }
 
@@ -103,7 +107,12 @@ impl Scene {
         }
         let mut composer = ShaderComposer::new()?;
         let noise = match request {
-            Some(desc) => Some(Arc::new(NoiseVolume::new(device, queue, &mut composer, desc)?)),
+            Some(desc) => Some(Arc::new(NoiseVolume::new(
+                device,
+                queue,
+                &mut composer,
+                desc,
+            )?)),
             None => None,
         };
         let mut nodes = Vec::new();

@@ -60,7 +60,14 @@ pub fn wrap_time(t: f64, period: f64) -> f64 {
 
 impl View {
     /// A view looking from `eye` at `target` (+Y up) with a vertical field of view in radians.
-    pub fn look_at(eye: Vec3, target: Vec3, fov_y: f32, viewport: [u32; 2], near: f32, far: f32) -> Self {
+    pub fn look_at(
+        eye: Vec3,
+        target: Vec3,
+        fov_y: f32,
+        viewport: [u32; 2],
+        near: f32,
+        far: f32,
+    ) -> Self {
         let aspect = viewport[0].max(1) as f32 / viewport[1].max(1) as f32;
         Self {
             view_from_world: look_at_mat4(eye, target, Vec3::Y),
@@ -91,7 +98,11 @@ impl View {
             viewport: [w, h, 1.0 / w, 1.0 / h],
             time: Vec4::new(
                 wrap_time(self.time, self.time_period) as f32,
-                if self.delta_time.is_finite() { self.delta_time.max(0.0) as f32 } else { 0.0 },
+                if self.delta_time.is_finite() {
+                    self.delta_time.max(0.0) as f32
+                } else {
+                    0.0
+                },
                 self.time_period as f32,
                 (self.frame % (1 << 24)) as f32,
             )
@@ -128,7 +139,10 @@ mod tests {
     #[test]
     fn time_wraps_in_f64() {
         let days = 3.0 * 86400.0 + 0.125;
-        let v = View { time: days, ..View::default() };
+        let v = View {
+            time: days,
+            ..View::default()
+        };
         let u = v.uniform();
         assert_eq!(u.time[0] as f64, wrap_time(days, DEFAULT_TIME_PERIOD));
         assert!(u.time[0] >= 0.0 && (u.time[0] as f64) < DEFAULT_TIME_PERIOD);
@@ -137,7 +151,10 @@ mod tests {
         assert_eq!(wrap_time(f64::NAN, 10.0), 0.0);
         assert_eq!(wrap_time(-1.0, 10.0), 9.0);
         // phase keeps sub-millisecond precision after a year
-        let year = View { time: 365.0 * 86400.0 + 0.25, ..View::default() };
+        let year = View {
+            time: 365.0 * 86400.0 + 0.25,
+            ..View::default()
+        };
         assert!((year.phase(1.0) - 0.25).abs() < 1e-6);
     }
 
@@ -146,11 +163,16 @@ mod tests {
         let mut c = crate::shader::ShaderComposer::new().unwrap();
         let src = "#import sfumato::view::View\n@group(0) @binding(0) var<uniform> v: View;\n\
                    @compute @workgroup_size(1) fn main() { let x = v.time.x; }";
-        let m = c.compose("view_size.wgsl", src, &Default::default()).unwrap();
+        let m = c
+            .compose("view_size.wgsl", src, &Default::default())
+            .unwrap();
         let ty = m
             .types
             .iter()
-            .find(|(_, t)| matches!(t.inner, wgpu::naga::TypeInner::Struct { .. }) && t.name.as_deref().is_some_and(|n| n.contains("View")))
+            .find(|(_, t)| {
+                matches!(t.inner, wgpu::naga::TypeInner::Struct { .. })
+                    && t.name.as_deref().is_some_and(|n| n.contains("View"))
+            })
             .map(|(_, t)| t.inner.size(m.to_ctx()))
             .unwrap();
         assert_eq!(ty as usize, std::mem::size_of::<ViewUniform>());

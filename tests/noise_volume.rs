@@ -18,7 +18,13 @@ fn ctx() -> HeadlessContext {
 
 fn volume(ctx: &HeadlessContext, size: u32, format: NoiseFormat) -> NoiseVolume {
     let mut c = ShaderComposer::new().unwrap();
-    let v = NoiseVolume::new(&ctx.device, &ctx.queue, &mut c, NoiseVolumeDesc { size, format }).unwrap();
+    let v = NoiseVolume::new(
+        &ctx.device,
+        &ctx.queue,
+        &mut c,
+        NoiseVolumeDesc { size, format },
+    )
+    .unwrap();
     ctx.check_errors().unwrap();
     v
 }
@@ -66,10 +72,17 @@ fn rgba8_texels_within_one_lsb_of_f64() {
         let exact = gpu
             .iter()
             .zip(&r)
-            .flat_map(|(g, r)| (0..4).map(move |c| (f64::from(g[c]) * 255.0 - (0.5 + 255.0 * r[c]).floor()).abs() < 1e-3))
+            .flat_map(|(g, r)| {
+                (0..4).map(move |c| {
+                    (f64::from(g[c]) * 255.0 - (0.5 + 255.0 * r[c]).floor()).abs() < 1e-3
+                })
+            })
             .filter(|&e| e)
             .count();
-        assert!(exact as f64 >= 0.999 * (gpu.len() * 4) as f64, "only {exact} exact");
+        assert!(
+            exact as f64 >= 0.999 * (gpu.len() * 4) as f64,
+            "only {exact} exact"
+        );
     }
 }
 
@@ -86,7 +99,12 @@ fn r8_and_rgba16f_texels_match_f64() {
         for c in 0..4 {
             // one f16 ulp at the value (values in [0,1]; ulp of [2^-k, 2^-k+1) is 2^-(k+10))
             let ulp = 2f64.powi(r[c].max(1e-4).log2().floor() as i32 - 10);
-            assert!((f64::from(g[c]) - r[c]).abs() <= ulp, "{} vs {} (ulp {ulp})", g[c], r[c]);
+            assert!(
+                (f64::from(g[c]) - r[c]).abs() <= ulp,
+                "{} vs {} (ulp {ulp})",
+                g[c],
+                r[c]
+            );
         }
     }
 }
@@ -125,7 +143,11 @@ fn mips_present_and_box_averaged() {
         prev = cur;
     }
     // the last level is the mean of the whole volume: close to 0.5 for the fBm channels
-    assert!((f64::from(prev[0][0]) - 0.5).abs() < 0.05, "mean {}", prev[0][0]);
+    assert!(
+        (f64::from(prev[0][0]) - 0.5).abs() < 0.05,
+        "mean {}",
+        prev[0][0]
+    );
 }
 
 #[test]
@@ -134,7 +156,9 @@ fn channels_independent_and_in_range() {
     let v = volume(&ctx, 64, NoiseFormat::Rgba8Unorm);
     let g = read_rgba(&ctx.device, &ctx.queue, v.texture(), 0).unwrap();
     let n = g.len() as f64;
-    let mean: Vec<f64> = (0..4).map(|c| g.iter().map(|p| f64::from(p[c])).sum::<f64>() / n).collect();
+    let mean: Vec<f64> = (0..4)
+        .map(|c| g.iter().map(|p| f64::from(p[c])).sum::<f64>() / n)
+        .collect();
     let cov = |a: usize, b: usize| {
         g.iter()
             .map(|p| (f64::from(p[a]) - mean[a]) * (f64::from(p[b]) - mean[b]))
@@ -195,7 +219,10 @@ fn volume_wraps_seamlessly_on_every_face() {
     // Trilinear reconstruction of a 64^3 volume vs the continuous function: a few hundredths.
     assert!(interior < 0.08, "interior error {interior}");
     for (i, f) in faces.iter().enumerate() {
-        assert!(*f < 1.5 * interior.max(0.02), "face window {i}: {f} vs interior {interior}");
+        assert!(
+            *f < 1.5 * interior.max(0.02),
+            "face window {i}: {f} vs interior {interior}"
+        );
     }
 }
 

@@ -42,7 +42,11 @@ fn alu_only_scene_has_no_noise_volume() {
     world.spawn(NoiseProbe::ALU);
     let mut scene = Scene::build(&mut world, &ctx.device, &ctx.queue).unwrap();
     assert!(scene.noise_volume().is_none());
-    assert_eq!(scene.stats().pipelines, 0, "pipelines are built on first use");
+    assert_eq!(
+        scene.stats().pipelines,
+        0,
+        "pipelines are built on first use"
+    );
     let target = Offscreen::new(&ctx.device, 16, 16, wgpu::TextureFormat::Rgba16Float, false);
     frame(&ctx, &mut scene, &target).unwrap();
     let s = scene.stats();
@@ -74,7 +78,10 @@ fn volume_created_once_at_largest_size_and_best_format() {
         }
     );
     let vol_bytes = vol.bytes();
-    assert_eq!(vol_bytes, (0..7).map(|l| (64u64 >> l).pow(3) * 8).sum::<u64>());
+    assert_eq!(
+        vol_bytes,
+        (0..7).map(|l| (64u64 >> l).pow(3) * 8).sum::<u64>()
+    );
     let target = Offscreen::new(&ctx.device, 16, 16, wgpu::TextureFormat::Rgba16Float, false);
     frame(&ctx, &mut scene, &target).unwrap();
     let s = scene.stats();

@@ -22,5 +22,9 @@ fn every_stability_case_passes() {
             Err(e) => failures.push(format!("{}/{}: error {e}", c.effect, c.name)),
         }
     }
-    assert!(failures.is_empty(), "failing cases:\n{}", failures.join("\n"));
+    assert!(
+        failures.is_empty(),
+        "failing cases:\n{}",
+        failures.join("\n")
+    );
 }

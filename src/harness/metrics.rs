@@ -19,7 +19,12 @@ pub struct ErrorMetrics {
 
 /// Compares the first `channels` channels (1..=4) of `out` against `reference`, row-major
 /// `width` pixels wide. Both slices must have the same length.
-pub fn compare(out: &[[f32; 4]], reference: &[[f64; 4]], width: u32, channels: usize) -> ErrorMetrics {
+pub fn compare(
+    out: &[[f32; 4]],
+    reference: &[[f64; 4]],
+    width: u32,
+    channels: usize,
+) -> ErrorMetrics {
     assert_eq!(out.len(), reference.len(), "image sizes differ");
     let channels = channels.clamp(1, 4);
     let mut m = ErrorMetrics {
@@ -127,8 +132,16 @@ mod tests {
 
     #[test]
     fn metrics_on_known_images() {
-        let out = [[1.0, 0.0, 0.0, 0.0], [f32::NAN, 2.0, 0.0, 0.0], [f32::INFINITY, 0.0, 0.0, 0.0]];
-        let r = [[1.0, 0.0, 0.0, 0.0], [3.0, 1.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0]];
+        let out = [
+            [1.0, 0.0, 0.0, 0.0],
+            [f32::NAN, 2.0, 0.0, 0.0],
+            [f32::INFINITY, 0.0, 0.0, 0.0],
+        ];
+        let r = [
+            [1.0, 0.0, 0.0, 0.0],
+            [3.0, 1.0, 0.0, 0.0],
+            [0.0, 0.0, 0.0, 0.0],
+        ];
         let m = compare(&out, &r, 3, 2);
         assert_eq!(m.nan_count, 1);
         assert_eq!(m.inf_count, 1);

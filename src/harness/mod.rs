@@ -4,6 +4,7 @@
 //! The `bench`, `stability` and `showcase` examples and the test suite share this code, so the
 //! cases `cargo test` runs are exactly the ones `stability` reports.
 
+pub mod bench;
 pub mod metrics;
 pub mod offscreen;
 pub mod stability;

@@ -21,7 +21,13 @@ pub struct Offscreen {
 
 impl Offscreen {
     /// Creates a `width × height` color target of `format` (e.g. `Rgba16Float`).
-    pub fn new(device: &wgpu::Device, width: u32, height: u32, format: wgpu::TextureFormat, with_depth: bool) -> Self {
+    pub fn new(
+        device: &wgpu::Device,
+        width: u32,
+        height: u32,
+        format: wgpu::TextureFormat,
+        with_depth: bool,
+    ) -> Self {
         let size = wgpu::Extent3d {
             width: width.max(1),
             height: height.max(1),
@@ -72,7 +78,12 @@ impl Offscreen {
     /// # Errors
     /// [`crate::Error::InvalidTargetSize`] for a 0 width or height.
     pub fn targets(&self) -> Result<FrameTargets<'_>> {
-        let t = FrameTargets::new(&self.color_view, self.color.format(), self.width, self.height)?;
+        let t = FrameTargets::new(
+            &self.color_view,
+            self.color.format(),
+            self.width,
+            self.height,
+        )?;
         Ok(match &self.depth {
             Some((_, v)) => t.with_depth(v),
             None => t,
@@ -85,7 +96,10 @@ impl Offscreen {
         let bytes: Vec<u8> = match self.color.format() {
             wgpu::TextureFormat::Rgba16Float => pixels
                 .iter()
-                .flat_map(|p| p.iter().flat_map(|&c| crate::readback::f32_to_f16(c).to_le_bytes()))
+                .flat_map(|p| {
+                    p.iter()
+                        .flat_map(|&c| crate::readback::f32_to_f16(c).to_le_bytes())
+                })
                 .collect(),
             _ => bytemuck::cast_slice(pixels).to_vec(),
         };

@@ -10,7 +10,9 @@ use crate::error::{Error, Result};
 use crate::harness::metrics::{compare, scan};
 use crate::harness::offscreen::Offscreen;
 use crate::node::{run_nodes, EffectNode, PrepareContext};
-use crate::noise::{reference, NoiseProbe, NoiseProbeNode, NoiseSource, NoiseVolume, NoiseVolumeDesc};
+use crate::noise::{
+    reference, NoiseProbe, NoiseProbeNode, NoiseSource, NoiseVolume, NoiseVolumeDesc,
+};
 use crate::shader::ShaderComposer;
 use crate::view::View;
 
@@ -64,7 +66,13 @@ impl CaseOutcome {
     }
 
     /// Judges measured values: FAIL on any NaN/Inf, a value above `bound`, or `disagreement`.
-    pub fn judge(nan: u64, inf: u64, max_value: f64, bound: f64, disagreement: Option<String>) -> Self {
+    pub fn judge(
+        nan: u64,
+        inf: u64,
+        max_value: f64,
+        bound: f64,
+        disagreement: Option<String>,
+    ) -> Self {
         let status = if nan > 0 || inf > 0 {
             CaseStatus::Fail(format!("{nan} NaN, {inf} Inf written"))
         } else if max_value > bound {
@@ -96,6 +104,16 @@ pub struct StabilityCase {
 
 /// Every case, shared modules first, then each compiled-in effect.
 pub fn cases() -> Vec<StabilityCase> {
+    #[allow(unused_mut)]
+    let mut v = shared_cases();
+    #[cfg(feature = "fog")]
+    v.extend(crate::effects::fog::stability_cases());
+    #[cfg(feature = "glow")]
+    v.extend(crate::effects::glow::stability_cases());
+    v
+}
+
+fn shared_cases() -> Vec<StabilityCase> {
     vec![
         StabilityCase {
             effect: "noise",
@@ -122,7 +140,9 @@ pub fn cases() -> Vec<StabilityCase> {
                 };
                 Ok(match p.validate() {
                     Err(e) => CaseOutcome::rejected(&e, 1.0),
-                    Ok(()) => CaseOutcome::judge(0, 0, 0.0, 1.0, Some("NaN offset accepted".into())),
+                    Ok(()) => {
+                        CaseOutcome::judge(0, 0, 0.0, 1.0, Some("NaN offset accepted".into()))
+                    }
                 })
             },
         },
@@ -180,7 +200,13 @@ pub fn render_once(
     height: u32,
     view: &View,
 ) -> Result<Vec<[f32; 4]>> {
-    let target = Offscreen::new(&ctx.device, width, height, wgpu::TextureFormat::Rgba32Float, false);
+    let target = Offscreen::new(
+        &ctx.device,
+        width,
+        height,
+        wgpu::TextureFormat::Rgba32Float,
+        false,
+    );
     let targets = target.targets()?;
     let mut nodes = [node];
     let mut enc = ctx.device.create_command_encoder(&Default::default());
@@ -240,7 +266,13 @@ fn noise_huge(ctx: &HeadlessContext, source: NoiseSource, at: f32) -> Result<Cas
     let out = render_once(ctx, &mut composer, Box::new(node), 32, 32, &View::default())?;
     let s = scan(&out, 4);
     let below = (s.min_value < 0.0).then(|| format!("min {} below 0", s.min_value));
-    Ok(CaseOutcome::judge(s.nan_count, s.inf_count, s.max_value, 1.0, below))
+    Ok(CaseOutcome::judge(
+        s.nan_count,
+        s.inf_count,
+        s.max_value,
+        1.0,
+        below,
+    ))
 }
 
 fn noise_huge_time(ctx: &HeadlessContext, time: f64) -> Result<CaseOutcome> {
@@ -262,7 +294,13 @@ fn noise_huge_time(ctx: &HeadlessContext, time: f64) -> Result<CaseOutcome> {
     let r = probe_reference(&p, w, h, z);
     let m = compare(&out, &r, w, 4);
     let bad = (m.max_abs > 1e-4).then(|| format!("max |gpu - f64| = {} > 1e-4", m.max_abs));
-    Ok(CaseOutcome::judge(m.nan_count, m.inf_count, m.max_value, 1.0, bad))
+    Ok(CaseOutcome::judge(
+        m.nan_count,
+        m.inf_count,
+        m.max_value,
+        1.0,
+        bad,
+    ))
 }
 
 /// Inputs of the remap edge cases.
@@ -309,14 +347,16 @@ pub fn remap_gpu(ctx: &HeadlessContext, x0: f32, x1: f32, a: f64) -> Result<Vec<
         include_str!("../../wgsl/harness/remap_eval.wgsl"),
         &Default::default(),
     )?;
-    let pipe = ctx.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-        label: Some("remap eval"),
-        layout: None,
-        module: &module,
-        entry_point: Some("main"),
-        compilation_options: Default::default(),
-        cache: None,
-    });
+    let pipe = ctx
+        .device
+        .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some("remap eval"),
+            layout: None,
+            module: &module,
+            entry_point: Some("main"),
+            compilation_options: Default::default(),
+            cache: None,
+        });
     let n = REMAP_INPUTS.len() as u32;
     let params = RemapParams {
         count: n,
@@ -326,16 +366,20 @@ pub fn remap_gpu(ctx: &HeadlessContext, x0: f32, x1: f32, a: f64) -> Result<Vec<
         inv_fmax: inv as f32,
         _pad: [0; 3],
     };
-    let ub = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-        label: None,
-        contents: bytemuck::bytes_of(&params),
-        usage: wgpu::BufferUsages::UNIFORM,
-    });
-    let xb = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-        label: None,
-        contents: bytemuck::cast_slice(&REMAP_INPUTS),
-        usage: wgpu::BufferUsages::STORAGE,
-    });
+    let ub = ctx
+        .device
+        .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: None,
+            contents: bytemuck::bytes_of(&params),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+    let xb = ctx
+        .device
+        .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: None,
+            contents: bytemuck::cast_slice(&REMAP_INPUTS),
+            usage: wgpu::BufferUsages::STORAGE,
+        });
     let size = u64::from(n) * 5 * 4;
     let yb = ctx.device.create_buffer(&wgpu::BufferDescriptor {
         label: None,
@@ -424,7 +468,11 @@ fn remap_edges(ctx: &HeadlessContext, x0: f32, x1: f32, a: f64) -> Result<CaseOu
             }
             // f32 evaluation: absolute 1e-6 plus relative 1e-5 (plywood: 1e-5 absolute,
             // transcendental functions in f32).
-            let tol = if k == 4 { 1e-5 } else { 1e-6 + 1e-5 * r[k].abs() };
+            let tol = if k == 4 {
+                1e-5
+            } else {
+                1e-6 + 1e-5 * r[k].abs()
+            };
             if (g - r[k]).abs() > tol {
                 worst = Some(format!("f{k}({x}): gpu {g} vs f64 {}", r[k]));
             }

@@ -34,7 +34,9 @@ fn flatten(prefix: &str, results: &[GpuTimerQueryResult], out: &mut BTreeMap<Str
             format!("{prefix}/{}", r.label)
         };
         if let Some(t) = &r.time {
-            out.entry(name.clone()).or_default().push((t.end - t.start) * 1e3);
+            out.entry(name.clone())
+                .or_default()
+                .push((t.end - t.start) * 1e3);
         }
         flatten(&name, &r.nested_queries, out);
     }

@@ -9,7 +9,10 @@ use bevy_ecs::component::Component;
 use super::volume::{NoiseVolume, NoiseVolumeDesc};
 use crate::error::{Error, Result};
 use crate::fullscreen::workgroups_2d;
-use crate::node::{compute_pass, EffectNode, FrameTargets, NodeStats, PipelineCache, PipelineKey, PrepareContext, Slot};
+use crate::node::{
+    compute_pass, EffectNode, FrameTargets, NodeStats, PipelineCache, PipelineKey, PrepareContext,
+    Slot,
+};
 use crate::shader::{ShaderDef, ShaderDefs};
 
 /// Where the probe's noise comes from.
@@ -210,13 +213,12 @@ impl EffectNode for NoiseProbeNode {
                 defs.insert("OUT_RGBA32F", ShaderDef::Bool(true));
             }
             wgpu::TextureFormat::Rgba16Float => {}
-            _ => {
-                return Err(Error::UnsupportedFormat {
-                    node: "noise_probe",
-                    format,
-                    reason: "the probe writes from compute: Rgba16Float or Rgba32Float with STORAGE_BINDING",
-                })
-            }
+            _ => return Err(Error::UnsupportedFormat {
+                node: "noise_probe",
+                format,
+                reason:
+                    "the probe writes from compute: Rgba16Float or Rgba32Float with STORAGE_BINDING",
+            }),
         }
         if self.volume.is_some() {
             defs.insert("NOISE_VOLUME", ShaderDef::Bool(true));
@@ -238,14 +240,16 @@ impl EffectNode for NoiseProbeNode {
                 include_str!("../../wgsl/noise/probe.wgsl"),
                 &k.defs,
             )?;
-            Ok(device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some("sfumato noise probe"),
-                layout: None,
-                module: &module,
-                entry_point: Some("main"),
-                compilation_options: Default::default(),
-                cache: None,
-            }))
+            Ok(
+                device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                    label: Some("sfumato noise probe"),
+                    layout: None,
+                    module: &module,
+                    entry_point: Some("main"),
+                    compilation_options: Default::default(),
+                    cache: None,
+                }),
+            )
         })?;
         let uniform = self.uniform.get_or_insert_with(|| {
             device.create_buffer(&wgpu::BufferDescriptor {
@@ -298,7 +302,11 @@ impl EffectNode for NoiseProbeNode {
         Ok(())
     }
 
-    fn encode(&mut self, encoder: &mut wgpu::CommandEncoder, targets: &FrameTargets<'_>) -> Result<()> {
+    fn encode(
+        &mut self,
+        encoder: &mut wgpu::CommandEncoder,
+        targets: &FrameTargets<'_>,
+    ) -> Result<()> {
         let missing = Error::MissingInput {
             node: "noise_probe",
             slot: Slot::HdrColor,

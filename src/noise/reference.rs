@@ -20,7 +20,9 @@ pub fn pcg_hash(v: u32) -> u32 {
 
 /// Hash of a lattice point (already wrapped to the period) and seed.
 pub fn lattice_hash(i: [u32; 3], seed: u32) -> u32 {
-    pcg_hash(i[0].wrapping_add(pcg_hash(i[1].wrapping_add(pcg_hash(i[2].wrapping_add(seed))))))
+    pcg_hash(i[0].wrapping_add(pcg_hash(
+        i[1].wrapping_add(pcg_hash(i[2].wrapping_add(seed))),
+    )))
 }
 
 fn grad_dot(h: u32, f: DVec3) -> f64 {
@@ -67,14 +69,22 @@ pub fn tile_gradient_noise(u: DVec3, period: u32, seed: u32) -> f64 {
         (pf.y as u32) % period,
         (pf.z as u32) % period,
     ];
-    let i1 = [(i0[0] + 1) % period, (i0[1] + 1) % period, (i0[2] + 1) % period];
+    let i1 = [
+        (i0[0] + 1) % period,
+        (i0[1] + 1) % period,
+        (i0[2] + 1) % period,
+    ];
     let corner = |cx: bool, cy: bool, cz: bool| {
         let idx = [
             if cx { i1[0] } else { i0[0] },
             if cy { i1[1] } else { i0[1] },
             if cz { i1[2] } else { i0[2] },
         ];
-        let off = DVec3::new(f64::from(u8::from(cx)), f64::from(u8::from(cy)), f64::from(u8::from(cz)));
+        let off = DVec3::new(
+            f64::from(u8::from(cx)),
+            f64::from(u8::from(cy)),
+            f64::from(u8::from(cz)),
+        );
         grad_dot(lattice_hash(idx, seed), f - off)
     };
     let w = DVec3::new(fade(f.x), fade(f.y), fade(f.z));
@@ -180,7 +190,12 @@ mod tests {
         }
         for c in 0..3 {
             assert!(lo[c] >= 0.0 && hi[c] <= 1.0);
-            assert!(hi[c] - lo[c] > 0.3, "channel {c} has little contrast: {} {}", lo[c], hi[c]);
+            assert!(
+                hi[c] - lo[c] > 0.3,
+                "channel {c} has little contrast: {} {}",
+                lo[c],
+                hi[c]
+            );
         }
         assert!(lo[3] >= 0.0 && hi[3] <= 1.0 && hi[3] > 0.2);
     }

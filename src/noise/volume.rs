@@ -231,7 +231,11 @@ impl NoiseVolume {
             let lrow = (ls * bpp).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
                 * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
             let lslice = lrow * ls;
-            let units = if format == NoiseFormat::R8Unorm { ls.div_ceil(4) } else { ls };
+            let units = if format == NoiseFormat::R8Unorm {
+                ls.div_ceil(4)
+            } else {
+                ls
+            };
             let pipe = if level == 0 { &base_pipe } else { &mip_pipe };
             let src_view = (level > 0).then(|| {
                 texture.create_view(&wgpu::TextureViewDescriptor {

@@ -1,0 +1,50 @@
+//! Fog (work in progress).
+
+use std::sync::Arc;
+
+use bevy_ecs::world::World;
+
+use crate::context::HeadlessContext;
+use crate::error::Result;
+use crate::harness::bench::{BenchCase, BenchConfig};
+use crate::harness::stability::StabilityCase;
+use crate::node::EffectNode;
+use crate::noise::{NoiseVolume, NoiseVolumeDesc};
+use crate::scene::SceneEffect;
+
+/// The fog effect as the scene builder sees it.
+pub struct FogSceneEffect;
+
+impl SceneEffect for FogSceneEffect {
+    fn name(&self) -> &'static str {
+        "fog"
+    }
+    fn noise_request(&self, _world: &mut World) -> Result<Option<NoiseVolumeDesc>> {
+        Ok(None)
+    }
+    fn build(
+        &self,
+        _world: &mut World,
+        _device: &wgpu::Device,
+        _noise: Option<&Arc<NoiseVolume>>,
+    ) -> Result<Vec<Box<dyn EffectNode>>> {
+        Ok(Vec::new())
+    }
+}
+
+/// Stiff and extreme cases of the fog effect.
+pub fn stability_cases() -> Vec<StabilityCase> {
+    Vec::new()
+}
+
+/// Error-against-time sweep of the fog effect.
+///
+/// # Errors
+/// Node, profiler and device errors.
+pub fn bench_fog(
+    _ctx: &HeadlessContext,
+    _cfg: &BenchConfig,
+    _emit: &mut dyn FnMut(BenchCase),
+) -> Result<()> {
+    Ok(())
+}
