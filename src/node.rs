@@ -3,7 +3,7 @@
 use std::collections::HashMap;
 use std::fmt;
 
-use wgpu_profiler::GpuProfiler;
+use wgpu_profiler::{GpuProfiler, GpuProfilerQuery};
 
 use crate::error::{Error, Result};
 use crate::shader::{ShaderComposer, ShaderDefs};
@@ -40,6 +40,7 @@ pub struct FrameTargets<'a> {
     width: u32,
     height: u32,
     profiler: Option<&'a GpuProfiler>,
+    parent: Option<&'a GpuProfilerQuery>,
 }
 
 impl std::fmt::Debug for FrameTargets<'_> {
@@ -75,6 +76,7 @@ impl<'a> FrameTargets<'a> {
             width,
             height,
             profiler: None,
+            parent: None,
         })
     }
 
@@ -113,6 +115,23 @@ impl<'a> FrameTargets<'a> {
     /// The profiler, if timing is on.
     pub fn profiler(&self) -> Option<&'a GpuProfiler> {
         self.profiler
+    }
+
+    /// The same targets with pass scopes nested under `parent` (set by [`run_nodes`] so a
+    /// node's passes appear as `node/pass` in the timing results).
+    pub fn with_parent_scope<'b>(&self, parent: &'b GpuProfilerQuery) -> FrameTargets<'b>
+    where
+        'a: 'b,
+    {
+        FrameTargets {
+            parent: Some(parent),
+            ..*self
+        }
+    }
+
+    /// The enclosing timing scope, if any.
+    pub fn parent_scope(&self) -> Option<&'a GpuProfilerQuery> {
+        self.parent
     }
 }
 
@@ -274,8 +293,10 @@ pub fn run_nodes(
     for n in nodes.iter_mut() {
         match targets.profiler() {
             Some(p) => {
-                let q = p.begin_query(n.label(), encoder);
-                let r = n.encode(encoder, targets);
+                let q = p
+                    .begin_query(n.label(), encoder)
+                    .with_parent(targets.parent_scope());
+                let r = n.encode(encoder, &targets.with_parent_scope(&q));
                 p.end_query(encoder, q);
                 r?;
             }
@@ -295,7 +316,9 @@ pub fn compute_pass(
 ) {
     match targets.profiler() {
         Some(p) => {
-            let q = p.begin_pass_query(label, encoder);
+            let q = p
+                .begin_pass_query(label, encoder)
+                .with_parent(targets.parent_scope());
             {
                 let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
                     label: Some(label),
