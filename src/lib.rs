@@ -33,3 +33,8 @@ pub use error::{Error, Result};
 pub use node::{EffectNode, FrameTargets, NodeStats, Slot};
 pub use scene::Scene;
 pub use view::View;
+
+/// The README's code, compiled as a doctest so the embedding snippet cannot rot.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;

@@ -1,0 +1,22 @@
+//! Prints the adapter the headless context picks (honouring `WGPU_BACKEND` and
+//! `WGPU_ADAPTER_NAME`) and exits non-zero, naming the fix, when there is none.
+
+fn main() {
+    match sfumato::context::HeadlessContext::new() {
+        Ok(ctx) => {
+            println!(
+                "adapter: {} | backend {:?} | type {:?} | driver {} {} | timestamps: {}",
+                ctx.info.name,
+                ctx.info.backend,
+                ctx.info.device_type,
+                ctx.info.driver,
+                ctx.info.driver_info,
+                ctx.has_timestamps()
+            );
+        }
+        Err(e) => {
+            eprintln!("adapter: {e}");
+            std::process::exit(1);
+        }
+    }
+}
