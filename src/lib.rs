@@ -16,6 +16,8 @@
 //! - [`harness`]: error metrics, GPU timing and the stability cases (used by the examples).
 #![warn(missing_docs)]
 
+#[cfg(feature = "bevy")]
+pub mod bevy;
 pub mod context;
 pub mod effects;
 pub mod error;

@@ -107,7 +107,8 @@ mod tests {
         assert_eq!(s_curve(1.0), 1.0);
         assert_eq!(smoothbump(0.5), 1.0);
         assert!((smoothbump(0.25) - 0.5625).abs() < 1e-15);
-        assert_eq!(smoothstep(0.2, 0.4, 0.3), 0.5);
+        assert!((smoothstep(0.2, 0.4, 0.3) - 0.5).abs() < 1e-12);
+        assert!((smoothstep(0.0, 2.0, 0.5) - 0.15625).abs() < 1e-15);
     }
 
     #[test]

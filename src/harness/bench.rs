@@ -104,12 +104,12 @@ pub fn time_nodes(
     Ok(timer.stats())
 }
 
-/// Times a plain texture copy of a `width × height` Rgba16Float image (one read + one write):
-/// the measured bandwidth floor of a full-screen pass on this adapter. Returns the copy's
-/// median/p90 and its bytes moved.
+/// Times a compute copy of a `width × height` Rgba16Float image (one read + one write per
+/// pixel, [`crate::fullscreen::CopyPass`]): the measured bandwidth floor of a full-screen pass
+/// on this adapter. Returns the copy's median/p90 and the bytes it moves.
 ///
 /// # Errors
-/// Profiler and device errors.
+/// Profiler, shader and device errors.
 pub fn time_copy_floor(ctx: &HeadlessContext, cfg: &BenchConfig) -> Result<(TimingStats, u64)> {
     let a = Offscreen::new(
         &ctx.device,
@@ -125,17 +125,23 @@ pub fn time_copy_floor(ctx: &HeadlessContext, cfg: &BenchConfig) -> Result<(Timi
         wgpu::TextureFormat::Rgba16Float,
         false,
     );
+    let mut composer = ShaderComposer::new()?;
+    let mut copy = crate::fullscreen::CopyPass::new();
+    copy.prepare(
+        &ctx.device,
+        &mut composer,
+        &a.color_view,
+        &b.color_view,
+        wgpu::TextureFormat::Rgba16Float,
+    )?;
     let mut timer = GpuTimer::new(&ctx.device)?;
     for i in 0..cfg.warmup + cfg.frames {
         timer.set_recording(i >= cfg.warmup);
         let mut enc = ctx.device.create_command_encoder(&Default::default());
-        let q = timer.profiler().begin_query("copy", &mut enc);
-        enc.copy_texture_to_texture(
-            a.color.as_image_copy(),
-            b.color.as_image_copy(),
-            a.color.size(),
-        );
-        timer.profiler().end_query(&mut enc, q);
+        {
+            let targets = b.targets()?.with_profiler(timer.profiler());
+            copy.encode(&mut enc, &targets, "copy", cfg.width, cfg.height);
+        }
         timer.resolve(&mut enc);
         ctx.queue.submit([enc.finish()]);
         timer.end_frame(&ctx.device, &ctx.queue)?;

@@ -1,8 +1,75 @@
-//! Fog (work in progress).
+//! Volumetric fog: the seed's per-pixel light volumes ("Volumetric lighting"), the exact
+//! in-scattering integral of the same model, and a ray-marched heterogeneous noise medium.
+//!
+//! A full-screen compute node ([`FogNode`]) over the host's HDR color and depth, for 0 to
+//! [`MAX_LIGHTS`] point lights ([`FogLight`], in a storage buffer), configured per view by
+//! [`Fog`].
+//!
+//! # Geometry
+//! For each pixel the segment runs from the camera `p0` to the fragment `p1`, reconstructed from
+//! the depth buffer with a camera-relative inverse view-projection computed in f64 (so world
+//! coordinates of 1e6 lose nothing; lights are made camera-relative in f64 as well). A pixel
+//! whose reconstruction is non-finite (sky with reverse-Z infinite projections), behind the
+//! camera or farther than [`Fog::max_distance`] gets the segment of length `max_distance`
+//! along its view direction. Standard depth at the far plane reconstructs to the far plane.
+//!
+//! # The three tiers (`f` = the host color `f_col`, `m` = [`Fog::mist_color`] `m_col`,
+//! `l_i` = [`FogLight::color`], `c_i, q_i` = the light's [`Attenuation`])
+//! - **Classic** (the seed, exactly per light): `t = ((l − p0)·(p1 − p0)) / ((p1 − p0)·(p1 − p0))`
+//!   clamped to \[0, 1\] (`t = 0` for a zero-length segment), `p = p0 + t(p1 − p0)`,
+//!   `d = |l − p|`, `a_i = 1/(c_i + q_i d²)`. Several lights:
+//!   `out = f·max(0, 1 − Σ a_i) + m·Σ l_i a_i`.
+//!   For one light with `c ≥ 1` this is the seed's `l·(f(1 − a) + m·a)` except that `f` is not
+//!   multiplied by `l`: the seed's background is "uncolored lit", a host's HDR color is already
+//!   lit. The scene is dimmed once by the total mist (clamped at 0 so `c < 1` or overlapping
+//!   lights cannot make it negative); the per-light coronas add up.
+//! - **Integrated**: the seed's `a` read as a mist density along the segment. The optical depth
+//!   of light `i` is the exact integral `τ_i = σ ∫₀^L dx / (c_i + q_i r_i(x)²)` (σ =
+//!   [`Fog::density`], `L = |p1 − p0|`), in closed form: with `x0` the unclamped projection of
+//!   the light on the ray, `h` its distance from the line, `A = c + q h²`, `k = √(q/A)`:
+//!   `τ_i = σ (atan(k(L − x0)) − atan(−k x0)) / √(qA)` (`σL/c` for `q = 0`, `0` for `L = 0`;
+//!   the shader uses the atan-difference identity and `atan(z)/z` so it never divides by `k`).
+//!   With `τ = Σ τ_i` and `E = Σ l_i τ_i` the on-screen result is the emission–absorption
+//!   solution `out = f·e^{−τ} + m·E·(1 − e^{−τ})/τ`: the mist that glows also hides the scene.
+//!   It is exact for one light (or lights of one color); for differently colored lights each
+//!   light's share of the glow is its share of the optical depth. The seed's formula is this
+//!   model's first order in τ with the integral replaced by the peak of its integrand.
+//! - **Marched**: the same medium modulated by noise, `D(x) = 2·saturate(0.5 + contrast·(n −
+//!   0.5))` with `n` the noise (channel r) at `camera_tile + (x − camera)·noise_scale`
+//!   (`camera_tile = camera·scale + offset + phase(scroll)`, wrapped in f64). `steps` samples at
+//!   `(j + ξ)/steps` of the segment (`ξ` = per-pixel PCG hash of x, y, frame; 0.5 without
+//!   jitter), each a step of length Δ = L/steps with `ρ = Σ 1/(c_i + q_i r_i²)`,
+//!   `k = σ·D·ρ`: in-scattering `+= T·σDΔ·φ(kΔ)·m·Σ l_i ρ_i` with `φ(u) = (1 − e^{−u})/u`
+//!   (the energy-conserving exact solution of a step with constant coefficients, `→ S·Δ` as
+//!   `k → 0`, bounded by `m·Σlρ/ρ` as `k → ∞`), `T *= e^{−kΔ}`; `out = f·T + in-scattering`.
+//!   With `contrast = 0` (D ≡ 1) and one light it converges to Integrated.
+//!
+//! All tiers read the color with NaN → 0 and clamp to `[0, 65504]`, and clamp the output to
+//! `[0, 65504]`; alpha passes through (sanitized). No light is cut early: every light is
+//! evaluated at every pixel, exactly as the f64 reference ([`reference`]) does.
+//!
+//! # Resources
+//! Classic and Integrated never create or bind the noise volume (the shader defs strip that
+//! path); only Marched with [`crate::noise::NoiseSource::Volume`] asks the scene for one
+//! ([`Fog::volume`], default 128³ RGBA8). The node owns a scratch copy of the color (one
+//! texture-to-texture copy per frame, timed as `fog/copy`), two uniforms and the light buffer.
+
+pub mod bench;
+pub mod node;
+pub mod reference;
+pub mod settings;
+pub mod stability;
+pub mod synthetic;
 
 use std::sync::Arc;
 
 use bevy_ecs::world::World;
+
+pub use node::FogNode;
+pub use settings::{
+    validate_lights, Attenuation, Fog, FogLight, FogTier, ATTENUATION_MAX, COLOR_MAX, C_MIN,
+    MAX_LIGHTS, MAX_STEPS, POSITION_MAX,
+};
 
 use crate::context::HeadlessContext;
 use crate::error::Result;
@@ -12,39 +79,67 @@ use crate::node::EffectNode;
 use crate::noise::{NoiseVolume, NoiseVolumeDesc};
 use crate::scene::SceneEffect;
 
-/// The fog effect as the scene builder sees it.
+/// The fog effect as the scene builder sees it: one [`FogNode`] per [`Fog`] in the world (the
+/// resource and any view entities carrying it), each with every [`FogLight`] entity's light
+/// as the world holds it at build time (update them later with [`FogNode::set_lights`]).
 pub struct FogSceneEffect;
+
+fn collect(world: &mut World) -> (Vec<Fog>, Vec<FogLight>) {
+    let fogs: Vec<Fog> = world.query::<&Fog>().iter(world).copied().collect();
+    let lights: Vec<FogLight> = world.query::<&FogLight>().iter(world).copied().collect();
+    (fogs, lights)
+}
 
 impl SceneEffect for FogSceneEffect {
     fn name(&self) -> &'static str {
         "fog"
     }
-    fn noise_request(&self, _world: &mut World) -> Result<Option<NoiseVolumeDesc>> {
-        Ok(None)
+
+    fn noise_request(&self, world: &mut World) -> Result<Option<NoiseVolumeDesc>> {
+        let (fogs, lights) = collect(world);
+        if fogs.is_empty() {
+            return Ok(None);
+        }
+        validate_lights(&lights)?;
+        let mut req: Option<NoiseVolumeDesc> = None;
+        for f in &fogs {
+            f.validate()?;
+            if let Some(r) = f.volume_request() {
+                req = Some(req.map_or(r, |a| a.merge(r)));
+            }
+        }
+        Ok(req)
     }
+
     fn build(
         &self,
-        _world: &mut World,
+        world: &mut World,
         _device: &wgpu::Device,
-        _noise: Option<&Arc<NoiseVolume>>,
+        noise: Option<&Arc<NoiseVolume>>,
     ) -> Result<Vec<Box<dyn EffectNode>>> {
-        Ok(Vec::new())
+        let (fogs, lights) = collect(world);
+        fogs.into_iter()
+            .map(|f| {
+                let vol = f.volume_request().and(noise.cloned());
+                Ok(Box::new(FogNode::new(f, &lights, vol)?) as Box<dyn EffectNode>)
+            })
+            .collect()
     }
 }
 
-/// Stiff and extreme cases of the fog effect.
+/// Stiff and extreme cases of the fog effect (see [`stability`]).
 pub fn stability_cases() -> Vec<StabilityCase> {
-    Vec::new()
+    stability::cases()
 }
 
-/// Error-against-time sweep of the fog effect.
+/// Error-against-time sweep of the fog effect (see [`bench`]).
 ///
 /// # Errors
 /// Node, profiler and device errors.
 pub fn bench_fog(
-    _ctx: &HeadlessContext,
-    _cfg: &BenchConfig,
-    _emit: &mut dyn FnMut(BenchCase),
+    ctx: &HeadlessContext,
+    cfg: &BenchConfig,
+    emit: &mut dyn FnMut(BenchCase),
 ) -> Result<()> {
-    Ok(())
+    bench::run(ctx, cfg, emit)
 }

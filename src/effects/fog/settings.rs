@@ -1,0 +1,364 @@
+//! Public parameters of the fog effect: the per-view [`Fog`] settings, the [`FogLight`]
+//! component and its [`Attenuation`], with presets and validation.
+
+use bevy_ecs::component::Component;
+use bevy_ecs::resource::Resource;
+use glam::Vec3;
+
+use crate::error::{check_range, Error, Result};
+use crate::noise::{NoiseSource, NoiseVolumeDesc};
+
+/// Most lights one fog node accepts (they live in a storage buffer, so this is a validation
+/// limit, not a binding limit).
+pub const MAX_LIGHTS: usize = 1024;
+/// Smallest accepted constant attenuation `c` (the seed's `a = 1/(c + q·d²)` is then at most
+/// 10⁶). `c = 0` would make `a` infinite at the light and is rejected.
+pub const C_MIN: f32 = 1e-6;
+/// Largest accepted `c` and `q`.
+pub const ATTENUATION_MAX: f32 = 1e8;
+/// Largest accepted light or mist color component (linear HDR).
+pub const COLOR_MAX: f32 = 1e4;
+/// Largest accepted |coordinate| of a light position (world units).
+pub const POSITION_MAX: f32 = 1e9;
+/// Largest accepted march step count.
+pub const MAX_STEPS: u32 = 4096;
+
+/// Which model the fog node evaluates. All three share the lights and the mist color.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum FogTier {
+    /// The seed, exactly: one closest point per light with `t` clamped to \[0, 1\],
+    /// `a = 1/(c + q·d²)`; see the module docs for how several lights combine.
+    Classic,
+    /// The exact integral of `1/(c + q·r²)` along the camera → fragment segment (closed form,
+    /// an arctangent), used as the optical depth of an emission–absorption mist. Default.
+    #[default]
+    Integrated,
+    /// The same mist modulated by a heterogeneous noise density, ray-marched with `steps`
+    /// steps; reads the shared noise volume (or ALU noise).
+    Marched,
+}
+
+impl FogTier {
+    /// Short lowercase name (`classic`, `integrated`, `marched`), used in pass labels and reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            FogTier::Classic => "classic",
+            FogTier::Integrated => "integrated",
+            FogTier::Marched => "marched",
+        }
+    }
+}
+
+/// The seed's attenuation `a = 1/(c + q·d²)` of one light volume.
+///
+/// "A `c` of 1 would result in a lighting that completely takes over the scene for the line
+/// passing through the light and would result in a thick fog. A `c` of maybe 2 or so would
+/// result in a gentle mist. ... A low `q` results in a larger light volume and a high `q` in
+/// just a small corona close to the light." `q` is in 1/world-unit².
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Attenuation {
+    /// Constant term, in \[[`C_MIN`], [`ATTENUATION_MAX`]\]. Default 2 (gentle mist).
+    pub c: f32,
+    /// Quadratic term (1/world-unit²), in \[0, [`ATTENUATION_MAX`]\]. `q = 0` is a light volume
+    /// filling all space with `a = 1/c`. Default 2.
+    pub q: f32,
+}
+
+impl Attenuation {
+    /// `c = 2`, `q = 2`: a gentle mist, `a` halves one world unit from the light. The default.
+    pub const MIST: Self = Self { c: 2.0, q: 2.0 };
+    /// `c = 1`, `q = 2`: thick fog: the light takes over the line through it (`a = 1`).
+    pub const THICK: Self = Self { c: 1.0, q: 2.0 };
+    /// `c = 2`, `q = 16`: a small corona close to the light.
+    pub const CORONA: Self = Self { c: 2.0, q: 16.0 };
+    /// `c = 2`, `q = 0.2`: a wide glow (lava, fires), `a` halves 3 units away.
+    pub const WIDE: Self = Self { c: 2.0, q: 0.2 };
+
+    /// Checks both terms.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming `c` or `q`.
+    pub fn validate(&self) -> Result<()> {
+        check_range(
+            "fog",
+            "attenuation.c",
+            self.c,
+            C_MIN,
+            ATTENUATION_MAX,
+            "finite, in [1e-6, 1e8] (c = 0 makes a = 1/(c + q d^2) infinite at the light)",
+        )?;
+        check_range(
+            "fog",
+            "attenuation.q",
+            self.q,
+            0.0,
+            ATTENUATION_MAX,
+            "finite, in [0, 1e8]",
+        )
+    }
+}
+
+impl Default for Attenuation {
+    fn default() -> Self {
+        Self::MIST
+    }
+}
+
+/// A point light lighting the mist. Lights are entities with this component; the scene builder
+/// collects them (at most [`MAX_LIGHTS`]) into the node's storage buffer.
+#[derive(Component, Clone, Copy, Debug, PartialEq)]
+pub struct FogLight {
+    /// World position; finite, each |coordinate| ≤ [`POSITION_MAX`]. Default origin. The node
+    /// subtracts the camera position in f64, so huge worlds (1e6) keep their precision.
+    pub position: Vec3,
+    /// Linear HDR color `l_col`, each component in \[0, [`COLOR_MAX`]\]. Default (1, 1, 1).
+    pub color: Vec3,
+    /// The light's own attenuation. Default [`Attenuation::MIST`].
+    pub attenuation: Attenuation,
+}
+
+impl FogLight {
+    /// A gray-white street light in mist (the seed's "chilly night"), at the origin.
+    pub const STREET_LIGHT: Self = Self {
+        position: Vec3::ZERO,
+        color: Vec3::new(0.9, 0.95, 1.0),
+        attenuation: Attenuation::MIST,
+    };
+    /// A red-orange wide glow (the seed's "hot burning lava"), at the origin.
+    pub const LAVA: Self = Self {
+        position: Vec3::ZERO,
+        color: Vec3::new(2.0, 0.55, 0.1),
+        attenuation: Attenuation::WIDE,
+    };
+
+    /// The same light at `position`.
+    pub const fn at(self, position: Vec3) -> Self {
+        Self { position, ..self }
+    }
+
+    /// Checks position, color and attenuation.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming the first invalid field.
+    pub fn validate(&self) -> Result<()> {
+        for (name, v) in [
+            ("light.position.x", self.position.x),
+            ("light.position.y", self.position.y),
+            ("light.position.z", self.position.z),
+        ] {
+            check_range(
+                "fog",
+                name,
+                v,
+                -POSITION_MAX,
+                POSITION_MAX,
+                "finite, |x| <= 1e9",
+            )?;
+        }
+        for (name, v) in [
+            ("light.color.r", self.color.x),
+            ("light.color.g", self.color.y),
+            ("light.color.b", self.color.z),
+        ] {
+            check_range("fog", name, v, 0.0, COLOR_MAX, "finite, in [0, 1e4]")?;
+        }
+        self.attenuation.validate()
+    }
+}
+
+impl Default for FogLight {
+    fn default() -> Self {
+        Self {
+            position: Vec3::ZERO,
+            color: Vec3::ONE,
+            attenuation: Attenuation::MIST,
+        }
+    }
+}
+
+/// Fog settings of one view.
+///
+/// A `bevy_ecs` resource; in bevy_ecs 0.20 every resource is also a component, so a host may
+/// insert it as the world's resource (one view) or on view entities: every `Fog` in the world
+/// builds one [`super::FogNode`].
+///
+/// The seed's names: `f_col` is the fragment color (the host's HDR color at the pixel), `m_col`
+/// is [`Fog::mist_color`], `l_col` is [`FogLight::color`]. How the tiers use them is in the
+/// module docs of [`crate::effects::fog`].
+#[derive(Resource, Clone, Copy, Debug, PartialEq)]
+pub struct Fog {
+    /// Model. Default [`FogTier::Integrated`].
+    pub tier: FogTier,
+    /// Mist color `m_col` (linear), each component in \[0, [`COLOR_MAX`]\]. Default
+    /// (0.85, 0.88, 0.92), a gray-white mist.
+    pub mist_color: Vec3,
+    /// Optical density σ of the mist per world unit (Integrated, Marched): the optical depth of
+    /// light `i` is `σ·∫ 1/(c + q·r²) dx` along the segment. In \[0, 1000\]. Default 0.3 (a long
+    /// ray through an [`Attenuation::MIST`] light then gets optical depth σπ/√(qc) ≈ 0.47).
+    /// Classic ignores it (the seed's `a` is dimensionless).
+    pub density: f32,
+    /// Length of rays for sky pixels (depth at infinity, non-finite reconstruction) and the
+    /// largest segment length for any pixel (world units), in \[1e-3, 1e7\]. Default 500.
+    pub max_distance: f32,
+    /// March steps (Marched), in \[1, [`MAX_STEPS`]\]. Default 32.
+    pub steps: u32,
+    /// Jittered march start (Marched): sample `j` sits at `(j + ξ)/steps` of the segment with
+    /// `ξ` a per-pixel PCG hash of (x, y, frame); off: `ξ = 0.5` (midpoint rule). Default true.
+    pub jitter: bool,
+    /// Where Marched reads noise: the shared volume (trilinear, mip 0) or the analytic ALU
+    /// noise (exact, slower; used by the tests). Default [`NoiseSource::Volume`].
+    pub noise_source: NoiseSource,
+    /// The noise volume Marched asks of the scene (ignored by the other tiers and by
+    /// [`NoiseSource::Alu`]). Default 128³ RGBA8.
+    pub volume: NoiseVolumeDesc,
+    /// Noise tiles per world unit, in \[1e-6, 1e3\]. Default 0.05 (one tile per 20 units).
+    pub noise_scale: f32,
+    /// Noise offset in tiles, finite. Default 0.
+    pub noise_offset: Vec3,
+    /// Noise scroll in tiles per second (wrapped with `View::phase` in f64, so days of run time
+    /// keep full precision), each |component| ≤ 1e3. Default (0.01, 0.002, 0.005).
+    pub noise_scroll: Vec3,
+    /// Contrast of the density: `D = 2·saturate(0.5 + contrast·(n − 0.5))` with `n` the noise
+    /// (channel r, fBm in \[0, 1\]); `0` gives a homogeneous medium `D = 1`, identical to
+    /// Integrated for one light. In \[0, 1000\]. Default 1.5.
+    pub contrast: f32,
+}
+
+impl Fog {
+    /// The integrated tier with a gentle gray-white mist. The default.
+    pub const INTEGRATED: Self = Self {
+        tier: FogTier::Integrated,
+        mist_color: Vec3::new(0.85, 0.88, 0.92),
+        density: 0.3,
+        max_distance: 500.0,
+        steps: 32,
+        jitter: true,
+        noise_source: NoiseSource::Volume,
+        volume: NoiseVolumeDesc {
+            size: 128,
+            format: crate::noise::NoiseFormat::Rgba8Unorm,
+        },
+        noise_scale: 0.05,
+        noise_offset: Vec3::ZERO,
+        noise_scroll: Vec3::new(0.01, 0.002, 0.005),
+        contrast: 1.5,
+    };
+    /// The seed's technique, exactly.
+    pub const CLASSIC: Self = Self {
+        tier: FogTier::Classic,
+        ..Self::INTEGRATED
+    };
+    /// The ray-marched heterogeneous mist, 32 steps, 128³ RGBA8 volume.
+    pub const MARCHED: Self = Self {
+        tier: FogTier::Marched,
+        ..Self::INTEGRATED
+    };
+    /// A gentle mist: a third of the default density.
+    pub const MIST: Self = Self {
+        density: 0.1,
+        ..Self::INTEGRATED
+    };
+    /// A thick fog: three times the default density.
+    pub const THICK: Self = Self {
+        density: 0.9,
+        ..Self::INTEGRATED
+    };
+
+    /// The noise volume this fog reads: `Some` only for [`FogTier::Marched`] with
+    /// [`NoiseSource::Volume`].
+    pub fn volume_request(&self) -> Option<NoiseVolumeDesc> {
+        (self.tier == FogTier::Marched && self.noise_source == NoiseSource::Volume)
+            .then_some(self.volume)
+    }
+
+    /// Checks every field (those of the other tiers too, so switching tiers cannot fail later).
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming the first invalid field.
+    pub fn validate(&self) -> Result<()> {
+        for (name, v) in [
+            ("mist_color.r", self.mist_color.x),
+            ("mist_color.g", self.mist_color.y),
+            ("mist_color.b", self.mist_color.z),
+        ] {
+            check_range("fog", name, v, 0.0, COLOR_MAX, "finite, in [0, 1e4]")?;
+        }
+        check_range(
+            "fog",
+            "density",
+            self.density,
+            0.0,
+            1000.0,
+            "finite, in [0, 1000]",
+        )?;
+        check_range(
+            "fog",
+            "max_distance",
+            self.max_distance,
+            1e-3,
+            1e7,
+            "finite, in [1e-3, 1e7]",
+        )?;
+        if !(1..=MAX_STEPS).contains(&self.steps) {
+            return Err(Error::invalid("fog", "steps", self.steps, "in [1, 4096]"));
+        }
+        check_range(
+            "fog",
+            "noise_scale",
+            self.noise_scale,
+            1e-6,
+            1e3,
+            "finite, in [1e-6, 1e3]",
+        )?;
+        for (name, v) in [
+            ("noise_offset.x", self.noise_offset.x),
+            ("noise_offset.y", self.noise_offset.y),
+            ("noise_offset.z", self.noise_offset.z),
+        ] {
+            if !v.is_finite() {
+                return Err(Error::invalid("fog", name, v, "must be finite"));
+            }
+        }
+        for (name, v) in [
+            ("noise_scroll.x", self.noise_scroll.x),
+            ("noise_scroll.y", self.noise_scroll.y),
+            ("noise_scroll.z", self.noise_scroll.z),
+        ] {
+            check_range("fog", name, v, -1e3, 1e3, "finite, |x| <= 1e3")?;
+        }
+        check_range(
+            "fog",
+            "contrast",
+            self.contrast,
+            0.0,
+            1000.0,
+            "finite, in [0, 1000]",
+        )?;
+        if let Some(v) = self.volume_request() {
+            v.validate()?;
+        }
+        Ok(())
+    }
+}
+
+impl Default for Fog {
+    fn default() -> Self {
+        Self::INTEGRATED
+    }
+}
+
+/// Checks a light list: at most [`MAX_LIGHTS`] lights, each valid.
+///
+/// # Errors
+/// [`Error::InvalidParameter`] for too many lights or the first invalid light.
+pub fn validate_lights(lights: &[FogLight]) -> Result<()> {
+    if lights.len() > MAX_LIGHTS {
+        return Err(Error::invalid(
+            "fog",
+            "lights",
+            lights.len(),
+            "at most 1024 lights",
+        ));
+    }
+    lights.iter().try_for_each(FogLight::validate)
+}

@@ -1,0 +1,850 @@
+//! The glow node: GPU resources, pipelines, bind groups and the passes it records.
+
+use crate::error::{Error, Result};
+use crate::fullscreen::workgroups_2d;
+use crate::node::{
+    compute_pass, EffectNode, FrameTargets, NodeStats, PipelineCache, PipelineKey, PrepareContext,
+    Slot,
+};
+use crate::shader::{ShaderDef, ShaderDefs};
+
+use super::settings::{mip_sizes, Glow, GlowTier, MipFormat, MAX_TAPS};
+
+const BLOOM_PATH: &str = "wgsl/glow/bloom.wgsl";
+const BLOOM_SRC: &str = include_str!("../../../wgsl/glow/bloom.wgsl");
+const CLASSIC_PATH: &str = "wgsl/glow/classic.wgsl";
+const CLASSIC_SRC: &str = include_str!("../../../wgsl/glow/classic.wgsl");
+
+/// Uniform of one bloom pass. Must be kept in sync with `Params` in `wgsl/glow/bloom.wgsl`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, bytemuck::Zeroable, bytemuck::Pod)]
+pub struct BloomParams {
+    /// Size of the level read (texels).
+    pub src_size: [u32; 2],
+    /// Size of the level written (texels).
+    pub dst_size: [u32; 2],
+    /// 1 / `src_size`.
+    pub inv_src: [f32; 2],
+    /// Composite: multiplier of the upsampled chain (intensity / levels).
+    pub glow_scale: f32,
+    /// Composite: multiplier of the color (1 or 1 − intensity).
+    pub base_scale: f32,
+    /// Prefilter threshold.
+    pub threshold: f32,
+    /// Prefilter knee (threshold · softness).
+    pub knee: f32,
+    /// Rg11b10 staging buffer row stride in u32 words.
+    pub row_words: u32,
+    /// Padding.
+    pub _pad: u32,
+}
+
+/// Uniform of the classic passes. Must be kept in sync with `Params` in
+/// `wgsl/glow/classic.wgsl`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, bytemuck::Zeroable, bytemuck::Pod)]
+pub struct ClassicParams {
+    /// Target size.
+    pub size: [u32; 2],
+    /// 1 / size.
+    pub inv_size: [f32; 2],
+    /// Taps used.
+    pub taps: u32,
+    /// Multiplier of the blurred glow (intensity).
+    pub glow_scale: f32,
+    /// Multiplier of the color.
+    pub base_scale: f32,
+    /// Padding.
+    pub _pad: u32,
+    /// Tap offsets in pixels (xy) and weights (z).
+    pub offsets: [[f32; 4]; MAX_TAPS as usize],
+}
+
+/// Uniform slot stride (≥ every adapter's `min_uniform_buffer_offset_alignment`).
+const SLOT: u64 = 256;
+
+/// The tap offsets of the classic blur: a Vogel (golden-angle) disk of `taps` points, radius
+/// `radius · sqrt((i + 0.5) / taps)`, angle `i · 2.39996…`, equal weights `1 / taps`.
+pub fn classic_offsets(taps: u32, radius: f64) -> Vec<[f64; 3]> {
+    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+    let n = f64::from(taps.max(1));
+    (0..taps.max(1))
+        .map(|i| {
+            let i = f64::from(i);
+            let r = radius * ((i + 0.5) / n).sqrt();
+            let a = i * golden;
+            [r * a.cos(), r * a.sin(), 1.0 / n]
+        })
+        .collect()
+}
+
+/// A separate glow source (e.g. emissive only) set with [`GlowNode::set_glow_source`].
+struct GlowSource {
+    view: wgpu::TextureView,
+    format: wgpu::TextureFormat,
+    size: [u32; 2],
+}
+
+/// What the textures depend on.
+#[derive(Clone, Debug, PartialEq)]
+struct ResKey {
+    size: [u32; 2],
+    color_format: wgpu::TextureFormat,
+    tier: GlowTier,
+    levels: Vec<[u32; 2]>,
+    mip_format: MipFormat,
+}
+
+/// Node-owned textures, (re)allocated only when [`ResKey`] changes.
+struct Resources {
+    key: ResKey,
+    copy_view: wgpu::TextureView,
+    down_views: Vec<wgpu::TextureView>,
+    up_views: Vec<wgpu::TextureView>,
+    down: Vec<wgpu::Texture>,
+    up: Vec<wgpu::Texture>,
+    staging: Option<wgpu::Buffer>,
+    uniform: wgpu::Buffer,
+    bytes: u64,
+}
+
+/// Which chain texture a pass copies its packed staging buffer into (Rg11b10).
+#[derive(Clone, Copy)]
+enum Chain {
+    Down,
+    Up,
+}
+
+struct PlannedPass {
+    label: String,
+    key: PipelineKey,
+    bind: wgpu::BindGroup,
+    groups: [u32; 3],
+    copy_to: Option<(Chain, u32, [u32; 2])>,
+}
+
+#[derive(Clone, PartialEq)]
+struct PlanKey {
+    color: wgpu::TextureView,
+    source: Option<wgpu::TextureView>,
+    res: ResKey,
+    defs: ShaderDefs,
+}
+
+struct Plan {
+    key: PlanKey,
+    passes: Vec<PlannedPass>,
+}
+
+/// The glow node. Reads the host's HDR color (and optionally a separate glow source) and writes
+/// the color with glow added, from compute passes: the color target must be `Rgba16Float` or
+/// `Rgba32Float` with `STORAGE_BINDING | TEXTURE_BINDING`.
+///
+/// Nothing is allocated on the GPU until the first `prepare` with `intensity > 0`.
+pub struct GlowNode {
+    params: Glow,
+    source: Option<GlowSource>,
+    pipelines: PipelineCache<wgpu::ComputePipeline>,
+    sampler: Option<wgpu::Sampler>,
+    res: Option<Resources>,
+    plan: Option<Plan>,
+    uniform_bytes: Vec<u8>,
+}
+
+impl GlowNode {
+    /// Creates the node.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] for invalid parameters (before any GPU work).
+    pub fn new(params: Glow) -> Result<Self> {
+        params.validate()?;
+        Ok(Self {
+            params,
+            source: None,
+            pipelines: PipelineCache::default(),
+            sampler: None,
+            res: None,
+            plan: None,
+            uniform_bytes: Vec::new(),
+        })
+    }
+
+    /// Current parameters.
+    pub fn params(&self) -> &Glow {
+        &self.params
+    }
+
+    /// Replaces the parameters (any change is allowed; textures follow at the next `prepare`).
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] for invalid values; the old parameters stay.
+    pub fn set_params(&mut self, params: Glow) -> Result<()> {
+        params.validate()?;
+        self.params = params;
+        Ok(())
+    }
+
+    /// Uses `texture` (same size as the color target, `Rgba16Float` or `Rgba32Float`, with
+    /// `TEXTURE_BINDING`) as the glow source instead of the color itself — the seed's "glow
+    /// render" of only the glowing parts. `None` (default): the color is its own glow source.
+    ///
+    /// Non-finite texels of a separate source count as 0; with the classic tier and a filterable
+    /// source they zero every bilinear tap that touches them.
+    ///
+    /// # Errors
+    /// [`Error::UnsupportedFormat`] for other formats.
+    pub fn set_glow_source(&mut self, texture: Option<&wgpu::Texture>) -> Result<()> {
+        self.source = match texture {
+            None => None,
+            Some(t) => {
+                let format = t.format();
+                if !matches!(
+                    format,
+                    wgpu::TextureFormat::Rgba16Float | wgpu::TextureFormat::Rgba32Float
+                ) {
+                    return Err(Error::UnsupportedFormat {
+                        node: "glow",
+                        format,
+                        reason: "the glow source must be Rgba16Float or Rgba32Float",
+                    });
+                }
+                Some(GlowSource {
+                    view: t.create_view(&Default::default()),
+                    format,
+                    size: [t.width(), t.height()],
+                })
+            }
+        };
+        Ok(())
+    }
+
+    /// The bloom levels this node uses at `width × height` (after clamping `mips`).
+    pub fn levels(&self, width: u32, height: u32) -> Vec<[u32; 2]> {
+        mip_sizes(width, height, self.params.mips)
+    }
+
+    fn plan_defs(&self, color_format: wgpu::TextureFormat) -> ShaderDefs {
+        let mut d = ShaderDefs::new();
+        if color_format == wgpu::TextureFormat::Rgba32Float {
+            d.insert("OUT_RGBA32F", ShaderDef::Bool(true));
+        }
+        if let Some(s) = &self.source {
+            if self.params.tier == GlowTier::Bloom {
+                d.insert("SEPARATE_SOURCE", ShaderDef::Bool(true));
+            }
+            if self.params.tier == GlowTier::Classic && s.format == wgpu::TextureFormat::Rgba32Float
+            {
+                d.insert("MANUAL_BILINEAR", ShaderDef::Bool(true));
+            }
+        } else if self.params.tier == GlowTier::Classic
+            && color_format == wgpu::TextureFormat::Rgba32Float
+        {
+            d.insert("MANUAL_BILINEAR", ShaderDef::Bool(true));
+        }
+        if self.params.tier == GlowTier::Bloom {
+            if self.params.threshold > 0.0 {
+                d.insert("THRESHOLD", ShaderDef::Bool(true));
+            }
+            if self.params.firefly_guard {
+                d.insert("KARIS", ShaderDef::Bool(true));
+            }
+            if self.params.mip_format == MipFormat::Rg11b10Ufloat {
+                d.insert("MIP_RG11B10", ShaderDef::Bool(true));
+            }
+        }
+        d
+    }
+
+    fn ensure_resources(&mut self, device: &wgpu::Device, key: ResKey) {
+        if matches!(&self.res, Some(r) if r.key == key) {
+            return;
+        }
+        self.plan = None;
+        let [w, h] = key.size;
+        let usage = wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING;
+        let copy = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("sfumato glow color copy"),
+            size: wgpu::Extent3d {
+                width: w,
+                height: h,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: key.color_format,
+            usage,
+            view_formats: &[],
+        });
+        let texel = crate::readback::texel_bytes(key.color_format).map_or(16, u64::from);
+        let mut bytes = u64::from(w) * u64::from(h) * texel;
+        let copy_view = copy.create_view(&Default::default());
+        let (mut down, mut up, mut staging) = (Vec::new(), Vec::new(), None);
+        let (mut down_views, mut up_views) = (Vec::new(), Vec::new());
+        let slots;
+        if key.tier == GlowTier::Bloom {
+            let n = key.levels.len() as u32;
+            let mip_usage = match key.mip_format {
+                MipFormat::Rgba16Float => usage,
+                MipFormat::Rg11b10Ufloat => {
+                    wgpu::TextureUsages::COPY_DST | wgpu::TextureUsages::TEXTURE_BINDING
+                }
+            };
+            let chain_bytes = |count: usize| -> u64 {
+                key.levels[..count]
+                    .iter()
+                    .map(|l| u64::from(l[0]) * u64::from(l[1]) * key.mip_format.bytes_per_texel())
+                    .sum()
+            };
+            // One texture per level: the levels halve with ceil (every level ≥ 1×1), which a
+            // mip chain (floor) cannot hold.
+            let make = |label: &'static str, count: usize| {
+                key.levels[..count]
+                    .iter()
+                    .map(|&[lw, lh]| {
+                        let t = device.create_texture(&wgpu::TextureDescriptor {
+                            label: Some(label),
+                            size: wgpu::Extent3d {
+                                width: lw,
+                                height: lh,
+                                depth_or_array_layers: 1,
+                            },
+                            mip_level_count: 1,
+                            sample_count: 1,
+                            dimension: wgpu::TextureDimension::D2,
+                            format: key.mip_format.texture_format(),
+                            usage: mip_usage,
+                            view_formats: &[],
+                        });
+                        let v = t.create_view(&Default::default());
+                        (t, v)
+                    })
+                    .unzip::<_, _, Vec<_>, Vec<_>>()
+            };
+            let (t, v) = make("sfumato glow down level", n as usize);
+            down = t;
+            down_views = v;
+            bytes += chain_bytes(n as usize);
+            if n > 1 {
+                let (t, v) = make("sfumato glow up level", n as usize - 1);
+                up = t;
+                up_views = v;
+                bytes += chain_bytes(n as usize - 1);
+            }
+            if key.mip_format == MipFormat::Rg11b10Ufloat {
+                let [lw, lh] = key.levels[0];
+                let size = u64::from(padded_row(lw)) * u64::from(lh);
+                staging = Some(device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("sfumato glow rg11b10 staging"),
+                    size,
+                    usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+                    mapped_at_creation: false,
+                }));
+                bytes += size;
+            }
+            slots = 2 * u64::from(n);
+        } else {
+            slots = (std::mem::size_of::<ClassicParams>() as u64).div_ceil(SLOT);
+        }
+        let uniform = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("sfumato glow params"),
+            size: slots * SLOT,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        bytes += uniform.size();
+        self.res = Some(Resources {
+            key,
+            copy_view,
+            down_views,
+            up_views,
+            down,
+            up,
+            staging,
+            uniform,
+            bytes,
+        });
+    }
+
+    fn pipeline(
+        &mut self,
+        cx: &mut PrepareContext<'_>,
+        format: wgpu::TextureFormat,
+        base: &ShaderDefs,
+        pass: &'static str,
+    ) -> Result<PipelineKey> {
+        let mut defs = base.clone();
+        defs.insert(pass, ShaderDef::Bool(true));
+        let (path, src) = if pass.starts_with("PASS_CLASSIC") {
+            defs.remove(pass);
+            defs.insert(
+                if pass == "PASS_CLASSIC_COPY" {
+                    "PASS_COPY"
+                } else {
+                    "PASS_BLUR"
+                },
+                ShaderDef::Bool(true),
+            );
+            (CLASSIC_PATH, CLASSIC_SRC)
+        } else {
+            if pass != "PASS_COMPOSITE" {
+                defs.insert("MIP_OUT", ShaderDef::Bool(true));
+            }
+            (BLOOM_PATH, BLOOM_SRC)
+        };
+        // Keep only the defs a pass reads, so equal passes share one pipeline.
+        if pass != "PASS_DOWN_FIRST" {
+            defs.remove("KARIS");
+            defs.remove("THRESHOLD");
+            defs.remove("SEPARATE_SOURCE");
+        }
+        if pass == "PASS_COMPOSITE" {
+            defs.remove("MIP_RG11B10");
+        }
+        if pass != "PASS_CLASSIC_BLUR" {
+            defs.remove("MANUAL_BILINEAR");
+        }
+        let key = PipelineKey {
+            format,
+            samples: 1,
+            defs,
+        };
+        let device = cx.device;
+        let composer = &mut *cx.composer;
+        self.pipelines.get_or_try_insert(key.clone(), |k| {
+            let mut defs = k.defs.clone();
+            // The copy and color formats are the same (the copy is in the host's format).
+            if defs.contains_key("OUT_RGBA32F") {
+                defs.insert("COPY_RGBA32F", ShaderDef::Bool(true));
+            }
+            let module = composer.create_module(device, path, src, &defs)?;
+            Ok(
+                device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                    label: Some("sfumato glow"),
+                    layout: None,
+                    module: &module,
+                    entry_point: Some("main"),
+                    compilation_options: Default::default(),
+                    cache: None,
+                }),
+            )
+        })?;
+        Ok(key)
+    }
+
+    #[allow(clippy::needless_range_loop)] // `k` indexes levels, views and uniform slots together
+    fn build_plan(
+        &mut self,
+        cx: &mut PrepareContext<'_>,
+        targets: &FrameTargets<'_>,
+        key: PlanKey,
+    ) -> Result<()> {
+        let format = targets.color_format();
+        let base = key.defs.clone();
+        let mut passes = Vec::new();
+        let sampler = self
+            .sampler
+            .get_or_insert_with(|| {
+                cx.device.create_sampler(&wgpu::SamplerDescriptor {
+                    label: Some("sfumato glow linear clamp"),
+                    address_mode_u: wgpu::AddressMode::ClampToEdge,
+                    address_mode_v: wgpu::AddressMode::ClampToEdge,
+                    mag_filter: wgpu::FilterMode::Linear,
+                    min_filter: wgpu::FilterMode::Linear,
+                    ..Default::default()
+                })
+            })
+            .clone();
+        let tier = key.res.tier;
+        let levels = key.res.levels.clone();
+        let (w, h) = (targets.width(), targets.height());
+        // Pipelines first (they borrow self mutably).
+        let keys: Vec<PipelineKey> = if tier == GlowTier::Classic {
+            vec![
+                self.pipeline(cx, format, &base, "PASS_CLASSIC_COPY")?,
+                self.pipeline(cx, format, &base, "PASS_CLASSIC_BLUR")?,
+            ]
+        } else {
+            vec![
+                self.pipeline(cx, format, &base, "PASS_DOWN_FIRST")?,
+                self.pipeline(cx, format, &base, "PASS_DOWN")?,
+                self.pipeline(cx, format, &base, "PASS_UP")?,
+                self.pipeline(cx, format, &base, "PASS_COMPOSITE")?,
+            ]
+        };
+        let res = self.res.as_ref().ok_or(Error::MissingInput {
+            node: "glow",
+            slot: Slot::HdrColor,
+        })?;
+        let layout = |k: &PipelineKey| -> Result<wgpu::BindGroupLayout> {
+            self.pipelines
+                .get(k)
+                .map(|p| p.get_bind_group_layout(0))
+                .ok_or(Error::MissingInput {
+                    node: "glow",
+                    slot: Slot::HdrColor,
+                })
+        };
+        let slot = |i: u64, size: u64| {
+            wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                buffer: &res.uniform,
+                offset: i * SLOT,
+                size: wgpu::BufferSize::new(size),
+            })
+        };
+        let tv = wgpu::BindingResource::TextureView;
+        let entry = |binding: u32, resource| wgpu::BindGroupEntry { binding, resource };
+        let source_view = key.source.as_ref().unwrap_or(&key.color);
+        let make = |k: &PipelineKey, entries: &[wgpu::BindGroupEntry<'_>]| -> Result<_> {
+            Ok(cx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("sfumato glow"),
+                layout: &layout(k)?,
+                entries,
+            }))
+        };
+        if tier == GlowTier::Classic {
+            let size = std::mem::size_of::<ClassicParams>() as u64;
+            let copy = make(
+                &keys[0],
+                &[
+                    entry(0, slot(0, size)),
+                    entry(1, tv(&key.color)),
+                    entry(2, tv(&res.copy_view)),
+                ],
+            )?;
+            passes.push(PlannedPass {
+                label: "copy".into(),
+                key: keys[0].clone(),
+                bind: copy,
+                groups: workgroups_2d(w, h),
+                copy_to: None,
+            });
+            let src = key.source.as_ref().unwrap_or(&res.copy_view);
+            let manual = keys[1].defs.contains_key("MANUAL_BILINEAR");
+            let mut e = vec![
+                entry(0, slot(0, size)),
+                entry(1, tv(&res.copy_view)),
+                entry(2, tv(src)),
+                entry(4, tv(&key.color)),
+            ];
+            if !manual {
+                e.push(entry(3, wgpu::BindingResource::Sampler(&sampler)));
+            }
+            let blur = make(&keys[1], &e)?;
+            passes.push(PlannedPass {
+                label: "blur".into(),
+                key: keys[1].clone(),
+                bind: blur,
+                groups: workgroups_2d(w, h),
+                copy_to: None,
+            });
+        } else {
+            let n = levels.len();
+            let psize = std::mem::size_of::<BloomParams>() as u64;
+            let rg = res.key.mip_format == MipFormat::Rg11b10Ufloat;
+            let staging = res.staging.as_ref();
+            let out_entry = |view| out_binding(rg, staging, view);
+            let mut slot_i = 0u64;
+            // down 1
+            let mut e = vec![
+                entry(0, slot(slot_i, psize)),
+                entry(1, out_entry(&res.down_views[0])?),
+                entry(2, tv(source_view)),
+                entry(4, tv(&res.copy_view)),
+            ];
+            if key.source.is_some() {
+                e.push(entry(3, tv(&key.color)));
+            }
+            passes.push(PlannedPass {
+                label: "down1".into(),
+                key: keys[0].clone(),
+                bind: make(&keys[0], &e)?,
+                groups: workgroups_2d(levels[0][0], levels[0][1]),
+                copy_to: rg.then_some((Chain::Down, 0, levels[0])),
+            });
+            slot_i += 1;
+            for k in 1..n {
+                let e = [
+                    entry(0, slot(slot_i, psize)),
+                    entry(1, out_entry(&res.down_views[k])?),
+                    entry(2, tv(&res.down_views[k - 1])),
+                    entry(5, wgpu::BindingResource::Sampler(&sampler)),
+                ];
+                passes.push(PlannedPass {
+                    label: format!("down{}", k + 1),
+                    key: keys[1].clone(),
+                    bind: make(&keys[1], &e)?,
+                    groups: workgroups_2d(levels[k][0], levels[k][1]),
+                    copy_to: rg.then_some((Chain::Down, k as u32, levels[k])),
+                });
+                slot_i += 1;
+            }
+            for k in (0..n.saturating_sub(1)).rev() {
+                let src = if k + 1 == n - 1 {
+                    &res.down_views[k + 1]
+                } else {
+                    &res.up_views[k + 1]
+                };
+                let e = [
+                    entry(0, slot(slot_i, psize)),
+                    entry(1, out_entry(&res.up_views[k])?),
+                    entry(2, tv(src)),
+                    entry(5, wgpu::BindingResource::Sampler(&sampler)),
+                    entry(6, tv(&res.down_views[k])),
+                ];
+                passes.push(PlannedPass {
+                    label: format!("up{}", k + 1),
+                    key: keys[2].clone(),
+                    bind: make(&keys[2], &e)?,
+                    groups: workgroups_2d(levels[k][0], levels[k][1]),
+                    copy_to: rg.then_some((Chain::Up, k as u32, levels[k])),
+                });
+                slot_i += 1;
+            }
+            let top = if n == 1 {
+                &res.down_views[0]
+            } else {
+                &res.up_views[0]
+            };
+            let e = [
+                entry(0, slot(slot_i, psize)),
+                entry(2, tv(top)),
+                entry(3, tv(&res.copy_view)),
+                entry(4, tv(&key.color)),
+            ];
+            passes.push(PlannedPass {
+                label: "composite".into(),
+                key: keys[3].clone(),
+                bind: make(&keys[3], &e)?,
+                groups: [w.div_ceil(16), h.div_ceil(16), 1],
+                copy_to: None,
+            });
+        }
+        self.plan = Some(Plan { key, passes });
+        Ok(())
+    }
+
+    /// Fills the per-pass uniforms of the current plan (no allocation once warm).
+    fn write_uniforms(&mut self, queue: &wgpu::Queue, size: [u32; 2]) {
+        let Some(res) = &self.res else { return };
+        let p = &self.params;
+        let buf = &mut self.uniform_bytes;
+        buf.clear();
+        if res.key.tier == GlowTier::Classic {
+            let mut offsets = [[0.0f32; 4]; MAX_TAPS as usize];
+            for (o, t) in offsets
+                .iter_mut()
+                .zip(classic_offsets(p.taps, f64::from(p.radius)))
+            {
+                *o = [t[0] as f32, t[1] as f32, t[2] as f32, 0.0];
+            }
+            let u = ClassicParams {
+                size,
+                inv_size: [1.0 / size[0] as f32, 1.0 / size[1] as f32],
+                taps: p.taps,
+                glow_scale: p.intensity,
+                base_scale: p.base_scale(),
+                _pad: 0,
+                offsets,
+            };
+            buf.extend_from_slice(bytemuck::bytes_of(&u));
+        } else {
+            let levels = &res.key.levels;
+            let n = levels.len();
+            let mut push = |src: [u32; 2], dst: [u32; 2], glow: f32, base: f32| {
+                let row = if res.key.mip_format == MipFormat::Rg11b10Ufloat {
+                    padded_row(dst[0]) / 4
+                } else {
+                    0
+                };
+                let u = BloomParams {
+                    src_size: src,
+                    dst_size: dst,
+                    inv_src: [1.0 / src[0] as f32, 1.0 / src[1] as f32],
+                    glow_scale: glow,
+                    base_scale: base,
+                    threshold: p.threshold,
+                    knee: p.threshold * p.softness,
+                    row_words: row,
+                    _pad: 0,
+                };
+                let start = buf.len();
+                buf.extend_from_slice(bytemuck::bytes_of(&u));
+                buf.resize(start + SLOT as usize, 0);
+            };
+            push(size, levels[0], 0.0, 1.0);
+            for k in 1..n {
+                push(levels[k - 1], levels[k], 0.0, 1.0);
+            }
+            for k in (0..n.saturating_sub(1)).rev() {
+                push(levels[k + 1], levels[k], 0.0, 1.0);
+            }
+            push(levels[0], size, p.intensity / n as f32, p.base_scale());
+        }
+        queue.write_buffer(&res.uniform, 0, buf);
+    }
+}
+
+/// The binding a mip-writing pass stores into: the mip's view, or the Rg11b10 staging buffer.
+fn out_binding<'a>(
+    rg: bool,
+    staging: Option<&'a wgpu::Buffer>,
+    view: &'a wgpu::TextureView,
+) -> Result<wgpu::BindingResource<'a>> {
+    if rg {
+        Ok(staging.ok_or_else(not_prepared)?.as_entire_binding())
+    } else {
+        Ok(wgpu::BindingResource::TextureView(view))
+    }
+}
+
+/// Bytes per row of an Rg11b10 staging image of `width` texels (aligned for copies).
+fn padded_row(width: u32) -> u32 {
+    (width * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT
+}
+
+const INPUTS: &[Slot] = &[Slot::HdrColor];
+const OUTPUTS: &[Slot] = &[Slot::HdrColor];
+
+fn not_prepared() -> Error {
+    Error::MissingInput {
+        node: "glow",
+        slot: Slot::HdrColor,
+    }
+}
+
+impl EffectNode for GlowNode {
+    fn label(&self) -> &'static str {
+        "glow"
+    }
+
+    fn inputs(&self) -> &'static [Slot] {
+        INPUTS
+    }
+
+    fn outputs(&self) -> &'static [Slot] {
+        OUTPUTS
+    }
+
+    fn prepare(&mut self, cx: &mut PrepareContext<'_>, targets: &FrameTargets<'_>) -> Result<()> {
+        self.params.validate()?;
+        if !self.params.is_active() {
+            return Ok(());
+        }
+        let format = targets.color_format();
+        if !matches!(
+            format,
+            wgpu::TextureFormat::Rgba16Float | wgpu::TextureFormat::Rgba32Float
+        ) {
+            return Err(Error::UnsupportedFormat {
+                node: "glow",
+                format,
+                reason: "glow writes from compute: Rgba16Float or Rgba32Float with \
+                         STORAGE_BINDING | TEXTURE_BINDING",
+            });
+        }
+        let size = [targets.width(), targets.height()];
+        if let Some(s) = &self.source {
+            if s.size != size {
+                return Err(Error::invalid(
+                    "glow",
+                    "glow_source",
+                    format!("{}x{}", s.size[0], s.size[1]),
+                    "must have the size of the color target",
+                ));
+            }
+        }
+        let tier = self.params.tier;
+        let levels = if tier == GlowTier::Bloom {
+            mip_sizes(size[0], size[1], self.params.mips)
+        } else {
+            Vec::new()
+        };
+        let res_key = ResKey {
+            size,
+            color_format: format,
+            tier,
+            levels,
+            mip_format: self.params.mip_format,
+        };
+        self.ensure_resources(cx.device, res_key.clone());
+        let defs = self.plan_defs(format);
+        let key = PlanKey {
+            color: targets.color().clone(),
+            source: self.source.as_ref().map(|s| s.view.clone()),
+            res: res_key,
+            defs,
+        };
+        if !matches!(&self.plan, Some(p) if p.key == key) {
+            self.build_plan(cx, targets, key)?;
+        }
+        self.write_uniforms(cx.queue, size);
+        Ok(())
+    }
+
+    fn encode(
+        &mut self,
+        encoder: &mut wgpu::CommandEncoder,
+        targets: &FrameTargets<'_>,
+    ) -> Result<()> {
+        if !self.params.is_active() {
+            return Ok(());
+        }
+        let plan = self.plan.as_ref().ok_or_else(not_prepared)?;
+        if plan.key.color != *targets.color() {
+            return Err(not_prepared());
+        }
+        let res = self.res.as_ref().ok_or_else(not_prepared)?;
+        for pass in &plan.passes {
+            let pipeline = self.pipelines.get(&pass.key).ok_or_else(not_prepared)?;
+            compute_pass(encoder, targets, &pass.label, |cp| {
+                cp.set_pipeline(pipeline);
+                cp.set_bind_group(0, &pass.bind, &[]);
+                cp.dispatch_workgroups(pass.groups[0], pass.groups[1], pass.groups[2]);
+            });
+            if let (Some((chain, level, [lw, lh])), Some(staging)) = (pass.copy_to, &res.staging) {
+                let texture = match chain {
+                    Chain::Down => res.down.get(level as usize),
+                    Chain::Up => res.up.get(level as usize),
+                }
+                .ok_or_else(not_prepared)?;
+                encoder.copy_buffer_to_texture(
+                    wgpu::TexelCopyBufferInfo {
+                        buffer: staging,
+                        layout: wgpu::TexelCopyBufferLayout {
+                            offset: 0,
+                            bytes_per_row: Some(padded_row(lw)),
+                            rows_per_image: Some(lh),
+                        },
+                    },
+                    wgpu::TexelCopyTextureInfo {
+                        texture,
+                        mip_level: 0,
+                        origin: wgpu::Origin3d::ZERO,
+                        aspect: wgpu::TextureAspect::All,
+                    },
+                    wgpu::Extent3d {
+                        width: lw,
+                        height: lh,
+                        depth_or_array_layers: 1,
+                    },
+                );
+            }
+        }
+        Ok(())
+    }
+
+    fn stats(&self) -> NodeStats {
+        let passes = if self.params.is_active() {
+            self.plan.as_ref().map_or(0, |p| p.passes.len() as u32)
+        } else {
+            0
+        };
+        NodeStats {
+            pipelines: self.pipelines.len(),
+            gpu_bytes: self.res.as_ref().map_or(0, |r| r.bytes),
+            passes_per_frame: passes,
+            noise_volume: false,
+        }
+    }
+}

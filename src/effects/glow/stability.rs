@@ -1,0 +1,393 @@
+//! Stiff and extreme cases of the glow effect, and the one-frame render helper they share with
+//! the tests.
+
+use crate::context::HeadlessContext;
+use crate::error::Result;
+use crate::harness::metrics::compare;
+use crate::harness::offscreen::Offscreen;
+use crate::harness::stability::{CaseOutcome, StabilityCase};
+use crate::node::{run_nodes, EffectNode, NodeStats, PrepareContext};
+use crate::shader::ShaderComposer;
+use crate::view::View;
+
+use super::bench::bench_scene;
+use super::node::GlowNode;
+use super::reference::glow_reference;
+use super::settings::{Glow, GlowComposite, MipFormat, F16_MAX};
+
+/// Runs one glow frame over `color` (uploaded into a `format` target; Rgba16Float rounds it)
+/// with an optional separate glow source (uploaded as `format` too) and reads the result back.
+/// Returns the output and the node's stats after the frame.
+///
+/// # Errors
+/// Parameter, node, readback and device validation errors.
+pub fn render_glow(
+    ctx: &HeadlessContext,
+    glow: Glow,
+    color: &[[f32; 4]],
+    source: Option<&[[f32; 4]]>,
+    width: u32,
+    height: u32,
+    format: wgpu::TextureFormat,
+) -> Result<(Vec<[f32; 4]>, NodeStats)> {
+    let mut node = GlowNode::new(glow)?;
+    let target = Offscreen::new(&ctx.device, width, height, format, false);
+    target.upload(&ctx.queue, color);
+    let src = source.map(|s| {
+        let t = Offscreen::new(&ctx.device, width, height, format, false);
+        t.upload(&ctx.queue, s);
+        t
+    });
+    node.set_glow_source(src.as_ref().map(|t| &t.color))?;
+    let mut composer = ShaderComposer::new()?;
+    let mut nodes: Vec<Box<dyn EffectNode>> = vec![Box::new(node)];
+    let mut enc = ctx.device.create_command_encoder(&Default::default());
+    let view = View::default();
+    let mut cx = PrepareContext {
+        device: &ctx.device,
+        queue: &ctx.queue,
+        composer: &mut composer,
+        view: &view,
+    };
+    run_nodes(&mut nodes, &mut cx, &mut enc, &target.targets()?)?;
+    ctx.queue.submit([enc.finish()]);
+    let out = target.read(ctx)?;
+    ctx.check_errors()?;
+    Ok((out, nodes[0].stats()))
+}
+
+/// What the input holds, as a function of (x, y, width, height).
+type Pattern = fn(u32, u32, u32, u32) -> [f32; 4];
+
+fn image(w: u32, h: u32, f: Pattern) -> Vec<[f32; 4]> {
+    (0..h)
+        .flat_map(|y| (0..w).map(move |x| f(x, y, w, h)))
+        .collect()
+}
+
+/// The bench scene with NaN, +Inf and −Inf pixels punched into it.
+fn nan_inf(x: u32, y: u32, w: u32, h: u32) -> [f32; 4] {
+    match (x * 7 + y * 13) % 97 {
+        0 => [f32::NAN, 1.0, f32::NAN, 1.0],
+        1 => [f32::INFINITY, f32::INFINITY, f32::INFINITY, 1.0],
+        2 => [f32::NEG_INFINITY, 0.5, 2.0, f32::NAN],
+        _ => {
+            let s = bench_scene_pixel(x, y, w, h);
+            [s[0], s[1], s[2], 1.0]
+        }
+    }
+}
+
+fn bench_scene_pixel(x: u32, y: u32, w: u32, h: u32) -> [f32; 4] {
+    // A smooth bright blob, cheap per pixel (bench_scene builds whole images).
+    let (u, v) = (
+        (f64::from(x) + 0.5) / f64::from(w) - 0.4,
+        (f64::from(y) + 0.5) / f64::from(h) - 0.5,
+    );
+    let b = (40.0 * (-(u * u + v * v) * 40.0).exp()) as f32;
+    [b, 0.7 * b, 0.3 * b + 0.01, 1.0]
+}
+
+fn f16_max(x: u32, y: u32, w: u32, _h: u32) -> [f32; 4] {
+    if x < w / 2 || y.is_multiple_of(3) {
+        [F16_MAX, F16_MAX, F16_MAX, 1.0]
+    } else {
+        [1.0, 0.0, 0.0, 1.0]
+    }
+}
+
+fn black(_: u32, _: u32, _: u32, _: u32) -> [f32; 4] {
+    [0.0, 0.0, 0.0, 1.0]
+}
+
+fn blob(x: u32, y: u32, w: u32, h: u32) -> [f32; 4] {
+    bench_scene_pixel(x, y, w, h)
+}
+
+/// Runs `glow` on `pattern` at `w × h` and judges: no NaN/Inf, |out| ≤ 65504, and the f64
+/// reference (where finite) within `rel` relative RMSE (`None`: values only).
+fn judged(
+    ctx: &HeadlessContext,
+    glow: Glow,
+    w: u32,
+    h: u32,
+    pattern: Pattern,
+    format: wgpu::TextureFormat,
+    rel: Option<f64>,
+) -> Result<CaseOutcome> {
+    let color = image(w, h, pattern);
+    let color: Vec<[f32; 4]> = if format == wgpu::TextureFormat::Rgba16Float {
+        color
+            .iter()
+            .map(|p| p.map(super::bench::quantize_f16))
+            .collect()
+    } else {
+        color
+    };
+    let (out, _) = render_glow(ctx, glow, &color, None, w, h, format)?;
+    let r = glow_reference(&color, None, w, h, &glow);
+    let m = compare(&out, &r, w, 4);
+    let min = out
+        .iter()
+        .flat_map(|p| p.iter())
+        .filter(|v| v.is_finite())
+        .fold(0.0f32, |a, &v| a.min(v));
+    let max_abs = m.max_value.max(-f64::from(min));
+    let bad = rel.and_then(|b| {
+        (m.rel_rmse > b).then(|| format!("rel RMSE {:.3e} > {b:.1e} vs f64 kernel", m.rel_rmse))
+    });
+    Ok(CaseOutcome::judge(
+        m.nan_count,
+        m.inf_count,
+        max_abs,
+        f64::from(F16_MAX),
+        bad,
+    ))
+}
+
+fn rejected(glow: Glow, what: &str) -> Result<CaseOutcome> {
+    Ok(match GlowNode::new(glow) {
+        Err(e) => CaseOutcome::rejected(&e, f64::from(F16_MAX)),
+        Ok(_) => CaseOutcome::judge(0, 0, 0.0, 1.0, Some(format!("{what} accepted"))),
+    })
+}
+
+const F16: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+const F32: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
+
+/// Bloom against its f64 kernel on smooth content (measured on lavapipe: ≤ 1.5e-2; bound 4e-2).
+const BLOOM_REL: f64 = 4e-2;
+/// Classic against the same taps in f64 (f16 rounding of the output dominates: ≤ 5e-4).
+const CLASSIC_REL: f64 = 2e-3;
+
+/// Stiff and extreme cases of the glow effect (one per item of the list).
+pub fn stability_cases() -> Vec<StabilityCase> {
+    vec![
+        StabilityCase {
+            effect: "glow",
+            name: "bloom_nan_inf_pixels_do_not_spread",
+            run: |ctx| {
+                let g = Glow {
+                    firefly_guard: false,
+                    ..Glow::NATURAL
+                };
+                judged(ctx, g, 96, 64, nan_inf, F32, Some(BLOOM_REL))
+            },
+        },
+        StabilityCase {
+            effect: "glow",
+            name: "classic_nan_inf_pixels_do_not_spread",
+            run: |ctx| judged(ctx, Glow::CLASSIC, 96, 64, nan_inf, F16, Some(CLASSIC_REL)),
+        },
+        StabilityCase {
+            effect: "glow",
+            name: "bloom_f16_max_values",
+            run: |ctx| {
+                let g = Glow {
+                    intensity: 1.0,
+                    composite: GlowComposite::Additive,
+                    ..Glow::NATURAL
+                };
+                judged(ctx, g, 64, 48, f16_max, F16, None)
+            },
+        },
+        StabilityCase {
+            effect: "glow",
+            name: "classic_f16_max_values",
+            run: |ctx| judged(ctx, Glow::CLASSIC, 64, 48, f16_max, F16, None),
+        },
+        StabilityCase {
+            effect: "glow",
+            name: "bloom_rg11b10_f16_max_values",
+            run: |ctx| judged(ctx, Glow::NATURAL_RG11B10, 64, 48, f16_max, F16, None),
+        },
+        StabilityCase {
+            effect: "glow",
+            name: "all_black_stays_black",
+            run: |ctx| {
+                let (out, _) =
+                    render_glow(ctx, Glow::NATURAL, &image(40, 30, black), None, 40, 30, F16)?;
+                let nonzero = out.iter().filter(|p| p[..3] != [0.0; 3]).count();
+                Ok(CaseOutcome::judge(
+                    0,
+                    0,
+                    0.0,
+                    0.0,
+                    (nonzero > 0).then(|| format!("{nonzero} pixels not black")),
+                ))
+            },
+        },
+        StabilityCase {
+            effect: "glow",
+            name: "threshold_zero_soft_knee",
+            run: |ctx| {
+                let g = Glow {
+                    threshold: 0.0,
+                    ..Glow::THRESHOLDED
+                };
+                judged(ctx, g, 64, 48, blob, F32, Some(BLOOM_REL))
+            },
+        },
+        StabilityCase {
+            effect: "glow",
+            name: "huge_intensity_1e4_clamps",
+            run: |ctx| {
+                let g = Glow {
+                    intensity: 1e4,
+                    composite: GlowComposite::Additive,
+                    ..Glow::NATURAL
+                };
+                judged(ctx, g, 64, 48, blob, F16, None)
+            },
+        },
+        StabilityCase {
+            effect: "glow",
+            name: "bloom_1x1_16_mips",
+            run: |ctx| {
+                let g = Glow {
+                    mips: 16,
+                    ..Glow::NATURAL
+                };
+                judged(ctx, g, 1, 1, blob, F32, Some(1e-4))
+            },
+        },
+        StabilityCase {
+            effect: "glow",
+            name: "bloom_1xN_and_Nx1",
+            run: |ctx| {
+                let g = Glow {
+                    mips: 16,
+                    firefly_guard: false,
+                    ..Glow::NATURAL
+                };
+                let a = judged(ctx, g, 1, 77, blob, F32, Some(BLOOM_REL))?;
+                if a.status != crate::harness::stability::CaseStatus::Ok {
+                    return Ok(a);
+                }
+                judged(ctx, g, 77, 1, blob, F32, Some(BLOOM_REL))
+            },
+        },
+        StabilityCase {
+            effect: "glow",
+            name: "classic_1x1_1xN_Nx1",
+            run: |ctx| {
+                for (w, h) in [(1, 1), (1, 33), (33, 1)] {
+                    let o = judged(ctx, Glow::CLASSIC, w, h, blob, F32, Some(1e-4))?;
+                    if o.status != crate::harness::stability::CaseStatus::Ok {
+                        return Ok(o);
+                    }
+                }
+                judged(ctx, Glow::CLASSIC, 1, 1, blob, F16, Some(CLASSIC_REL))
+            },
+        },
+        StabilityCase {
+            effect: "glow",
+            name: "bloom_odd_size_383x215",
+            run: |ctx| {
+                let g = Glow {
+                    firefly_guard: false,
+                    ..Glow::NATURAL
+                };
+                judged(ctx, g, 383, 215, blob, F16, Some(BLOOM_REL))
+            },
+        },
+        StabilityCase {
+            effect: "glow",
+            name: "bloom_rg11b10_odd_size_255x143",
+            run: |ctx| {
+                let g = Glow {
+                    firefly_guard: false,
+                    mip_format: MipFormat::Rg11b10Ufloat,
+                    ..Glow::NATURAL
+                };
+                judged(ctx, g, 255, 143, blob, F16, Some(BLOOM_REL))
+            },
+        },
+        StabilityCase {
+            effect: "glow",
+            name: "more_mips_than_size_allows",
+            run: |ctx| {
+                let g = Glow {
+                    mips: 16,
+                    firefly_guard: false,
+                    ..Glow::NATURAL
+                };
+                judged(ctx, g, 48, 20, blob, F32, Some(BLOOM_REL))
+            },
+        },
+        StabilityCase {
+            effect: "glow",
+            name: "firefly_guard_on_bench_scene",
+            run: |ctx| {
+                let (w, h) = (128, 72);
+                let scene = bench_scene(w, h);
+                let (out, _) = render_glow(ctx, Glow::NATURAL, &scene, None, w, h, F16)?;
+                let m = compare(
+                    &out,
+                    &glow_reference(&scene, None, w, h, &Glow::NATURAL),
+                    w,
+                    3,
+                );
+                Ok(CaseOutcome::judge(
+                    m.nan_count,
+                    m.inf_count,
+                    m.max_value,
+                    f64::from(F16_MAX),
+                    None,
+                ))
+            },
+        },
+        StabilityCase {
+            effect: "glow",
+            name: "negative_intensity_rejected",
+            run: |_| {
+                rejected(
+                    Glow {
+                        intensity: -0.1,
+                        ..Glow::NATURAL
+                    },
+                    "intensity -0.1",
+                )
+            },
+        },
+        StabilityCase {
+            effect: "glow",
+            name: "nan_radius_rejected",
+            run: |_| {
+                rejected(
+                    Glow {
+                        radius: f32::NAN,
+                        ..Glow::CLASSIC
+                    },
+                    "radius NaN",
+                )
+            },
+        },
+        StabilityCase {
+            effect: "glow",
+            name: "zero_taps_rejected",
+            run: |_| {
+                rejected(
+                    Glow {
+                        taps: 0,
+                        ..Glow::CLASSIC
+                    },
+                    "taps 0",
+                )
+            },
+        },
+        StabilityCase {
+            effect: "glow",
+            name: "energy_conserving_intensity_above_1_rejected",
+            run: |_| {
+                rejected(
+                    Glow {
+                        intensity: 1.5,
+                        ..Glow::NATURAL
+                    },
+                    "EC intensity 1.5",
+                )
+            },
+        },
+    ]
+}

@@ -1,0 +1,515 @@
+//! `SfumatoPlugin` in a headless Bevy 0.20.1 app (no window, no winit): a camera renders HDR
+//! into an `Image`, a few frames run through `app.update()`, the image comes back through Bevy's
+//! `Readback`, and the tests check what glow and fog did to its pixels, that nothing is NaN, and
+//! what the plugin created (pruning).
+//!
+//! The scene needs no `bevy_pbr` (too heavy for CI): a render-world system of this test copies
+//! an 8×8 "emissive" square of HDR value 16 into the middle of the camera's main texture right
+//! after Bevy's main pass (a `copy_buffer_to_texture` in `Core3d`, before sfumato's sets); the
+//! rest is the camera's clear color, and the depth stays cleared (reverse-Z 0: every pixel is
+//! sky, so fog rays run `Fog::max_distance`). Tonemapping is off, so the image holds the linear
+//! HDR values the effects wrote.
+//!
+//! Run: `cargo test --features bevy --ignore-rust-version --test bevy_plugin` (lavapipe in CI).
+#![cfg(feature = "bevy")]
+
+use std::sync::{Arc, Mutex, MutexGuard};
+
+use bevy_app::{App, PluginsState, TaskPoolPlugin};
+use bevy_asset::{AssetPlugin, Assets, Handle};
+use bevy_camera::{Camera, Camera3d, CameraMainTextureUsages, Hdr, RenderTarget};
+use bevy_core_pipeline::schedule::{Core3d, Core3dSystems};
+use bevy_core_pipeline::tonemapping::{DebandDither, Tonemapping};
+use bevy_core_pipeline::CorePipelinePlugin;
+use bevy_diagnostic::{DiagnosticsPlugin, FrameCountPlugin};
+use bevy_ecs::prelude::*;
+use bevy_image::{Image, ImagePlugin};
+use bevy_mesh::MeshPlugin;
+use bevy_render::error_handler::{RenderErrorHandler, RenderErrorPolicy};
+use bevy_render::gpu_readback::{Readback, ReadbackComplete};
+use bevy_render::renderer::{RenderContext, RenderDevice, ViewQuery};
+use bevy_render::view::{Msaa, ViewTarget};
+use bevy_render::{RenderApp, RenderPlugin, RenderStartup};
+use bevy_time::TimePlugin;
+use bevy_transform::components::Transform;
+use bevy_transform::TransformPlugin;
+use bevy_window::{ExitCondition, WindowPlugin};
+use sfumato::bevy::{SfumatoPlugin, SfumatoStats, SfumatoStatsSnapshot, SfumatoSystems};
+use sfumato::effects::fog::{Fog, FogLight, FogTier};
+use sfumato::effects::glow::Glow;
+use sfumato::noise::{NoiseFormat, NoiseVolumeDesc};
+use wgpu::util::DeviceExt;
+
+/// Image side (rows of 128 × 8 bytes are 256-aligned, so the readback has no row padding).
+const SIZE: u32 = 128;
+/// The emissive square: side and HDR value.
+const SQUARE: u32 = 8;
+const SQUARE_VALUE: f32 = 16.0;
+/// Frames per configuration (pipelines are built synchronously; the readback lags 1–2 frames).
+const FRAMES: usize = 3;
+
+/// Bevy apps share global task pools; run the tests of this file one at a time.
+static SERIAL: Mutex<()> = Mutex::new(());
+/// wgpu errors that reached Bevy's render error handler (validation, out of memory).
+static RENDER_ERRORS: Mutex<Vec<String>> = Mutex::new(Vec::new());
+
+fn serial() -> MutexGuard<'static, ()> {
+    SERIAL.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// The square's texels as a `copy_buffer_to_texture` source (rows padded to 256 bytes).
+#[derive(Resource)]
+struct SquareBuffer(wgpu::Buffer);
+
+fn init_square(mut commands: Commands, device: Res<RenderDevice>) {
+    let row = 256usize;
+    let mut bytes = vec![0u8; row * SQUARE as usize];
+    let texel = [
+        f16_bits(SQUARE_VALUE),
+        f16_bits(SQUARE_VALUE),
+        f16_bits(SQUARE_VALUE),
+        f16_bits(1.0),
+    ];
+    for y in 0..SQUARE as usize {
+        for x in 0..SQUARE as usize {
+            for (c, v) in texel.iter().enumerate() {
+                let o = y * row + x * 8 + c * 2;
+                bytes[o..o + 2].copy_from_slice(&v.to_le_bytes());
+            }
+        }
+    }
+    let buffer = device
+        .wgpu_device()
+        .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("test emissive square"),
+            contents: &bytes,
+            usage: wgpu::BufferUsages::COPY_SRC,
+        });
+    commands.insert_resource(SquareBuffer(buffer));
+}
+
+/// Marks the camera whose main texture gets the square.
+#[derive(Component, Clone)]
+struct DrawSquare;
+
+/// Copies the square into the middle of the current main texture (after Bevy's main pass).
+fn draw_square(
+    view: ViewQuery<&ViewTarget, With<DrawSquare>>,
+    square: Option<Res<SquareBuffer>>,
+    mut ctx: RenderContext,
+) {
+    let Some(square) = square else { return };
+    let target = view.into_inner();
+    let origin = (SIZE - SQUARE) / 2;
+    ctx.command_encoder().copy_buffer_to_texture(
+        wgpu::TexelCopyBufferInfo {
+            buffer: &square.0,
+            layout: wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(256),
+                rows_per_image: Some(SQUARE),
+            },
+        },
+        wgpu::TexelCopyTextureInfo {
+            texture: target.main_texture(),
+            mip_level: 0,
+            origin: wgpu::Origin3d {
+                x: origin,
+                y: origin,
+                z: 0,
+            },
+            aspect: wgpu::TextureAspect::All,
+        },
+        wgpu::Extent3d {
+            width: SQUARE,
+            height: SQUARE,
+            depth_or_array_layers: 1,
+        },
+    );
+}
+
+fn extract_draw_square(
+    mut commands: Commands,
+    cameras: bevy_render::Extract<
+        Query<(bevy_render::sync_world::RenderEntity, Has<DrawSquare>), With<Camera>>,
+    >,
+) {
+    for (entity, draw) in &cameras {
+        if draw {
+            commands.entity(entity).insert(DrawSquare);
+        } else {
+            commands.entity(entity).remove::<DrawSquare>();
+        }
+    }
+}
+
+/// A headless app rendering one camera into a `SIZE²` Rgba16Float image.
+struct Harness {
+    app: App,
+    camera: Entity,
+    pixels: Arc<Mutex<Option<Vec<u8>>>>,
+}
+
+impl Harness {
+    fn new() -> Self {
+        RENDER_ERRORS
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .clear();
+        let mut app = App::new();
+        app.add_plugins((
+            TaskPoolPlugin::default(),
+            FrameCountPlugin,
+            TimePlugin,
+            TransformPlugin,
+            DiagnosticsPlugin,
+            WindowPlugin {
+                primary_window: None,
+                exit_condition: ExitCondition::DontExit,
+                ..Default::default()
+            },
+            AssetPlugin::default(),
+            RenderPlugin {
+                synchronous_pipeline_compilation: true,
+                ..Default::default()
+            },
+            ImagePlugin::default(),
+            MeshPlugin,
+            bevy_camera::CameraPlugin,
+            CorePipelinePlugin,
+            SfumatoPlugin,
+        ));
+        app.insert_resource(RenderErrorHandler(|error, _, _| {
+            RENDER_ERRORS
+                .lock()
+                .unwrap_or_else(|e| e.into_inner())
+                .push(format!("{:?}: {}", error.ty, error.description));
+            RenderErrorPolicy::StopRendering
+        }));
+        {
+            let render_app = app.sub_app_mut(RenderApp);
+            render_app
+                .add_systems(RenderStartup, init_square)
+                .add_systems(bevy_render::ExtractSchedule, extract_draw_square)
+                .add_systems(
+                    Core3d,
+                    draw_square
+                        .after(Core3dSystems::MainPass)
+                        .before(SfumatoSystems::AfterMainPass),
+                );
+        }
+        while app.plugins_state() == PluginsState::Adding {
+            bevy_tasks::tick_global_task_pools_on_main_thread();
+        }
+        app.finish();
+        app.cleanup();
+
+        let mut image =
+            Image::new_target_texture(SIZE, SIZE, wgpu::TextureFormat::Rgba16Float, None);
+        image.texture_descriptor.usage |= wgpu::TextureUsages::COPY_SRC;
+        let handle: Handle<Image> = app.world_mut().resource_mut::<Assets<Image>>().add(image);
+        let camera = app
+            .world_mut()
+            .spawn((
+                Camera3d::default(),
+                Camera::default(),
+                RenderTarget::Image(handle.clone().into()),
+                Hdr,
+                Msaa::Off,
+                Tonemapping::None,
+                DebandDither::Disabled,
+                // The test's square is copied into the main texture.
+                CameraMainTextureUsages::default().with(wgpu::TextureUsages::COPY_DST),
+                Transform::default(),
+                DrawSquare,
+            ))
+            .id();
+        let pixels = Arc::new(Mutex::new(None));
+        let slot = pixels.clone();
+        app.world_mut().spawn(Readback::texture(handle)).observe(
+            move |event: On<ReadbackComplete>| {
+                *slot.lock().unwrap_or_else(|e| e.into_inner()) = Some(event.data.clone());
+            },
+        );
+        Self {
+            app,
+            camera,
+            pixels,
+        }
+    }
+
+    fn update(&mut self) {
+        self.app.update();
+        self.app
+            .world()
+            .resource::<RenderDevice>()
+            .wgpu_device()
+            .poll(wgpu::PollType::wait_indefinitely())
+            .expect("device poll");
+        let errors = RENDER_ERRORS.lock().unwrap_or_else(|e| e.into_inner());
+        assert!(errors.is_empty(), "wgpu errors: {errors:?}");
+        assert!(self.app.should_exit().is_none(), "the app asked to exit");
+    }
+
+    /// Runs `FRAMES` frames, then returns the image of a frame rendered after them (linear RGBA).
+    fn render(&mut self) -> Vec<[f32; 4]> {
+        for _ in 0..FRAMES {
+            self.update();
+        }
+        *self.pixels.lock().unwrap_or_else(|e| e.into_inner()) = None;
+        for _ in 0..8 {
+            self.update();
+            let data = self.pixels.lock().unwrap_or_else(|e| e.into_inner()).take();
+            if let Some(data) = data {
+                assert_eq!(data.len(), (SIZE * SIZE * 8) as usize, "readback size");
+                return data
+                    .chunks_exact(8)
+                    .map(|t| {
+                        let c = |i: usize| f16_to_f32(u16::from_le_bytes([t[i], t[i + 1]]));
+                        [c(0), c(2), c(4), c(6)]
+                    })
+                    .collect();
+            }
+        }
+        panic!("no readback arrived");
+    }
+
+    fn stats(&self) -> SfumatoStatsSnapshot {
+        self.app.world().resource::<SfumatoStats>().snapshot()
+    }
+
+    fn camera(&mut self) -> EntityWorldMut<'_> {
+        self.app.world_mut().entity_mut(self.camera)
+    }
+}
+
+fn at(img: &[[f32; 4]], x: u32, y: u32) -> [f32; 4] {
+    img[(y * SIZE + x) as usize]
+}
+
+fn luma(p: [f32; 4]) -> f32 {
+    0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2]
+}
+
+fn assert_finite(img: &[[f32; 4]], what: &str) {
+    let bad = img.iter().flatten().filter(|v| !v.is_finite()).count();
+    assert_eq!(bad, 0, "{what}: {bad} non-finite values");
+}
+
+/// Everything an effect left behind: nothing.
+fn assert_nothing_created(s: &SfumatoStatsSnapshot, what: &str) {
+    assert_eq!(s.nodes(), 0, "{what}: nodes {s:?}");
+    assert_eq!(s.pipelines(), 0, "{what}: pipelines {s:?}");
+    assert_eq!(s.gpu_bytes(), 0, "{what}: GPU bytes {s:?}");
+    assert!(!s.noise_volume, "{what}: noise volume {s:?}");
+    for e in &s.effects {
+        assert_eq!(e.views, 0, "{what}: {e:?}");
+        assert!(e.error.is_none(), "{what}: {e:?}");
+    }
+}
+
+#[test]
+fn bevy_glow_brightens_around_emissive_and_prunes() {
+    let _serial = serial();
+    let mut h = Harness::new();
+
+    // The plugin alone: no sfumato component on any camera creates nothing.
+    let base = h.render();
+    assert_finite(&base, "baseline");
+    let s = h.stats();
+    assert!(s.frames > 0, "stats were never written: {s:?}");
+    assert_nothing_created(&s, "no sfumato component");
+    let c = SIZE / 2;
+    let ring = (c + SQUARE / 2 + 4, c); // 4 px right of the square's edge
+    let far = (4, 4);
+    assert!(
+        (at(&base, c, c)[0] - SQUARE_VALUE).abs() < 1e-3,
+        "the square is in the baseline: {:?}",
+        at(&base, c, c)
+    );
+    let base_ring = luma(at(&base, ring.0, ring.1));
+    assert!(
+        base_ring < 0.1,
+        "baseline ring is the clear color: {base_ring}"
+    );
+
+    // Glow on the camera: one node, no noise volume, light spreads around the square.
+    h.camera().insert(Glow::NATURAL);
+    let glow = h.render();
+    assert_finite(&glow, "glow");
+    let s = h.stats();
+    let g = s.effect("glow").expect("glow stats");
+    assert_eq!((g.views, g.nodes), (1, 1), "{g:?}");
+    assert!(g.error.is_none(), "{g:?}");
+    assert!(g.node.pipelines > 0 && g.node.gpu_bytes > 0, "{g:?}");
+    assert!(!s.noise_volume, "glow reads no noise volume: {s:?}");
+    assert_eq!(s.effect("fog").map_or(0, |f| f.nodes), 0, "{s:?}");
+    let glow_ring = luma(at(&glow, ring.0, ring.1));
+    println!(
+        "glow: ring {base_ring:.4} -> {glow_ring:.4}, far {:.4} -> {:.4}, square {:.3} -> {:.3}",
+        luma(at(&base, far.0, far.1)),
+        luma(at(&glow, far.0, far.1)),
+        luma(at(&base, c, c)),
+        luma(at(&glow, c, c)),
+    );
+    assert!(
+        glow_ring > base_ring + 0.02,
+        "glow brightens next to the emissive square: {base_ring} -> {glow_ring}"
+    );
+    assert!(
+        glow_ring - base_ring
+            > 4.0 * (luma(at(&glow, far.0, far.1)) - luma(at(&base, far.0, far.1))),
+        "the glow falls off with distance from the square"
+    );
+    assert!(
+        luma(at(&glow, c, c)) < luma(at(&base, c, c)),
+        "energy-conserving glow takes light from the square"
+    );
+    let max = glow.iter().flatten().fold(0f32, |m, v| m.max(*v));
+    assert!(max <= 65504.0, "bounded: {max}");
+
+    // Removing the component drops the node again.
+    h.camera().remove::<Glow>();
+    let after = h.render();
+    assert_finite(&after, "glow removed");
+    assert_nothing_created(&h.stats(), "glow removed");
+    assert!(
+        (luma(at(&after, ring.0, ring.1)) - base_ring).abs() < 1e-3,
+        "the image is the baseline again"
+    );
+}
+
+#[test]
+fn bevy_fog_brightens_toward_light() {
+    let _serial = serial();
+    let mut h = Harness::new();
+    h.camera().remove::<DrawSquare>();
+    let base = h.render();
+    assert_finite(&base, "baseline");
+    assert_nothing_created(&h.stats(), "no sfumato component");
+
+    // A light 5 units in front of the camera (Bevy cameras look down -Z): at the image centre.
+    // The light entity's transform places it; `FogLight::position` is a local offset.
+    let light = h
+        .app
+        .world_mut()
+        .spawn((FogLight::STREET_LIGHT, Transform::from_xyz(0.0, 0.0, -5.0)))
+        .id();
+    h.camera().insert(Fog::INTEGRATED);
+    let fog = h.render();
+    assert_finite(&fog, "fog");
+    let s = h.stats();
+    let f = s.effect("fog").expect("fog stats");
+    assert_eq!((f.views, f.nodes), (1, 1), "{f:?}");
+    assert!(f.error.is_none(), "{f:?}");
+    assert!(f.node.pipelines > 0, "{f:?}");
+    assert!(
+        !s.noise_volume,
+        "integrated fog reads no noise volume: {s:?}"
+    );
+    let c = SIZE / 2;
+    let centre = luma(at(&fog, c, c));
+    let corner = luma(at(&fog, 2, 2));
+    let base_centre = luma(at(&base, c, c));
+    println!("fog: centre {base_centre:.4} -> {centre:.4}, corner -> {corner:.4}");
+    assert!(
+        centre > 3.0 * base_centre,
+        "fog glows around the light: {base_centre} -> {centre}"
+    );
+    assert!(
+        centre > 1.2 * corner,
+        "brighter toward the light: centre {centre}, corner {corner}"
+    );
+    assert!(corner > base_centre, "the mist is lit everywhere a little");
+
+    // Moving the light moves the glow (lights are extracted every frame).
+    h.app
+        .world_mut()
+        .entity_mut(light)
+        .insert(Transform::from_xyz(2.0, 0.0, -5.0));
+    let moved = h.render();
+    assert_finite(&moved, "moved light");
+    let right = luma(at(&moved, c + 30, c));
+    let left = luma(at(&moved, c - 30, c));
+    assert!(
+        right > left,
+        "the glow follows the light to the right: {left} vs {right}"
+    );
+
+    // Marched fog reads the noise volume: it exists while the camera asks for it, only then.
+    let marched = Fog {
+        tier: FogTier::Marched,
+        steps: 8,
+        volume: NoiseVolumeDesc {
+            size: 16,
+            format: NoiseFormat::Rgba8Unorm,
+        },
+        ..Fog::INTEGRATED
+    };
+    h.camera().insert(marched);
+    let img = h.render();
+    assert_finite(&img, "marched");
+    let s = h.stats();
+    assert!(
+        s.noise_volume && s.noise_bytes > 0,
+        "marched fog: noise volume {s:?}"
+    );
+    assert!(
+        s.effect("fog")
+            .is_some_and(|f| f.nodes == 1 && f.error.is_none()),
+        "{s:?}"
+    );
+
+    // Multisampled depth is refused with a logged error, never a panic or a wgpu error.
+    h.camera().insert(Msaa::Sample4);
+    let img = h.render();
+    assert_finite(&img, "msaa");
+    let s = h.stats();
+    let err = s
+        .effect("fog")
+        .and_then(|f| f.error.clone())
+        .unwrap_or_default();
+    assert!(err.contains("Msaa::Off"), "msaa error: {s:?}");
+
+    h.camera().insert(Msaa::Off).remove::<Fog>();
+    let img = h.render();
+    assert_finite(&img, "fog removed");
+    assert_nothing_created(&h.stats(), "fog removed");
+}
+
+/// IEEE half bits of `v` (normal range, round to nearest; enough for the test's constants).
+fn f16_bits(v: f32) -> u16 {
+    let b = v.to_bits();
+    if b & 0x7fff_ffff == 0 {
+        return (b >> 16) as u16;
+    }
+    let sign = ((b >> 16) & 0x8000) as u16;
+    let exp = ((b >> 23) & 0xff) as i32 - 127 + 15;
+    let mant = b & 0x7f_ffff;
+    assert!(
+        (1..31).contains(&exp),
+        "f16_bits: {v} out of the normal range"
+    );
+    sign | ((exp as u16) << 10) | ((mant + 0x1000) >> 13) as u16
+}
+
+/// f32 value of IEEE half bits (subnormals, infinities and NaN included).
+fn f16_to_f32(h: u16) -> f32 {
+    let sign = if h & 0x8000 != 0 { -1.0 } else { 1.0 };
+    let exp = i32::from((h >> 10) & 0x1f);
+    let mant = f32::from(h & 0x3ff);
+    match exp {
+        0 => sign * mant * 2f32.powi(-24),
+        31 if mant == 0.0 => sign * f32::INFINITY,
+        31 => f32::NAN,
+        _ => sign * (1.0 + mant / 1024.0) * 2f32.powi(exp - 15),
+    }
+}
+
+#[test]
+fn bevy_f16_helpers_round_trip() {
+    for v in [0.0f32, 1.0, 16.0, 0.5, 65504.0] {
+        assert_eq!(f16_to_f32(f16_bits(v)), v);
+    }
+    assert!(f16_to_f32(0x7e00).is_nan());
+}

@@ -1,0 +1,564 @@
+#![cfg(feature = "glow")]
+//! Glow: GPU output against independent CPU f64 kernels, pruning, validation and extremes.
+//! Bounds were set on Mesa lavapipe (llvmpipe, Vulkan); each comment gives the measured value.
+
+use bevy_ecs::world::World;
+use sfumato::context::HeadlessContext;
+use sfumato::effects::glow::reference::{composite, glow_reference, glow_term};
+use sfumato::effects::glow::{
+    bench_scene, mip_sizes, render_glow, BloomParams, ClassicParams, Glow, GlowComposite, GlowNode,
+    GlowTier, MipFormat, F16_MAX,
+};
+use sfumato::harness::{compare, Offscreen};
+use sfumato::node::{run_nodes, EffectNode, PrepareContext};
+use sfumato::shader::{ShaderComposer, ShaderDef, ShaderDefs};
+use sfumato::{Error, Scene, View};
+
+const F16: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+const F32: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
+
+fn ctx() -> HeadlessContext {
+    HeadlessContext::new().expect("a GPU adapter (install mesa-vulkan-drivers)")
+}
+
+fn black(n: usize) -> Vec<[f32; 4]> {
+    vec![[0.0, 0.0, 0.0, 1.0]; n]
+}
+
+/// The glow term alone: black color, `scene` as a separate source; returns (gpu, f64 ref).
+fn glow_only(
+    ctx: &HeadlessContext,
+    glow: Glow,
+    scene: &[[f32; 4]],
+    w: u32,
+    h: u32,
+    format: wgpu::TextureFormat,
+) -> (Vec<[f32; 4]>, Vec<[f64; 4]>) {
+    let b = black(scene.len());
+    let (out, _) = render_glow(ctx, glow, &b, Some(scene), w, h, format).unwrap();
+    let r = composite(&b, &glow_term(scene, w, h, &glow), &glow);
+    (out, r)
+}
+
+/// A smooth scene (Gaussian blobs, no sub-4-pixel detail) at `w × h`.
+fn smooth(w: u32, h: u32) -> Vec<[f32; 4]> {
+    let mut v = Vec::new();
+    for y in 0..h {
+        for x in 0..w {
+            let (u, t) = (
+                (f64::from(x) + 0.5) / f64::from(w),
+                (f64::from(y) + 0.5) / f64::from(h),
+            );
+            let b1 = 12.0 * (-((u - 0.35).powi(2) + (t - 0.5).powi(2)) * 150.0).exp();
+            let b2 = 3.0 * (-((u - 0.7).powi(2) + (t - 0.3).powi(2)) * 400.0).exp();
+            v.push([
+                (b1 + 0.2 * b2) as f32,
+                (0.6 * b1 + b2) as f32,
+                (0.2 * b1 + 2.0 * b2 + 0.01) as f32,
+                1.0,
+            ]);
+        }
+    }
+    v
+}
+
+#[test]
+fn classic_matches_the_same_taps_in_f64() {
+    let ctx = ctx();
+    let (w, h) = (96, 64);
+    let scene = bench_scene(w, h);
+    for (format, taps, radius, bound) in [
+        // hardware bilinear from the Rgba16Float source; f16 output. lavapipe: 4.7e-4, 4.3e-4.
+        (F16, 13, 8.0, 1e-3),
+        (F16, 49, 20.0, 1e-3),
+        // manual bilinear (Rgba32Float is not filterable); f32 output. lavapipe: 3.6e-6, 4.9e-6.
+        (F32, 13, 8.0, 2e-5),
+        (F32, 5, 2.5, 2e-5),
+    ] {
+        let g = Glow {
+            taps,
+            radius,
+            ..Glow::CLASSIC
+        };
+        let (out, r) = glow_only(&ctx, g, &scene, w, h, format);
+        let m = compare(&out, &r, w, 3);
+        println!("classic {format:?} taps {taps} r {radius}: glow-only {m:?}");
+        assert_eq!(m.nan_count + m.inf_count, 0);
+        assert!(m.rel_rmse < bound, "{format:?} {taps} {radius}: {m:?}");
+        // the whole node (color as its own source, additive)
+        let (full, _) = render_glow(&ctx, g, &scene, None, w, h, format).unwrap();
+        let rf = glow_reference(&scene, None, w, h, &g);
+        let mf = compare(&full, &rf, w, 4);
+        assert!(mf.rel_rmse < bound, "full {format:?}: {mf:?}");
+    }
+}
+
+#[test]
+fn bloom_matches_its_explicit_sum_of_gaussians() {
+    let ctx = ctx();
+    let (w, h) = (256, 144);
+    let scene = bench_scene(w, h);
+    let smooth_img = smooth(w, h);
+    let linear = Glow {
+        firefly_guard: false,
+        ..Glow::NATURAL
+    };
+    // (name, glow, image, bound). Measured on lavapipe at 256×144 in the comments; the 6-mip
+    // levels (σ up to 78 px) reach past this small frame, so borders dominate here. The same
+    // bench scene at 960×540 measured 0.66 % (default) and at 1920×1080 0.44 % (default,
+    // Karis) / 0.48 % (linear chain) on lavapipe: the 2 % target is for that row.
+    let cases = [
+        ("linear chain, smooth", linear, &smooth_img, 0.035), // 2.60 %
+        ("linear chain, bench scene", linear, &scene, 0.06),  // 4.88 % (firefly: kernel shape)
+        ("default (Karis), smooth", Glow::NATURAL, &smooth_img, 0.035), // 2.60 %
+        ("default (Karis), bench scene", Glow::NATURAL, &scene, 0.045), // 3.45 %
+        (
+            "linear, 3 mips, bench",
+            Glow { mips: 3, ..linear },
+            &scene,
+            0.045, // 3.56 %
+        ),
+        (
+            "rg11b10 linear, smooth",
+            Glow {
+                mip_format: MipFormat::Rg11b10Ufloat,
+                ..linear
+            },
+            &smooth_img,
+            0.035, // 2.62 %
+        ),
+    ];
+    for (name, g, img, bound) in cases {
+        let (out, r) = glow_only(&ctx, g, img, w, h, F16);
+        let m = compare(&out, &r, w, 3);
+        println!("bloom {name}: {m:?}");
+        assert_eq!(m.nan_count + m.inf_count, 0, "{name}");
+        assert!(m.rel_rmse < bound, "{name}: {m:?}");
+    }
+}
+
+#[test]
+fn intensity_zero_records_no_pass_and_leaves_color_bit_exact() {
+    let ctx = ctx();
+    let (w, h) = (37, 21);
+    let scene = bench_scene(w, h);
+    for tier in [GlowTier::Classic, GlowTier::Bloom] {
+        let g = Glow {
+            tier,
+            intensity: 0.0,
+            ..Glow::NATURAL
+        };
+        let (out, stats) = render_glow(&ctx, g, &scene, None, w, h, F16).unwrap();
+        assert_eq!(stats.passes_per_frame, 0);
+        assert_eq!(stats.pipelines, 0);
+        assert_eq!(stats.gpu_bytes, 0);
+        assert!(out
+            .iter()
+            .zip(&scene)
+            .all(|(a, b)| a.map(f32::to_bits) == b.map(f32::to_bits)));
+    }
+}
+
+#[test]
+fn scene_with_only_glow_has_no_noise_volume() {
+    let ctx = ctx();
+    let mut world = World::new();
+    world.insert_resource(Glow::NATURAL);
+    let mut scene = Scene::build(&mut world, &ctx.device, &ctx.queue).unwrap();
+    assert!(scene.noise_volume().is_none());
+    assert_eq!(scene.nodes().len(), 1);
+    assert_eq!(scene.stats().pipelines, 0, "built on first use");
+    let (w, h) = (64, 40);
+    let target = Offscreen::new(&ctx.device, w, h, F16, false);
+    target.upload(&ctx.queue, &bench_scene(w, h));
+    let mut enc = ctx.device.create_command_encoder(&Default::default());
+    scene
+        .render(
+            &ctx.device,
+            &ctx.queue,
+            &View::default(),
+            &mut enc,
+            &target.targets().unwrap(),
+        )
+        .unwrap();
+    ctx.queue.submit([enc.finish()]);
+    ctx.check_errors().unwrap();
+    let s = scene.stats();
+    assert!(!s.noise_volume);
+    assert!(scene.noise_volume().is_none());
+    let levels = mip_sizes(w, h, 6).len() as u32;
+    assert_eq!(levels, 6);
+    assert_eq!(s.passes_per_frame, 2 * levels);
+    assert_eq!(s.pipelines, 4);
+    // copy + down chain + up chain (levels 1..6 and 1..5, Rgba16Float) + uniforms
+    let chain: u64 = mip_sizes(w, h, 6)
+        .iter()
+        .map(|l| u64::from(l[0] * l[1]) * 8)
+        .sum();
+    let up: u64 = chain - 8;
+    assert_eq!(
+        s.gpu_bytes,
+        u64::from(w * h) * 8 + chain + up + 12 * 256,
+        "{s:?}"
+    );
+    // no glow resource: no node
+    let mut world = World::new();
+    let scene = Scene::build(&mut world, &ctx.device, &ctx.queue).unwrap();
+    assert!(scene.nodes().is_empty());
+}
+
+#[test]
+fn invalid_parameters_are_typed_errors_before_gpu_work() {
+    let ctx = ctx();
+    let bad = [
+        (
+            "intensity",
+            Glow {
+                intensity: -1.0,
+                ..Glow::NATURAL
+            },
+        ),
+        (
+            "intensity",
+            Glow {
+                intensity: f32::NAN,
+                ..Glow::CLASSIC
+            },
+        ),
+        (
+            "intensity",
+            Glow {
+                intensity: 2.0,
+                composite: GlowComposite::EnergyConserving,
+                ..Glow::NATURAL
+            },
+        ),
+        (
+            "taps",
+            Glow {
+                taps: 0,
+                ..Glow::CLASSIC
+            },
+        ),
+        (
+            "taps",
+            Glow {
+                taps: 65,
+                ..Glow::CLASSIC
+            },
+        ),
+        (
+            "radius",
+            Glow {
+                radius: f32::INFINITY,
+                ..Glow::CLASSIC
+            },
+        ),
+        (
+            "threshold",
+            Glow {
+                threshold: f32::NAN,
+                ..Glow::NATURAL
+            },
+        ),
+        (
+            "softness",
+            Glow {
+                softness: 1.5,
+                ..Glow::NATURAL
+            },
+        ),
+        (
+            "mips",
+            Glow {
+                mips: 0,
+                ..Glow::NATURAL
+            },
+        ),
+    ];
+    for (field, g) in bad {
+        match GlowNode::new(g) {
+            Err(Error::InvalidParameter { name, .. }) => assert_eq!(name, field),
+            Err(e) => panic!("{field}: wrong error {e}"),
+            Ok(_) => panic!("{field}: accepted {g:?}"),
+        }
+        let mut world = World::new();
+        world.insert_resource(g);
+        assert!(matches!(
+            Scene::build(&mut world, &ctx.device, &ctx.queue),
+            Err(Error::InvalidParameter { .. })
+        ));
+    }
+    let mut n = GlowNode::new(Glow::NATURAL).unwrap();
+    assert!(n
+        .set_params(Glow {
+            taps: 0,
+            ..Glow::NATURAL
+        })
+        .is_err());
+    assert_eq!(*n.params(), Glow::NATURAL);
+    assert_eq!(n.stats().gpu_bytes, 0);
+}
+
+#[test]
+fn nan_and_inf_pixels_do_not_spread() {
+    let ctx = ctx();
+    let (w, h) = (64, 48);
+    let mut img = smooth(w, h);
+    let bad = [(20, 20), (21, 20), (40, 10), (5, 40)];
+    img[20 * 64 + 20] = [f32::NAN; 4];
+    img[20 * 64 + 21] = [f32::INFINITY, f32::NEG_INFINITY, f32::NAN, 1.0];
+    img[10 * 64 + 40] = [f32::INFINITY; 4];
+    img[40 * 64 + 5] = [f32::NEG_INFINITY, 1.0, 1.0, 1.0];
+    for g in [
+        Glow::CLASSIC,
+        Glow::NATURAL,
+        Glow {
+            firefly_guard: false,
+            ..Glow::NATURAL
+        },
+        Glow::NATURAL_RG11B10,
+    ] {
+        for format in [F16, F32] {
+            let (out, _) = render_glow(&ctx, g, &img, None, w, h, format).unwrap();
+            let r = glow_reference(&img, None, w, h, &g);
+            let m = compare(&out, &r, w, 4);
+            assert_eq!(m.nan_count + m.inf_count, 0, "{g:?} {format:?}");
+            assert!(m.max_value <= f64::from(F16_MAX));
+            // where the input was non-finite the output is finite: the glow alone (NaN) or the
+            // clamped color plus glow (+Inf -> 65504).
+            for (x, y) in bad {
+                let i = y * 64 + x;
+                assert!(
+                    out[i].iter().all(|v| v.is_finite()),
+                    "{x},{y}: {:?}",
+                    out[i]
+                );
+            }
+            let (o, e) = (f64::from(out[10 * 64 + 40][0]), r[10 * 64 + 40][0]);
+            assert!((o - e).abs() <= 1e-3 * e + 64.0, "+Inf pixel: {o} vs {e}");
+            // The sanitized image and the GPU agree everywhere. lavapipe: Classic 3.7e-4 (f16)
+            // / 5e-8 (f32); Bloom 7.5e-3..7.9e-3.
+            let bound = if g.tier == GlowTier::Classic {
+                2e-3
+            } else {
+                5e-2
+            };
+            // +Inf -> 65504 dominates the norm; compare away from it as well.
+            let masked: Vec<usize> = (0..out.len())
+                .filter(|&i| {
+                    let (x, y) = ((i % 64) as i32, (i / 64) as i32);
+                    (x - 40).abs() > 12 || (y - 10).abs() > 12
+                })
+                .collect();
+            let o2: Vec<[f32; 4]> = masked.iter().map(|&i| out[i]).collect();
+            let r2: Vec<[f64; 4]> = masked.iter().map(|&i| r[i]).collect();
+            let m2 = compare(&o2, &r2, w, 3);
+            println!(
+                "nan/inf {:?} {:?} {format:?}: {m:?} masked {m2:?}",
+                g.tier, g.firefly_guard
+            );
+            assert!(
+                m.rel_rmse < bound && m2.rel_rmse < 10.0 * bound,
+                "{m:?} {m2:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn f16_max_input_stays_finite_and_bounded() {
+    let ctx = ctx();
+    let (w, h) = (33, 17);
+    let img: Vec<[f32; 4]> = (0..w * h)
+        .map(|i| {
+            if i % 3 == 0 {
+                [F16_MAX; 4]
+            } else {
+                [0.5, 0.25, 0.0, 1.0]
+            }
+        })
+        .collect();
+    for g in [
+        Glow::CLASSIC,
+        Glow::NATURAL,
+        Glow::NATURAL_RG11B10,
+        Glow {
+            intensity: 1e4,
+            composite: GlowComposite::Additive,
+            ..Glow::NATURAL
+        },
+    ] {
+        for format in [F16, F32] {
+            let (out, _) = render_glow(&ctx, g, &img, None, w, h, format).unwrap();
+            let m = compare(&out, &glow_reference(&img, None, w, h, &g), w, 4);
+            assert_eq!(m.nan_count + m.inf_count, 0);
+            assert!(m.max_value <= f64::from(F16_MAX), "{m:?}");
+        }
+    }
+}
+
+#[test]
+fn tiny_and_thin_targets_and_too_many_mips() {
+    let ctx = ctx();
+    for (w, h) in [(1, 1), (1, 45), (45, 1), (2, 3), (255, 143)] {
+        let img = smooth(w, h);
+        let g = Glow {
+            mips: 16,
+            firefly_guard: false,
+            ..Glow::NATURAL
+        };
+        let levels = mip_sizes(w, h, 16);
+        assert!(levels.iter().all(|l| l[0] >= 1 && l[1] >= 1));
+        assert_eq!(*levels.last().unwrap(), [1, 1]);
+        let (out, stats) = render_glow(&ctx, g, &img, None, w, h, F32).unwrap();
+        assert_eq!(stats.passes_per_frame, 2 * levels.len() as u32);
+        let m = compare(&out, &glow_reference(&img, None, w, h, &g), w, 3);
+        println!("{w}x{h}: {} levels, {m:?}", levels.len());
+        assert_eq!(m.nan_count + m.inf_count, 0);
+        // full output (color passes through); lavapipe: ≤ 1.5e-2 (1×45)
+        assert!(m.rel_rmse < 3e-2, "{w}x{h}: {m:?}");
+        let c = Glow {
+            taps: 13,
+            ..Glow::CLASSIC
+        };
+        let (out, _) = render_glow(&ctx, c, &img, None, w, h, F32).unwrap();
+        let m = compare(&out, &glow_reference(&img, None, w, h, &c), w, 3);
+        assert!(m.rel_rmse < 1e-5, "classic {w}x{h}: {m:?}");
+    }
+}
+
+#[test]
+fn pipelines_and_memory_stable_over_frames() {
+    let ctx = ctx();
+    let mut composer = ShaderComposer::new().unwrap();
+    let mut nodes: Vec<Box<dyn EffectNode>> = vec![Box::new(GlowNode::new(Glow::NATURAL).unwrap())];
+    let a = Offscreen::new(&ctx.device, 40, 30, F16, false);
+    let b = Offscreen::new(&ctx.device, 41, 29, F16, false);
+    let view = View::default();
+    let mut frame = |t: &Offscreen, nodes: &mut [Box<dyn EffectNode>]| {
+        let mut enc = ctx.device.create_command_encoder(&Default::default());
+        let mut cx = PrepareContext {
+            device: &ctx.device,
+            queue: &ctx.queue,
+            composer: &mut composer,
+            view: &view,
+        };
+        run_nodes(nodes, &mut cx, &mut enc, &t.targets().unwrap()).unwrap();
+        ctx.queue.submit([enc.finish()]);
+        ctx.check_errors().unwrap();
+        nodes[0].stats()
+    };
+    let s1 = frame(&a, &mut nodes);
+    for _ in 0..3 {
+        assert_eq!(frame(&a, &mut nodes), s1);
+    }
+    assert_eq!(s1.pipelines, 4);
+    let s2 = frame(&b, &mut nodes);
+    assert_eq!(s2.pipelines, 4, "a size change builds no pipeline");
+    assert_ne!(s2.gpu_bytes, s1.gpu_bytes, "textures follow the size");
+    assert_eq!(frame(&b, &mut nodes), s2);
+}
+
+#[test]
+fn energy_conserving_composite_keeps_total_energy() {
+    let ctx = ctx();
+    let (w, h) = (128, 96);
+    // content well inside the frame, so clamp-to-edge adds (almost) nothing
+    let img: Vec<[f32; 4]> = (0..w * h)
+        .map(|i| {
+            let (x, y) = (f64::from(i % w) - 64.0, f64::from(i / w) - 48.0);
+            let v = 20.0 * (-(x * x + y * y) / 30.0).exp();
+            [v as f32, (0.5 * v) as f32, 0.0, 1.0]
+        })
+        .collect();
+    let total = |p: &[[f32; 4]]| -> f64 { p.iter().map(|c| f64::from(c[0] + c[1])).sum() };
+    let e_in = total(&img);
+    for g in [
+        Glow {
+            intensity: 1.0,
+            ..Glow::NATURAL
+        },
+        Glow {
+            intensity: 0.5,
+            firefly_guard: false,
+            mips: 4,
+            ..Glow::NATURAL
+        },
+        Glow {
+            intensity: 1.0,
+            composite: GlowComposite::EnergyConserving,
+            ..Glow::CLASSIC
+        },
+    ] {
+        let (out, _) = render_glow(&ctx, g, &img, None, w, h, F32).unwrap();
+        let ratio = total(&out) / e_in;
+        println!(
+            "{:?} karis {} i {}: energy ratio {ratio}",
+            g.tier, g.firefly_guard, g.intensity
+        );
+        // documented: ≤ 1 + 1e-3 away from the borders (the Karis guard only removes energy).
+        // lavapipe: 0.925 (Karis, i = 1), 0.9982 (linear, 4 mips, i = 0.5), 1.0000001 (Classic).
+        assert!(ratio <= 1.0 + 1e-3, "{g:?}: {ratio}");
+        if g.mips <= 4 || g.tier == GlowTier::Classic {
+            assert!(ratio > 0.995, "{g:?}: {ratio}");
+        }
+    }
+}
+
+#[test]
+fn separate_glow_source_is_blurred_onto_the_color() {
+    let ctx = ctx();
+    let (w, h) = (160, 96);
+    let color = smooth(w, h);
+    let source = bench_scene(w, h);
+    let thresholded = Glow {
+        mips: 4,
+        ..Glow::THRESHOLDED
+    };
+    for g in [Glow::CLASSIC, thresholded] {
+        let (out, _) = render_glow(&ctx, g, &color, Some(&source), w, h, F32).unwrap();
+        let r = glow_reference(&color, Some(&source), w, h, &g);
+        let m = compare(&out, &r, w, 3);
+        println!("separate source {:?}: {m:?}", g.tier);
+        // lavapipe: 8.5e-6 (Classic), 2.1e-2 (thresholded bloom, 4 mips)
+        let bound = if g.tier == GlowTier::Classic {
+            5e-5
+        } else {
+            0.04
+        };
+        assert!(m.rel_rmse < bound, "{m:?}");
+    }
+}
+
+#[test]
+fn uniform_structs_match_wgsl() {
+    let mut c = ShaderComposer::new().unwrap();
+    for (path, src, pass, size) in [
+        (
+            "wgsl/glow/bloom.wgsl",
+            include_str!("../wgsl/glow/bloom.wgsl"),
+            "PASS_DOWN",
+            std::mem::size_of::<BloomParams>(),
+        ),
+        (
+            "wgsl/glow/classic.wgsl",
+            include_str!("../wgsl/glow/classic.wgsl"),
+            "PASS_BLUR",
+            std::mem::size_of::<ClassicParams>(),
+        ),
+    ] {
+        let mut defs = ShaderDefs::new();
+        defs.insert(pass, ShaderDef::Bool(true));
+        defs.insert("MIP_OUT", ShaderDef::Bool(true));
+        let m = c.compose(path, src, &defs).unwrap();
+        let mut layouter = wgpu::naga::proc::Layouter::default();
+        layouter.update(m.to_ctx()).unwrap();
+        let (handle, _) = m
+            .types
+            .iter()
+            .find(|(_, t)| t.name.as_deref().is_some_and(|n| n.starts_with("Params")))
+            .expect("Params struct");
+        assert_eq!(layouter[handle].size as usize, size, "{path}");
+    }
+}
