@@ -252,10 +252,7 @@ pub fn render(
     Ok(out)
 }
 
-/// Writes `depth` (row-major, one value per pixel, in \[0, 1\]) into `target`'s depth texture.
-/// WebGPU forbids copies into `Depth32Float` (so `Offscreen::upload_depth` cannot work): this
-/// draws a full-screen triangle whose fragment shader outputs `frag_depth` from a storage buffer.
-/// Does nothing when `target` has no depth texture.
+/// Writes `depth` into `target`'s depth texture ([`Offscreen::write_depth`]).
 ///
 /// # Errors
 /// [`crate::Error::Shader`] if the writer fails to compose.
@@ -265,91 +262,5 @@ pub fn write_depth(
     target: &Offscreen,
     depth: &[f32],
 ) -> Result<()> {
-    use wgpu::util::DeviceExt;
-    let Some((_, depth_view)) = &target.depth else {
-        return Ok(());
-    };
-    let device = &ctx.device;
-    let module = composer.create_module(
-        device,
-        "wgsl/fog/depth_write.wgsl",
-        include_str!("../../../wgsl/fog/depth_write.wgsl"),
-        &Default::default(),
-    )?;
-    let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-        label: Some("sfumato depth write"),
-        layout: None,
-        vertex: wgpu::VertexState {
-            module: &module,
-            entry_point: Some("vs"),
-            compilation_options: Default::default(),
-            buffers: &[],
-        },
-        primitive: Default::default(),
-        depth_stencil: Some(wgpu::DepthStencilState {
-            format: wgpu::TextureFormat::Depth32Float,
-            depth_write_enabled: Some(true),
-            depth_compare: Some(wgpu::CompareFunction::Always),
-            stencil: Default::default(),
-            bias: Default::default(),
-        }),
-        multisample: Default::default(),
-        fragment: Some(wgpu::FragmentState {
-            module: &module,
-            entry_point: Some("fs"),
-            compilation_options: Default::default(),
-            targets: &[],
-        }),
-        multiview_mask: None,
-        cache: None,
-    });
-    let width = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-        label: Some("sfumato depth write width"),
-        contents: bytemuck::cast_slice(&[target.width, 0, 0, 0]),
-        usage: wgpu::BufferUsages::UNIFORM,
-    });
-    let mut values: Vec<f32> = depth.to_vec();
-    values.resize((target.width * target.height).max(1) as usize, 1.0);
-    let values = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-        label: Some("sfumato depth write values"),
-        contents: bytemuck::cast_slice(&values),
-        usage: wgpu::BufferUsages::STORAGE,
-    });
-    let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: Some("sfumato depth write"),
-        layout: &pipeline.get_bind_group_layout(0),
-        entries: &[
-            wgpu::BindGroupEntry {
-                binding: 0,
-                resource: width.as_entire_binding(),
-            },
-            wgpu::BindGroupEntry {
-                binding: 1,
-                resource: values.as_entire_binding(),
-            },
-        ],
-    });
-    let mut enc = device.create_command_encoder(&Default::default());
-    {
-        let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("sfumato depth write"),
-            color_attachments: &[],
-            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                view: depth_view,
-                depth_ops: Some(wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(1.0),
-                    store: wgpu::StoreOp::Store,
-                }),
-                stencil_ops: None,
-            }),
-            timestamp_writes: None,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
-        pass.set_pipeline(&pipeline);
-        pass.set_bind_group(0, &bind, &[]);
-        crate::fullscreen::draw_fullscreen(&mut pass);
-    }
-    ctx.queue.submit([enc.finish()]);
-    Ok(())
+    target.write_depth(ctx, composer, depth)
 }
