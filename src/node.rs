@@ -41,6 +41,7 @@ pub struct FrameTargets<'a> {
     height: u32,
     profiler: Option<&'a GpuProfiler>,
     parent: Option<&'a GpuProfilerQuery>,
+    pass_timing: bool,
 }
 
 impl std::fmt::Debug for FrameTargets<'_> {
@@ -77,6 +78,7 @@ impl<'a> FrameTargets<'a> {
             height,
             profiler: None,
             parent: None,
+            pass_timing: true,
         })
     }
 
@@ -89,6 +91,14 @@ impl<'a> FrameTargets<'a> {
     /// Times every node and pass with this profiler (GPU timestamp scopes). Default: none.
     pub fn with_profiler(mut self, profiler: &'a GpuProfiler) -> Self {
         self.profiler = Some(profiler);
+        self
+    }
+
+    /// Whether passes get their own timestamp writes under a profiler (default true). Turn it
+    /// off to time whole nodes only: per-pass timestamps serialise the GPU at every pass
+    /// boundary, which inflates chains of small passes.
+    pub fn with_pass_timing(mut self, on: bool) -> Self {
+        self.pass_timing = on;
         self
     }
 
@@ -314,7 +324,7 @@ pub fn compute_pass(
     label: &str,
     record: impl FnOnce(&mut wgpu::ComputePass<'_>),
 ) {
-    match targets.profiler() {
+    match targets.profiler().filter(|_| targets.pass_timing) {
         Some(p) => {
             let q = p
                 .begin_pass_query(label, encoder)

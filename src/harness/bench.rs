@@ -10,7 +10,7 @@ use glam::DVec3;
 use crate::context::HeadlessContext;
 use crate::error::Result;
 use crate::harness::offscreen::Offscreen;
-use crate::harness::timing::{GpuTimer, TimingStats};
+use crate::harness::timing::{FrameTimer, GpuTimer, TimingStats};
 use crate::node::{run_nodes, EffectNode, PrepareContext};
 use crate::noise::{
     reference, NoiseFormat, NoiseProbe, NoiseProbeNode, NoiseVolume, NoiseVolumeDesc,
@@ -70,7 +70,8 @@ pub struct BenchCase {
     pub floor_bytes: u64,
 }
 
-/// Runs `nodes` for `cfg.warmup` untimed and `cfg.frames` timed frames into `target`.
+/// Runs `nodes` for `cfg.warmup` untimed and `cfg.frames` timed frames into `target` (node-level
+/// scopes), then a short detail run with per-pass scopes ([`FrameTimer`]).
 ///
 /// # Errors
 /// Node, profiler and device errors.
@@ -82,12 +83,11 @@ pub fn time_nodes(
     view: &View,
     cfg: &BenchConfig,
 ) -> Result<BTreeMap<String, TimingStats>> {
-    let mut timer = GpuTimer::new(&ctx.device)?;
-    for i in 0..cfg.warmup + cfg.frames {
-        timer.set_recording(i >= cfg.warmup);
+    let mut timer = FrameTimer::new(&ctx.device, cfg.warmup, cfg.frames)?;
+    for i in 0..timer.total() {
         let mut enc = ctx.device.create_command_encoder(&Default::default());
         {
-            let targets = target.targets()?.with_profiler(timer.profiler());
+            let targets = timer.attach(i, target.targets()?);
             let mut cx = PrepareContext {
                 device: &ctx.device,
                 queue: &ctx.queue,
@@ -96,9 +96,7 @@ pub fn time_nodes(
             };
             run_nodes(nodes, &mut cx, &mut enc, &targets)?;
         }
-        timer.resolve(&mut enc);
-        ctx.queue.submit([enc.finish()]);
-        timer.end_frame(&ctx.device, &ctx.queue)?;
+        timer.submit(i, &ctx.device, &ctx.queue, enc)?;
     }
     ctx.check_errors()?;
     Ok(timer.stats())
@@ -262,7 +260,7 @@ pub fn bench_noise(
             reference: reference.clone(),
             channels,
             timing,
-            scope: "noise_probe/noise_probe".into(),
+            scope: "noise_probe".into(),
             floor_bytes: u64::from(w) * u64::from(h) * 16,
         });
     }

@@ -12,4 +12,4 @@ pub mod timing;
 
 pub use metrics::{compare, scan, ErrorMetrics, Scan};
 pub use offscreen::Offscreen;
-pub use timing::{GpuTimer, TimingStats};
+pub use timing::{FrameTimer, GpuTimer, TimingStats};

@@ -124,3 +124,92 @@ impl GpuTimer {
             .collect()
     }
 }
+
+/// Times a node the way published rows need: `warmup` untimed frames, then `frames` frames with
+/// node-level scopes only (per-pass timestamps serialise the GPU at every pass boundary and
+/// inflate chains of small passes), then a short detail run with every pass timed for the
+/// per-pass breakdown. [`FrameTimer::stats`] merges both: node paths (no `/`) from the
+/// node-level run, pass paths (`node/pass`) from the detail run.
+pub struct FrameTimer {
+    node: GpuTimer,
+    pass: GpuTimer,
+    warmup: u32,
+    frames: u32,
+    detail: u32,
+}
+
+impl FrameTimer {
+    /// Frames of the detail run (after 2 warm-up frames of its own): a third of `frames`, ≥ 5.
+    pub fn new(device: &wgpu::Device, warmup: u32, frames: u32) -> Result<Self> {
+        Ok(Self {
+            node: GpuTimer::new(device)?,
+            pass: GpuTimer::new(device)?,
+            warmup,
+            frames,
+            detail: (frames / 3).max(5),
+        })
+    }
+
+    /// Total iterations to run (`i` in `0..total()`).
+    pub fn total(&self) -> u32 {
+        self.warmup + self.frames + 2 + self.detail
+    }
+
+    fn in_node_run(&self, i: u32) -> bool {
+        i < self.warmup + self.frames
+    }
+
+    /// Attaches the profiler of iteration `i` (and its pass-timing mode) to `targets`.
+    pub fn attach<'a>(&'a self, i: u32, targets: crate::node::FrameTargets<'a>) -> crate::node::FrameTargets<'a> {
+        if self.in_node_run(i) {
+            targets.with_profiler(self.node.profiler()).with_pass_timing(false)
+        } else {
+            targets.with_profiler(self.pass.profiler()).with_pass_timing(true)
+        }
+    }
+
+    /// The profiler of iteration `i`, for scopes a caller opens itself.
+    pub fn profiler(&self, i: u32) -> &GpuProfiler {
+        if self.in_node_run(i) {
+            self.node.profiler()
+        } else {
+            self.pass.profiler()
+        }
+    }
+
+    /// Resolves iteration `i`'s queries into `encoder`, submits it, waits and collects.
+    ///
+    /// # Errors
+    /// As [`GpuTimer::end_frame`].
+    pub fn submit(
+        &mut self,
+        i: u32,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        mut encoder: wgpu::CommandEncoder,
+    ) -> Result<()> {
+        let node_run = self.in_node_run(i);
+        let timer = if node_run { &mut self.node } else { &mut self.pass };
+        let recording = if node_run {
+            i >= self.warmup
+        } else {
+            i >= self.warmup + self.frames + 2
+        };
+        timer.set_recording(recording);
+        timer.resolve(&mut encoder);
+        queue.submit([encoder.finish()]);
+        timer.end_frame(device, queue)
+    }
+
+    /// Node paths from the node-level run, pass paths from the detail run.
+    pub fn stats(&self) -> BTreeMap<String, TimingStats> {
+        let mut s: BTreeMap<String, TimingStats> = self
+            .node
+            .stats()
+            .into_iter()
+            .filter(|(k, _)| !k.contains('/'))
+            .collect();
+        s.extend(self.pass.stats().into_iter().filter(|(k, _)| k.contains('/')));
+        s
+    }
+}

@@ -34,7 +34,7 @@ use crate::context::HeadlessContext;
 use crate::error::Result;
 use crate::harness::bench::{BenchCase, BenchConfig};
 use crate::harness::offscreen::Offscreen;
-use crate::harness::timing::{GpuTimer, TimingStats};
+use crate::harness::timing::{FrameTimer, TimingStats};
 use crate::node::{check_inputs, EffectNode, PrepareContext};
 use crate::noise::{NoiseSource, NoiseVolume, NoiseVolumeDesc};
 use crate::readback::{f16_to_f32, f32_to_f16};
@@ -74,17 +74,21 @@ impl Bench<'_> {
         } else {
             (&self.src, &self.target)
         };
-        let mut timer = GpuTimer::new(&ctx.device)?;
-        for i in 0..warmup + frames {
-            timer.set_recording(i >= warmup);
-            let mut enc = ctx.device.create_command_encoder(&Default::default());
-            enc.copy_texture_to_texture(
+        let mut timer = FrameTimer::new(&ctx.device, warmup, frames)?;
+        for i in 0..timer.total() {
+            // restore the scene in its own submission and wait, so no copy overlaps the timed
+            // work (a transfer copy of a storage image is slow on some GPUs)
+            let mut restore = ctx.device.create_command_encoder(&Default::default());
+            restore.copy_texture_to_texture(
                 src.color.as_image_copy(),
                 target.color.as_image_copy(),
                 src.color.size(),
             );
+            ctx.queue.submit([restore.finish()]);
+            ctx.wait()?;
+            let mut enc = ctx.device.create_command_encoder(&Default::default());
             {
-                let targets = target.targets()?.with_profiler(timer.profiler());
+                let targets = timer.attach(i, target.targets()?);
                 check_inputs(node.label(), node.inputs(), &targets)?;
                 let mut cx = PrepareContext {
                     device: &ctx.device,
@@ -93,14 +97,12 @@ impl Bench<'_> {
                     view: &self.frame.view,
                 };
                 node.prepare(&mut cx, &targets)?;
-                let q = timer.profiler().begin_query(node.label(), &mut enc);
+                let q = timer.profiler(i).begin_query(node.label(), &mut enc);
                 let r = node.encode(&mut enc, &targets.with_parent_scope(&q));
-                timer.profiler().end_query(&mut enc, q);
+                timer.profiler(i).end_query(&mut enc, q);
                 r?;
             }
-            timer.resolve(&mut enc);
-            ctx.queue.submit([enc.finish()]);
-            timer.end_frame(&ctx.device, &ctx.queue)?;
+            timer.submit(i, &ctx.device, &ctx.queue, enc)?;
         }
         ctx.check_errors()?;
         Ok((target.read(ctx)?, timer.stats()))

@@ -1,0 +1,144 @@
+//! Where GPU time goes outside the shaders: the fixed cost of a compute pass, the effect of
+//! per-pass timestamps, and of re-uploading the input before each frame. Prints a CSV:
+//! `case,scope,gpu_ms_median,gpu_ms_p90` (node-level scopes are encoder timestamps around
+//! the whole case; pass-level scopes are compute-pass timestamp writes).
+//!
+//! `cargo run --release --example overhead -- [--size WxH]` (default 1920×1080).
+
+mod support;
+
+use std::collections::BTreeMap;
+
+use glam::DVec3;
+use sfumato::context::HeadlessContext;
+use sfumato::effects::fog::synthetic::{street_lights, write_depth, Projection, SyntheticFrame};
+use sfumato::effects::fog::{Fog, FogNode};
+use sfumato::effects::glow::{bench_scene, Glow, GlowNode};
+use sfumato::harness::{GpuTimer, Offscreen, TimingStats};
+use sfumato::node::{compute_pass, run_nodes, EffectNode, FrameTargets, PrepareContext};
+use sfumato::shader::ShaderComposer;
+use sfumato::View;
+
+const FRAMES: u32 = 60;
+const WARMUP: u32 = 10;
+
+fn main() -> sfumato::Result<()> {
+    let args = support::args::parse("usage: overhead [--size WxH]");
+    let (w, h) = args.size.unwrap_or((1920, 1080));
+    let ctx = HeadlessContext::new()?;
+    eprintln!("overhead: {} at {w}x{h}", ctx.adapter_line());
+    let mut composer = ShaderComposer::new()?;
+    println!("case,scope,gpu_ms_median,gpu_ms_p90");
+    let print = |case: &str, stats: &BTreeMap<String, TimingStats>| {
+        for (k, s) in stats {
+            println!("{case},{k},{:.5},{:.5}", s.median_ms, s.p90_ms);
+        }
+    };
+
+    // 1. empty passes: 1 and 12 in a row, with and without per-pass timestamps
+    let module = composer.create_module(
+        &ctx.device,
+        "wgsl/harness/empty.wgsl",
+        include_str!("../wgsl/harness/empty.wgsl"),
+        &Default::default(),
+    )?;
+    let pipe = ctx.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some("empty"),
+        layout: None,
+        module: &module,
+        entry_point: Some("main"),
+        compilation_options: Default::default(),
+        cache: None,
+    });
+    let sink = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        label: None,
+        size: 256,
+        usage: wgpu::BufferUsages::STORAGE,
+        mapped_at_creation: false,
+    });
+    let bg = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: None,
+        layout: &pipe.get_bind_group_layout(0),
+        entries: &[wgpu::BindGroupEntry {
+            binding: 0,
+            resource: sink.as_entire_binding(),
+        }],
+    });
+    let target = Offscreen::new(&ctx.device, w, h, wgpu::TextureFormat::Rgba16Float, true);
+    for (n, per_pass) in [(1, true), (12, true), (12, false)] {
+        let mut timer = GpuTimer::new(&ctx.device)?;
+        for i in 0..WARMUP + FRAMES {
+            timer.set_recording(i >= WARMUP);
+            let mut enc = ctx.device.create_command_encoder(&Default::default());
+            {
+                let t = target.targets()?.with_profiler(timer.profiler()).with_pass_timing(per_pass);
+                let q = timer.profiler().begin_query("all", &mut enc);
+                let t = t.with_parent_scope(&q);
+                for p in 0..n {
+                    compute_pass(&mut enc, &t, &format!("p{p:02}"), |pass| {
+                        pass.set_pipeline(&pipe);
+                        pass.set_bind_group(0, &bg, &[]);
+                        pass.dispatch_workgroups(1, 1, 1);
+                    });
+                }
+                timer.profiler().end_query(&mut enc, q);
+            }
+            timer.resolve(&mut enc);
+            ctx.queue.submit([enc.finish()]);
+            timer.end_frame(&ctx.device, &ctx.queue)?;
+        }
+        let stats: BTreeMap<_, _> = timer
+            .stats()
+            .into_iter()
+            .filter(|(k, _)| k == "all" || k.ends_with("p00") || k.ends_with("p11"))
+            .collect();
+        print(&format!("empty_x{n}_perpass_{per_pass}"), &stats);
+    }
+
+    // 2. glow default and fog integrated: per-pass timing on/off, upload before frame on/off
+    let scene = bench_scene(w, h);
+    let mut frame = SyntheticFrame::street(w, h, DVec3::ZERO, Projection::Standard);
+    frame.view.time = 0.0;
+    write_depth(&ctx, &mut composer, &target, &frame.depth)?;
+    let cases: [(&str, bool, bool); 4] = [
+        ("perpass_upload", true, true),
+        ("perpass_noupload", true, false),
+        ("nodeonly_upload", false, true),
+        ("nodeonly_noupload", false, false),
+    ];
+    for effect in ["glow", "fog"] {
+        for (name, per_pass, upload) in cases {
+            let mut nodes: Vec<Box<dyn EffectNode>> = match effect {
+                "glow" => vec![Box::new(GlowNode::new(Glow::NATURAL)?)],
+                _ => vec![Box::new(FogNode::new(Fog::INTEGRATED, &street_lights(4, DVec3::ZERO), None)?)],
+            };
+            let input = if effect == "glow" { &scene } else { &frame.color };
+            target.upload(&ctx.queue, input);
+            let view: View = frame.view;
+            let mut timer = GpuTimer::new(&ctx.device)?;
+            for i in 0..WARMUP + FRAMES {
+                timer.set_recording(i >= WARMUP);
+                if upload {
+                    target.upload(&ctx.queue, input);
+                }
+                let mut enc = ctx.device.create_command_encoder(&Default::default());
+                {
+                    let t: FrameTargets<'_> =
+                        target.targets()?.with_profiler(timer.profiler()).with_pass_timing(per_pass);
+                    let mut cx = PrepareContext {
+                        device: &ctx.device,
+                        queue: &ctx.queue,
+                        composer: &mut composer,
+                        view: &view,
+                    };
+                    run_nodes(&mut nodes, &mut cx, &mut enc, &t)?;
+                }
+                timer.resolve(&mut enc);
+                ctx.queue.submit([enc.finish()]);
+                timer.end_frame(&ctx.device, &ctx.queue)?;
+            }
+            print(&format!("{effect}_{name}"), &timer.stats());
+        }
+    }
+    ctx.check_errors()
+}
