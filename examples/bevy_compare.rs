@@ -17,13 +17,13 @@
 //!
 //! The scene: a ground plane, a ring of boxes, an emissive sphere (the glow source) and one
 //! point light with shadows, which is Bevy's `VolumetricLight` and sfumato's `FogLight` at once,
-//! inside a `FogVolume` box for Bevy's fog. `Msaa::Off` for every configuration: sfumato's fog
-//! samples single-sample depth, and Bevy's passes then run on the same resolved target.
+//! inside a `FogVolume` box for Bevy's fog. `Msaa::Off` for the compared rows (sfumato's fog
+//! samples single-sample depth); three extra rows time glow, Bloom and VolumetricFog with MSAA 4,
+//! Bevy's default.
 //! Tonemapping `AcesFitted` (no LUT feature needed).
 
 mod support;
 
-use std::collections::BTreeMap;
 use std::path::Path;
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
@@ -38,9 +38,7 @@ use bevy_diagnostic::{DiagnosticPath, DiagnosticsPlugin, DiagnosticsStore, Frame
 use bevy_ecs::prelude::*;
 use bevy_image::{Image, ImagePlugin};
 use bevy_light::{FogVolume, LightPlugin, PointLight, VolumetricFog, VolumetricLight};
-use bevy_math::primitives::{Cuboid, Plane3d, Sphere};
-use bevy_math::Vec3;
-use bevy_mesh::{Mesh, Mesh3d, MeshPlugin};
+use bevy_mesh::{Mesh, Mesh3d, MeshPlugin, Meshable};
 use bevy_pbr::{MeshMaterial3d, PbrPlugin, StandardMaterial};
 use bevy_post_process::bloom::Bloom;
 use bevy_post_process::PostProcessPlugin;
@@ -49,10 +47,12 @@ use bevy_render::gpu_readback::{Readback, ReadbackComplete};
 use bevy_render::renderer::{RenderAdapterInfo, RenderDevice};
 use bevy_render::view::Msaa;
 use bevy_render::{RenderApp, RenderPlugin};
+use bevy_shape::{Cuboid, Plane3d, Sphere};
 use bevy_time::TimePlugin;
 use bevy_transform::components::Transform;
 use bevy_transform::TransformPlugin;
 use bevy_window::{ExitCondition, WindowPlugin};
+use glam::Vec3;
 use sfumato::bevy::{SfumatoPlugin, SfumatoStats};
 use sfumato::effects::fog::{Fog, FogLight, FogTier};
 use sfumato::effects::glow::Glow;
@@ -67,7 +67,8 @@ usage: bevy_compare [--quick] [--size WxH] [--frames WARMUP] [--timed-frames N]
   --frames N          warm-up frames per configuration (default 10; --quick: 3)
   --timed-frames N    timed frames per configuration (default 60; --quick: 5)
   --effects a,b       configurations to run (default all): sfumato_glow, bevy_bloom,
-                      sfumato_fog_marched, bevy_volumetric_fog, sfumato_fog_integrated
+                      sfumato_fog_marched, bevy_volumetric_fog, sfumato_fog_integrated,
+                      sfumato_glow_msaa4, bevy_bloom_msaa4, bevy_volumetric_fog_msaa4
   --out DIR           output directory (default target/bevy_compare)";
 
 /// Ray-march steps of both fogs (Bevy's default `step_count`).
@@ -86,6 +87,8 @@ enum Setup {
 struct Config {
     name: &'static str,
     setup: Setup,
+    /// MSAA sample count of the camera (1 = `Msaa::Off`).
+    msaa: u32,
     /// The diagnostics span that times this configuration's pass.
     span: &'static str,
     what: &'static str,
@@ -95,32 +98,60 @@ const CONFIGS: &[Config] = &[
     Config {
         name: "sfumato_glow",
         setup: Setup::SfumatoGlow,
+        msaa: 1,
         span: "sfumato_glow",
         what: "sfumato Glow::NATURAL (compute, 6 mips)",
     },
     Config {
         name: "bevy_bloom",
         setup: Setup::BevyBloom,
+        msaa: 1,
         span: "bloom",
         what: "Bevy Bloom::NATURAL (fragment)",
     },
     Config {
         name: "sfumato_fog_marched",
         setup: Setup::SfumatoFogMarched,
+        msaa: 1,
         span: "sfumato_fog",
         what: "sfumato Fog Marched, 64 steps, 128³ noise volume (compute)",
     },
     Config {
         name: "bevy_volumetric_fog",
         setup: Setup::BevyVolumetricFog,
+        msaa: 1,
         span: "volumetric_lighting",
         what: "Bevy VolumetricFog, 64 steps, 1 point light with shadows (fragment)",
     },
     Config {
         name: "sfumato_fog_integrated",
         setup: Setup::SfumatoFogIntegrated,
+        msaa: 1,
         span: "sfumato_fog",
         what: "sfumato Fog Integrated (closed form, no march)",
+    },
+    // The same passes with MSAA 4 (Bevy's default), for comparison with earlier Bevy figures;
+    // sfumato's fog needs single-sample depth, so it has no MSAA row.
+    Config {
+        name: "sfumato_glow_msaa4",
+        setup: Setup::SfumatoGlow,
+        msaa: 4,
+        span: "sfumato_glow",
+        what: "sfumato Glow::NATURAL, MSAA 4",
+    },
+    Config {
+        name: "bevy_bloom_msaa4",
+        setup: Setup::BevyBloom,
+        msaa: 4,
+        span: "bloom",
+        what: "Bevy Bloom::NATURAL, MSAA 4",
+    },
+    Config {
+        name: "bevy_volumetric_fog_msaa4",
+        setup: Setup::BevyVolumetricFog,
+        msaa: 4,
+        span: "volumetric_lighting",
+        what: "Bevy VolumetricFog, 64 steps, MSAA 4",
     },
 ];
 
@@ -251,9 +282,10 @@ impl Bench {
         }
     }
 
-    fn apply(&mut self, setup: Setup) {
+    fn apply(&mut self, setup: Setup, msaa: u32) {
         let mut cam = self.app.world_mut().entity_mut(self.camera);
         cam.remove::<(Glow, Bloom, Fog, VolumetricFog)>();
+        cam.insert(Msaa::from_samples(msaa));
         match setup {
             Setup::SfumatoGlow => {
                 cam.insert(Glow::NATURAL);
@@ -296,7 +328,7 @@ impl Bench {
     }
 
     fn measure(&mut self, config: &'static Config, warmup: u32, timed: u32) -> Measured {
-        self.apply(config.setup);
+        self.apply(config.setup, config.msaa);
         for _ in 0..warmup.max(1) {
             self.update();
         }
@@ -446,7 +478,7 @@ fn main() {
         .unwrap_or_else(|| "unknown adapter".to_string());
     println!("adapter: {info}\ntarget: {width}x{height}, warm-up {warmup}, timed {timed}");
 
-    let mut results: BTreeMap<&'static str, Measured> = BTreeMap::new();
+    let mut results: Vec<Measured> = Vec::new();
     for config in configs {
         let m = bench.measure(config, warmup, timed);
         let png = out.join(format!("{}.png", config.name));
@@ -478,18 +510,19 @@ fn main() {
                 config.span
             );
         }
-        results.insert(config.name, m);
+        results.push(m);
     }
 
     let mut csv =
-        String::from("config,span,what,width,height,samples,median_ms,p90_ms,min_ms,max_ms\n");
-    for m in results.values() {
+        String::from("config,span,what,msaa,width,height,samples,median_ms,p90_ms,min_ms,max_ms\n");
+    for m in &results {
         let s = m.sorted();
         csv.push_str(&format!(
-            "{},{},{},{width},{height},{},{:.5},{:.5},{:.5},{:.5}\n",
+            "{},{},{},{},{width},{height},{},{:.5},{:.5},{:.5},{:.5}\n",
             m.config.name,
             m.config.span,
             support::table::csv_field(m.config.what),
+            m.config.msaa,
             s.len(),
             m.median(),
             m.p90(),
@@ -498,12 +531,12 @@ fn main() {
         ));
     }
     let mut md = format!(
-        "GPU time per pass, {width}×{height}, Msaa::Off, {timed} timed frames after {warmup} \
+        "GPU time per pass, {width}×{height}, Msaa::Off unless stated, {timed} timed frames after {warmup} \
          warm-up frames, Bevy `RenderDiagnosticsPlugin` time spans (GPU timestamps) for every \
          row. Adapter: {info}.\n\n\
          | pass | diagnostic | median ms | p90 ms | samples |\n|---|---|---|---|---|\n"
     );
-    for m in results.values() {
+    for m in &results {
         md.push_str(&format!(
             "| {} | `render/{}/elapsed_gpu` | {:.4} | {:.4} | {} |\n",
             m.config.what,
@@ -517,7 +550,8 @@ fn main() {
         "\n| sfumato | Bevy | median ratio sfumato / Bevy | Bevy / sfumato |\n|---|---|---|---|\n",
     );
     for (a, b) in PAIRS {
-        if let (Some(x), Some(y)) = (results.get(a), results.get(b)) {
+        let get = |n: &str| results.iter().find(|m| m.config.name == n);
+        if let (Some(x), Some(y)) = (get(a), get(b)) {
             let r = x.median() / y.median();
             md.push_str(&format!("| {a} | {b} | {r:.3} | {:.1}× |\n", 1.0 / r));
         }

@@ -33,20 +33,20 @@ use bevy_input::keyboard::KeyCode;
 use bevy_input::{ButtonInput, InputPlugin};
 use bevy_input_focus::InputFocusPlugin;
 use bevy_light::{LightPlugin, PointLight};
-use bevy_math::primitives::{Cuboid, Plane3d, Sphere};
-use bevy_math::Vec3;
-use bevy_mesh::{Mesh, Mesh3d, MeshPlugin};
+use bevy_mesh::{Mesh, Mesh3d, MeshPlugin, Meshable};
 use bevy_pbr::{MeshMaterial3d, PbrPlugin, StandardMaterial};
 use bevy_post_process::PostProcessPlugin;
 use bevy_render::gpu_readback::{Readback, ReadbackComplete};
 use bevy_render::renderer::RenderDevice;
 use bevy_render::view::Msaa;
 use bevy_render::RenderPlugin;
+use bevy_shape::{Cuboid, Plane3d, Sphere};
 use bevy_time::{Time, TimePlugin};
 use bevy_transform::components::Transform;
 use bevy_transform::TransformPlugin;
 use bevy_window::{ExitCondition, Window, WindowPlugin};
 use bevy_winit::WinitPlugin;
+use glam::Vec3;
 use sfumato::bevy::{SfumatoPlugin, SfumatoStats};
 use sfumato::effects::fog::{Fog, FogLight, FogTier};
 use sfumato::effects::glow::Glow;
@@ -318,7 +318,7 @@ fn screenshot(path: &std::path::Path, width: u32, height: u32, frames: u32, time
             *slot.lock().unwrap_or_else(|e| e.into_inner()) = Some(event.data.clone());
         });
 
-    let mut update = |app: &mut App| {
+    let update = |app: &mut App| {
         app.update();
         let _ = app
             .world()

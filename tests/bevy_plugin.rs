@@ -11,7 +11,7 @@
 //! HDR values the effects wrote.
 //!
 //! Run: `cargo test --features bevy --ignore-rust-version --test bevy_plugin` (lavapipe in CI).
-#![cfg(feature = "bevy")]
+#![cfg(all(feature = "bevy", feature = "glow", feature = "fog"))]
 
 use std::sync::{Arc, Mutex, MutexGuard};
 
@@ -21,15 +21,17 @@ use bevy_camera::{Camera, Camera3d, CameraMainTextureUsages, Hdr, RenderTarget};
 use bevy_core_pipeline::schedule::{Core3d, Core3dSystems};
 use bevy_core_pipeline::tonemapping::{DebandDither, Tonemapping};
 use bevy_core_pipeline::CorePipelinePlugin;
-use bevy_diagnostic::{DiagnosticsPlugin, FrameCountPlugin};
+use bevy_diagnostic::{DiagnosticPath, DiagnosticsPlugin, DiagnosticsStore, FrameCountPlugin};
 use bevy_ecs::prelude::*;
 use bevy_image::{Image, ImagePlugin};
 use bevy_mesh::MeshPlugin;
+use bevy_render::diagnostic::RenderDiagnosticsPlugin;
 use bevy_render::error_handler::{RenderErrorHandler, RenderErrorPolicy};
 use bevy_render::gpu_readback::{Readback, ReadbackComplete};
 use bevy_render::renderer::{RenderContext, RenderDevice, ViewQuery};
+use bevy_render::sync_world::RenderEntity;
 use bevy_render::view::{Msaa, ViewTarget};
-use bevy_render::{RenderApp, RenderPlugin, RenderStartup};
+use bevy_render::{Extract, ExtractSchedule, RenderApp, RenderPlugin, RenderStartup};
 use bevy_time::TimePlugin;
 use bevy_transform::components::Transform;
 use bevy_transform::TransformPlugin;
@@ -128,12 +130,9 @@ fn draw_square(
     );
 }
 
-fn extract_draw_square(
-    mut commands: Commands,
-    cameras: bevy_render::Extract<
-        Query<(bevy_render::sync_world::RenderEntity, Has<DrawSquare>), With<Camera>>,
-    >,
-) {
+type SquareCameras<'w, 's> = Query<'w, 's, (RenderEntity, Has<DrawSquare>), With<Camera>>;
+
+fn extract_draw_square(mut commands: Commands, cameras: Extract<SquareCameras>) {
     for (entity, draw) in &cameras {
         if draw {
             commands.entity(entity).insert(DrawSquare);
@@ -177,6 +176,7 @@ impl Harness {
             MeshPlugin,
             bevy_camera::CameraPlugin,
             CorePipelinePlugin,
+            RenderDiagnosticsPlugin,
             SfumatoPlugin,
         ));
         app.insert_resource(RenderErrorHandler(|error, _, _| {
@@ -190,7 +190,7 @@ impl Harness {
             let render_app = app.sub_app_mut(RenderApp);
             render_app
                 .add_systems(RenderStartup, init_square)
-                .add_systems(bevy_render::ExtractSchedule, extract_draw_square)
+                .add_systems(ExtractSchedule, extract_draw_square)
                 .add_systems(
                     Core3d,
                     draw_square
@@ -276,6 +276,17 @@ impl Harness {
 
     fn stats(&self) -> SfumatoStatsSnapshot {
         self.app.world().resource::<SfumatoStats>().snapshot()
+    }
+
+    /// The latest GPU time (ms) of the diagnostics span `span`, if one was measured.
+    fn gpu_ms(&self, span: &str) -> Option<f64> {
+        let path = DiagnosticPath::new(format!("render/{span}/elapsed_gpu"));
+        self.app
+            .world()
+            .resource::<DiagnosticsStore>()
+            .get(&path)
+            .and_then(|d| d.measurement())
+            .map(|m| m.value)
     }
 
     fn camera(&mut self) -> EntityWorldMut<'_> {
@@ -365,6 +376,11 @@ fn bevy_glow_brightens_around_emissive_and_prunes() {
         luma(at(&glow, c, c)) < luma(at(&base, c, c)),
         "energy-conserving glow takes light from the square"
     );
+    // The node's passes are timed by Bevy's own diagnostics (what `bevy_compare` reads).
+    let ms = h
+        .gpu_ms("sfumato_glow")
+        .expect("render/sfumato_glow/elapsed_gpu");
+    assert!(ms.is_finite() && ms > 0.0, "glow GPU time {ms}");
     let max = glow.iter().flatten().fold(0f32, |m, v| m.max(*v));
     assert!(max <= 65504.0, "bounded: {max}");
 
@@ -421,6 +437,10 @@ fn bevy_fog_brightens_toward_light() {
         "brighter toward the light: centre {centre}, corner {corner}"
     );
     assert!(corner > base_centre, "the mist is lit everywhere a little");
+    let ms = h
+        .gpu_ms("sfumato_fog")
+        .expect("render/sfumato_fog/elapsed_gpu");
+    assert!(ms.is_finite() && ms > 0.0, "fog GPU time {ms}");
 
     // Moving the light moves the glow (lights are extracted every frame).
     h.app

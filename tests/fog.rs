@@ -281,7 +281,7 @@ fn only_marched_creates_and_binds_the_noise_volume() {
         (Fog::MARCHED, true),
     ] {
         let mut world = World::new();
-        world.insert_resource(fog);
+        world.spawn(fog);
         for l in &lights {
             world.spawn(*l);
         }
@@ -359,7 +359,7 @@ fn invalid_parameters_are_typed_errors_before_gpu_work() {
     ];
     for (fog, field) in bad_fogs {
         let mut world = World::new();
-        world.insert_resource(fog);
+        world.spawn(fog);
         match Scene::build(&mut world, &ctx.device, &ctx.queue) {
             Err(Error::InvalidParameter { name, .. }) => assert_eq!(name, field),
             Err(e) => panic!("{field}: wrong error {e}"),
@@ -390,7 +390,7 @@ fn invalid_parameters_are_typed_errors_before_gpu_work() {
         ),
     ] {
         let mut world = World::new();
-        world.insert_resource(Fog::CLASSIC);
+        world.spawn(Fog::CLASSIC);
         world.spawn(light);
         assert!(
             matches!(Scene::build(&mut world, &ctx.device, &ctx.queue),

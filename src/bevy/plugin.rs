@@ -250,6 +250,7 @@ fn is_float_hdr(format: wgpu::TextureFormat) -> bool {
 /// `TEXTURE_BINDING` on the depth texture for effects that sample it (as Bevy's volumetric fog
 /// does). A non-HDR main texture gets nothing (it cannot be a storage texture); the pass system
 /// then reports the camera.
+#[allow(clippy::type_complexity)]
 fn configure_view_usages<E: SfumatoEffect>(
     mut views: Query<
         (

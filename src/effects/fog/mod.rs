@@ -79,8 +79,8 @@ use crate::node::EffectNode;
 use crate::noise::{NoiseVolume, NoiseVolumeDesc};
 use crate::scene::SceneEffect;
 
-/// The fog effect as the scene builder sees it: one [`FogNode`] per [`Fog`] in the world (the
-/// resource and any view entities carrying it), each with every [`FogLight`] entity's light
+/// The fog effect as the scene builder sees it: one [`FogNode`] per [`Fog`] component in the world
+/// (one per view entity), each with every [`FogLight`] entity's light
 /// as the world holds it at build time (update them later with [`FogNode::set_lights`]).
 pub struct FogSceneEffect;
 

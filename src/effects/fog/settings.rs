@@ -2,7 +2,6 @@
 //! component and its [`Attenuation`], with presets and validation.
 
 use bevy_ecs::component::Component;
-use bevy_ecs::resource::Resource;
 use glam::Vec3;
 
 use crate::error::{check_range, Error, Result};
@@ -178,14 +177,14 @@ impl Default for FogLight {
 
 /// Fog settings of one view.
 ///
-/// A `bevy_ecs` resource; in bevy_ecs 0.20 every resource is also a component, so a host may
-/// insert it as the world's resource (one view) or on view entities: every `Fog` in the world
-/// builds one [`super::FogNode`].
+/// A `bevy_ecs` component on the view (camera) entity: every `Fog` in the world builds one
+/// [`super::FogNode`]. (Not a resource: in bevy_ecs 0.20 a resource is a component that only
+/// one entity may hold, which would silently drop the fog of a second camera.)
 ///
 /// The seed's names: `f_col` is the fragment color (the host's HDR color at the pixel), `m_col`
 /// is [`Fog::mist_color`], `l_col` is [`FogLight::color`]. How the tiers use them is in the
 /// module docs of [`crate::effects::fog`].
-#[derive(Resource, Clone, Copy, Debug, PartialEq)]
+#[derive(Component, Clone, Copy, Debug, PartialEq)]
 pub struct Fog {
     /// Model. Default [`FogTier::Integrated`].
     pub tier: FogTier,
