@@ -4,10 +4,10 @@
 
 use bevy_ecs::world::World;
 use sfumato::context::HeadlessContext;
-use sfumato::effects::glow::reference::{composite, glow_reference, glow_term};
+use sfumato::effects::glow::reference::{bloom_sigmas_for, composite, glow_reference, glow_term};
 use sfumato::effects::glow::{
-    bench_scene, mip_sizes, render_glow, BloomParams, ClassicParams, Glow, GlowComposite, GlowNode,
-    GlowTier, MipFormat, F16_MAX,
+    bench_scene, first_mip_factor, mip_sizes, mip_sizes_max, render_glow, BloomParams,
+    ClassicParams, Glow, GlowComposite, GlowNode, GlowTier, MipFormat, F16_MAX,
 };
 use sfumato::harness::{compare, Offscreen};
 use sfumato::node::{run_nodes, EffectNode, PrepareContext};
@@ -163,7 +163,7 @@ fn intensity_zero_records_no_pass_and_leaves_color_bit_exact() {
 fn scene_with_only_glow_has_no_noise_volume() {
     let ctx = ctx();
     let mut world = World::new();
-    world.insert_resource(Glow::NATURAL);
+    world.spawn(Glow::NATURAL);
     let mut scene = Scene::build(&mut world, &ctx.device, &ctx.queue).unwrap();
     assert!(scene.noise_volume().is_none());
     assert_eq!(scene.nodes().len(), 1);
@@ -275,6 +275,20 @@ fn invalid_parameters_are_typed_errors_before_gpu_work() {
                 ..Glow::NATURAL
             },
         ),
+        (
+            "max_mip_dimension",
+            Glow {
+                max_mip_dimension: Some(0),
+                ..Glow::NATURAL
+            },
+        ),
+        (
+            "max_mip_dimension",
+            Glow {
+                max_mip_dimension: Some(16385),
+                ..Glow::NATURAL
+            },
+        ),
     ];
     for (field, g) in bad {
         match GlowNode::new(g) {
@@ -283,7 +297,7 @@ fn invalid_parameters_are_typed_errors_before_gpu_work() {
             Ok(_) => panic!("{field}: accepted {g:?}"),
         }
         let mut world = World::new();
-        world.insert_resource(g);
+        world.spawn(g);
         assert!(matches!(
             Scene::build(&mut world, &ctx.device, &ctx.queue),
             Err(Error::InvalidParameter { .. })
@@ -560,5 +574,178 @@ fn uniform_structs_match_wgsl() {
             .find(|(_, t)| t.name.as_deref().is_some_and(|n| n.starts_with("Params")))
             .expect("Params struct");
         assert_eq!(layouter[handle].size as usize, size, "{path}");
+    }
+}
+
+#[test]
+fn bloom_max_mip_dimension_matches_its_kernel() {
+    let ctx = ctx();
+    let (w, h) = (256, 144);
+    let scene = bench_scene(w, h);
+    let smooth_img = smooth(w, h);
+    let max64 = Glow {
+        max_mip_dimension: Some(64),
+        ..Glow::NATURAL
+    };
+    // 256×144 with max 64: f = 4, level 1 is 64×36, six levels down to 2×2.
+    assert_eq!(first_mip_factor(w, h, Some(64)), 4);
+    let levels = mip_sizes_max(w, h, 6, Some(64));
+    assert_eq!(levels[0], [64, 36]);
+    assert_eq!(levels.len(), 6);
+    let linear = Glow {
+        firefly_guard: false,
+        ..max64
+    };
+    // (name, glow, image, bound), measured on lavapipe in the comments. The six levels reach
+    // σ_6 = 157 px here (f/2 = 2 times the default chain's), past this 256×144 frame, so the
+    // clamp-to-edge borders dominate, as for the default chain on a 128×72 frame (same level
+    // sizes: 10.9 %). The same scene at 1024×576 with max 256 (f = 4) measured 0.96 % (Karis),
+    // and 960×540 with max 240 (f = 4) 1.01 % against 0.66 % for the default chain.
+    let cases = [
+        ("max 64 (Karis), bench scene", max64, &scene, 0.10), // 8.24 %
+        ("max 64 linear, smooth", linear, &smooth_img, 0.09), // 7.02 %
+        (
+            "max 64, 3 mips (Karis), bench scene",
+            Glow { mips: 3, ..max64 },
+            &scene,
+            0.03, // 2.18 %
+        ),
+        (
+            "max 64 rg11b10 linear, smooth",
+            Glow {
+                mip_format: MipFormat::Rg11b10Ufloat,
+                ..linear
+            },
+            &smooth_img,
+            0.09, // 7.18 %
+        ),
+    ];
+    for (name, g, img, bound) in cases {
+        let (out, r) = glow_only(&ctx, g, img, w, h, F16);
+        let m = compare(&out, &r, w, 3);
+        println!("bloom {name}: {m:?}");
+        assert_eq!(m.nan_count + m.inf_count, 0, "{name}");
+        assert!(m.rel_rmse < bound, "{name}: {m:?}");
+    }
+    // the whole node and its stats: 2·n passes, the smaller chain in gpu_bytes
+    let (full, stats) = render_glow(&ctx, max64, &scene, None, w, h, F16).unwrap();
+    let mf = compare(&full, &glow_reference(&scene, None, w, h, &max64), w, 4);
+    println!("bloom max 64 full node: {mf:?}");
+    assert!(mf.rel_rmse < 2e-3, "{mf:?}"); // 7.2e-4 (the color passes through)
+    assert_eq!(stats.passes_per_frame, 2 * levels.len() as u32);
+    assert_eq!(stats.pipelines, 4);
+    let chain: u64 = levels.iter().map(|l| u64::from(l[0] * l[1]) * 8).sum();
+    let up = chain - u64::from(levels[5][0] * levels[5][1]) * 8;
+    assert_eq!(
+        stats.gpu_bytes,
+        u64::from(w * h) * 8 + chain + up + 12 * 256,
+        "{stats:?}"
+    );
+    // a max that the target already fits (f = 2) is the default chain, bit for bit
+    let fits = Glow {
+        max_mip_dimension: Some(128),
+        ..Glow::NATURAL
+    };
+    let (a, _) = render_glow(&ctx, fits, &scene, None, w, h, F16).unwrap();
+    let (b, _) = render_glow(&ctx, Glow::NATURAL, &scene, None, w, h, F16).unwrap();
+    assert!(a
+        .iter()
+        .zip(&b)
+        .all(|(x, y)| x.map(f32::to_bits) == y.map(f32::to_bits)));
+}
+
+/// The chain's impulse response has the documented widths at first-level factors 4 and 8:
+/// `σ_k² = (f/2)² · 4.5 (4^k − 1)/3` (averaged over the `f` sub-texel phases of the impulse),
+/// mass 1 and no shift. One 2048×1 frame per (f, mips) holds an impulse at every phase.
+#[test]
+fn bloom_max_mip_dimension_impulse_widths() {
+    let ctx = ctx();
+    let (w, h) = (2048u32, 1u32);
+    for (max, f) in [(512u32, 4u32), (256, 8)] {
+        assert_eq!(first_mip_factor(w, h, Some(max)), f);
+        let centers: Vec<usize> = (0..f).map(|i| (128 + 240 * i + i % f) as usize).collect();
+        let mut img = black(w as usize);
+        for &c in &centers {
+            img[c] = [1.0, 1.0, 1.0, 1.0];
+        }
+        let mut prev = 0.0;
+        for n in 1..=2u32 {
+            let g = Glow {
+                intensity: 1.0,
+                composite: GlowComposite::Additive,
+                firefly_guard: false,
+                mips: n,
+                max_mip_dimension: Some(max),
+                ..Glow::NATURAL
+            };
+            let (out, _) = render_glow(&ctx, g, &black(w as usize), Some(&img), w, h, F32).unwrap();
+            let (mut var, mut mass, mut shift) = (0.0, 0.0, 0.0f64);
+            for &c in &centers {
+                let win = (c - 120..=c + 120).map(|x| (x as f64 - c as f64, f64::from(out[x][0])));
+                let m: f64 = win.clone().map(|(_, v)| v).sum();
+                mass += m / f64::from(f);
+                shift += win.clone().map(|(d, v)| d * v).sum::<f64>() / m / f64::from(f);
+                var += win.map(|(d, v)| d * d * v).sum::<f64>() / m / f64::from(f);
+            }
+            // mean variance of n levels → variance of level n
+            let sigma2 = f64::from(n) * var - f64::from(n - 1) * prev;
+            prev = var;
+            let expect = bloom_sigmas_for(n as usize, f)[n as usize - 1].powi(2);
+            println!(
+                "f {f} level {n}: σ² {sigma2:.4} (expect {expect}), mass {mass}, shift {shift}"
+            );
+            // lavapipe: σ² 18.0000, 90.0000 (f = 4), 72.0000, 360.0000 (f = 8); mass 1, shift 0
+            assert!(
+                (sigma2 - expect).abs() < 1e-3 * expect,
+                "f {f} n {n}: {sigma2}"
+            );
+            assert!(
+                (mass - 1.0).abs() < 1e-3 && shift.abs() < 1e-3,
+                "{mass} {shift}"
+            );
+        }
+    }
+}
+
+#[test]
+fn max_mip_dimension_sizes_on_thin_and_odd_targets() {
+    let ctx = ctx();
+    // every level ≥ 1×1 and level 1 within the max, for 1×N, N×1 and 1919×1079 (max 512)
+    for (w, h) in [
+        (1, 1),
+        (1, 4097),
+        (4097, 1),
+        (1, 1079),
+        (1919, 1),
+        (1919, 1079),
+    ] {
+        for max in [1, 3, 512] {
+            let s = mip_sizes_max(w, h, 16, Some(max));
+            assert!(
+                s.iter().all(|l| l[0] >= 1 && l[1] >= 1),
+                "{w}x{h} {max}: {s:?}"
+            );
+            assert!(s[0][0].max(s[0][1]) <= max, "{w}x{h} {max}: {s:?}");
+            assert_eq!(*s.last().unwrap(), [1, 1]);
+        }
+    }
+    assert_eq!(mip_sizes_max(1919, 1079, 6, Some(512))[0], [480, 270]);
+    // the GPU at 1×N and N×1 with a small max (f = 32: level 1 is 1×3 / 3×1; 1×1 fits, f = 2)
+    for (w, h) in [(1u32, 77u32), (77, 1), (1, 1)] {
+        let g = Glow {
+            mips: 16,
+            max_mip_dimension: Some(4),
+            firefly_guard: false,
+            ..Glow::NATURAL
+        };
+        let img = smooth(w, h);
+        let levels = mip_sizes_max(w, h, 16, Some(4));
+        let (out, stats) = render_glow(&ctx, g, &img, None, w, h, F32).unwrap();
+        assert_eq!(stats.passes_per_frame, 2 * levels.len() as u32);
+        let m = compare(&out, &glow_reference(&img, None, w, h, &g), w, 3);
+        println!("{w}x{h} max 4: {levels:?} {m:?}");
+        assert_eq!(m.nan_count + m.inf_count, 0);
+        // full output; lavapipe: 2.4e-2 (1×77), 1.9e-2 (77×1), 6.8e-5 (1×1)
+        assert!(m.rel_rmse < 4e-2, "{w}x{h}: {m:?}");
     }
 }

@@ -13,6 +13,12 @@
 //   PASS_UP          U_k = D_k + tent3x3(U_{k+1}) (bilinear samples of the coarser level).
 //   PASS_COMPOSITE   out = base_scale * copy + glow_scale * tent3x3(U_1), full resolution, the
 //                    tent evaluated from a 12x12 shared-memory tile of level 1.
+// FIRST_BOX (max_mip_dimension): level 1 is the target reduced by first_factor = f > 2 (a power
+// of two) instead of 2. PASS_DOWN_FIRST then fills its 20x20 tile with means of (f/2)x(f/2)
+// blocks of the target (each texel sanitized and prefiltered before the mean, the fused copy
+// written while loading) and applies the same 13 taps / Karis groups to that tile: the f = 2
+// filter with every step scaled by f/2, so level-1 texel X covers target texels fX..fX+f-1.
+// PASS_COMPOSITE maps pixel x to level-1 coordinate (x + 0.5) / f (exact: ldexp).
 // Mip outputs: MIP_RG11B10 packs texels into a storage buffer (copied into the Rg11b10Ufloat
 // mip afterwards), otherwise rgba16float storage. Copy/color formats: COPY_RGBA32F, OUT_RGBA32F.
 // Params must stay in sync with `BloomParams` in src/effects/glow/node.rs.
@@ -27,7 +33,7 @@ struct Params {
     threshold: f32,
     knee: f32,
     row_words: u32,
-    _pad: u32,
+    first_factor: u32,
 }
 
 @group(0) @binding(0) var<uniform> params: Params;
@@ -135,6 +141,38 @@ fn main(
 ) {
     let size = vec2<i32>(params.src_size);
     let origin = vec2<i32>(wg.xy) * 16 - vec2<i32>(2);
+#ifdef FIRST_BOX
+    // Tile texels are means of hb x hb target blocks (hb = f / 2 = 2^sh), in tile coordinates
+    // `origin + t` of that half-factor grid; interior ones are this workgroup's to copy.
+    let sh = i32(countTrailingZeros(params.first_factor)) - 1;
+    let hb = 1 << u32(sh);
+    for (var i = li; i < TILE * TILE; i += 64u) {
+        let t = vec2<i32>(i32(i % TILE), i32(i / TILE));
+        let b0 = (origin + t) * hb;
+        let inside = all(t >= vec2<i32>(2)) && all(t < vec2<i32>(18));
+        var acc = vec3<f32>(0.0);
+        for (var dy = 0; dy < hb; dy++) {
+            for (var dx = 0; dx < hb; dx++) {
+                let q = b0 + vec2<i32>(dx, dy);
+                let s = textureLoad(src, clamp(q, vec2<i32>(0), size - vec2<i32>(1)), 0);
+                var g = sanitize_glow(s);
+#ifdef THRESHOLD
+                g = prefilter(g);
+#endif
+                acc += g;
+                if (inside && all(q < size)) {
+#ifdef SEPARATE_SOURCE
+                    let c = textureLoad(color, q, 0);
+#else
+                    let c = s;
+#endif
+                    textureStore(copy_out, q, sanitize_base(c));
+                }
+            }
+        }
+        tile[i] = ldexp(acc, vec3<i32>(-2 * sh));
+    }
+#else
     for (var i = li; i < TILE * TILE; i += 64u) {
         let t = vec2<i32>(i32(i % TILE), i32(i / TILE));
         let q = origin + t;
@@ -155,6 +193,7 @@ fn main(
             textureStore(copy_out, q, sanitize_base(c));
         }
     }
+#endif
     workgroupBarrier();
     let x = wg.xy * 8u + lid.xy;
     if (any(x >= params.dst_size)) {
@@ -272,7 +311,14 @@ fn main(
     @builtin(local_invocation_index) li: u32,
 ) {
     let size1 = vec2<i32>(params.src_size);
+#ifdef FIRST_BOX
+    // First level-1 texel the workgroup's 16 pixels reach, minus 2 (tent + bilinear): 12 texels
+    // cover any f >= 2.
+    let shift = countTrailingZeros(params.first_factor);
+    let base_t = vec2<i32>((wg.xy * 16u) >> vec2<u32>(shift)) - vec2<i32>(2);
+#else
     let base_t = vec2<i32>(wg.xy) * 8 - vec2<i32>(2);
+#endif
     for (var i = li; i < CT * CT; i += 256u) {
         let t = vec2<i32>(i32(i % CT), i32(i / CT));
         let q = clamp(base_t + t, vec2<i32>(0), size1 - vec2<i32>(1));
@@ -284,7 +330,11 @@ fn main(
         return;
     }
     // Pixel center in level-1 texel units, relative to the tile.
+#ifdef FIRST_BOX
+    let p = ldexp(vec2<f32>(x) + vec2<f32>(0.5), vec2<i32>(-i32(shift))) - vec2<f32>(base_t);
+#else
     let p = (vec2<f32>(x) + vec2<f32>(0.5)) * 0.5 - vec2<f32>(base_t);
+#endif
     let edges = bilinear_tile(p + vec2<f32>(0.0, -1.0)) + bilinear_tile(p + vec2<f32>(-1.0, 0.0))
         + bilinear_tile(p + vec2<f32>(1.0, 0.0)) + bilinear_tile(p + vec2<f32>(0.0, 1.0));
     let corners = bilinear_tile(p + vec2<f32>(-1.0, -1.0)) + bilinear_tile(p + vec2<f32>(1.0, -1.0))

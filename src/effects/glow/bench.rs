@@ -7,14 +7,14 @@ use crate::context::HeadlessContext;
 use crate::error::Result;
 use crate::harness::bench::{BenchCase, BenchConfig};
 use crate::harness::offscreen::Offscreen;
-use crate::harness::timing::{GpuTimer, TimingStats};
+use crate::harness::timing::{FrameTimer, TimingStats};
 use crate::node::{run_nodes, EffectNode, PrepareContext};
 use crate::shader::ShaderComposer;
 use crate::view::View;
 
 use super::node::GlowNode;
 use super::reference::{bloom_levels, composite, glow_term};
-use super::settings::{mip_sizes, Glow, GlowTier, MipFormat};
+use super::settings::{first_mip_factor, mip_sizes_max, Glow, GlowTier, MipFormat};
 
 /// Rounds to the nearest f16 (what an Rgba16Float upload stores).
 pub(crate) fn quantize_f16(v: f32) -> f32 {
@@ -75,8 +75,9 @@ pub fn bench_scene(width: u32, height: u32) -> Vec<[f32; 4]> {
     out
 }
 
-/// What a row's reference depends on: (tier, taps or levels, radius bits, firefly guard).
-type RefKey = (u32, u32, u32, bool);
+/// What a row's reference depends on: (tier, taps or levels, radius bits, firefly guard,
+/// first-level factor).
+type RefKey = (u32, u32, u32, bool, u32);
 
 /// RGBA16F bytes of `pixels`.
 fn f16_bytes(pixels: &[[f32; 4]]) -> Vec<u8> {
@@ -113,14 +114,16 @@ fn time_glow(
     cfg: &BenchConfig,
 ) -> Result<BTreeMap<String, TimingStats>> {
     let mut nodes: Vec<Box<dyn EffectNode>> = vec![Box::new(GlowNode::new(glow)?)];
-    let mut timer = GpuTimer::new(&ctx.device)?;
+    let mut timer = FrameTimer::new(&ctx.device, cfg.warmup, cfg.frames)?;
     let view = View::default();
-    for i in 0..cfg.warmup + cfg.frames {
-        timer.set_recording(i >= cfg.warmup);
+    for i in 0..timer.total() {
+        // restore the scene and let the upload finish before the timed submission
         write_color(ctx, target, scene);
+        ctx.queue.submit([]);
+        ctx.wait()?;
         let mut enc = ctx.device.create_command_encoder(&Default::default());
         {
-            let targets = target.targets()?.with_profiler(timer.profiler());
+            let targets = timer.attach(i, target.targets()?);
             let mut cx = PrepareContext {
                 device: &ctx.device,
                 queue: &ctx.queue,
@@ -129,9 +132,7 @@ fn time_glow(
             };
             run_nodes(&mut nodes, &mut cx, &mut enc, &targets)?;
         }
-        timer.resolve(&mut enc);
-        ctx.queue.submit([enc.finish()]);
-        timer.end_frame(&ctx.device, &ctx.queue)?;
+        timer.submit(i, &ctx.device, &ctx.queue, enc)?;
     }
     ctx.check_errors()?;
     Ok(timer.stats())
@@ -169,9 +170,11 @@ fn glow_only(
 
 /// Error-against-time sweep of the glow effect on [`bench_scene`] at `cfg.width × cfg.height`,
 /// Rgba16Float target. Knobs: `classic_taps` (radius 8), `classic_radius` (13 taps),
-/// `bloom_mips_rgba16f`, `bloom_mips_rg11b10` (the rest as [`Glow::NATURAL`]) and
-/// `bloom_firefly_guard` = `off`. The row time is the node scope `glow` (every pass and copy);
-/// the error is that of the glow term alone against the f64 kernel (see `glow_only`).
+/// `bloom_mips_rgba16f`, `bloom_mips_rg11b10` (the rest as [`Glow::NATURAL`]),
+/// `bloom_firefly_guard` = `off` and `bloom_max_mip_dim` = 256, 512 ([`Glow::NATURAL`] with
+/// `max_mip_dimension: Some(v)`; full sweep only). The row time is the node scope `glow`
+/// (every pass and copy); the error is that of the glow term alone against the f64 kernel (see
+/// `glow_only`).
 ///
 /// # Errors
 /// Node, profiler and device errors.
@@ -228,13 +231,23 @@ pub fn bench_glow(
             ..Glow::NATURAL
         };
         settings.push(("bloom_firefly_guard".into(), "off".into(), g));
+        for m in [256u32, 512] {
+            let g = Glow {
+                max_mip_dimension: Some(m),
+                ..Glow::NATURAL
+            };
+            settings.push(("bloom_max_mip_dim".into(), m.to_string(), g));
+        }
     }
 
-    // Bloom references share the per-level blurs (threshold 0 in every bloom row).
+    // Bloom references share the per-level blurs (threshold 0 in every bloom row) of the default
+    // first level (f = 2); rows whose `max_mip_dimension` reduces level 1 further get their own.
     let max_levels = settings
         .iter()
-        .filter(|s| s.2.tier == GlowTier::Bloom)
-        .map(|s| mip_sizes(w, h, s.2.mips).len())
+        .filter(|s| {
+            s.2.tier == GlowTier::Bloom && first_mip_factor(w, h, s.2.max_mip_dimension) == 2
+        })
+        .map(|s| mip_sizes_max(w, h, s.2.mips, s.2.max_mip_dimension).len())
         .max()
         .unwrap_or(0);
     // Karis reference levels (every bloom row but one) and linear ones (the guard-off row).
@@ -244,13 +257,15 @@ pub fn bench_glow(
 
     let mut composer = ShaderComposer::new()?;
     for (knob, value, glow) in settings {
+        let factor = first_mip_factor(w, h, glow.max_mip_dimension);
         let rkey = match glow.tier {
-            GlowTier::Classic => (0, glow.taps, glow.radius.to_bits(), false),
+            GlowTier::Classic => (0, glow.taps, glow.radius.to_bits(), false, 0),
             GlowTier::Bloom => (
                 1,
-                mip_sizes(w, h, glow.mips).len() as u32,
+                mip_sizes_max(w, h, glow.mips, glow.max_mip_dimension).len() as u32,
                 0,
                 glow.firefly_guard,
+                factor,
             ),
         };
         let reference = refs
@@ -258,6 +273,7 @@ pub fn bench_glow(
             .or_insert_with(|| {
                 let term = match glow.tier {
                     GlowTier::Classic => glow_term(&scene, w, h, &glow),
+                    GlowTier::Bloom if factor > 2 => glow_term(&scene, w, h, &glow),
                     GlowTier::Bloom => {
                         let n = rkey.1 as usize;
                         let set = if glow.firefly_guard {

@@ -2,8 +2,7 @@
 //!
 //! The node reads the host's HDR color (or a separate glow source set with
 //! [`GlowNode::set_glow_source`], e.g. emissive only) and writes the color with glow added.
-//! Parameters: [`Glow`] (a `Resource` for the scene, a `Component` for hosts that keep it per
-//! camera), presets [`Glow::NATURAL`] (the default), [`Glow::CLASSIC`], [`Glow::THRESHOLDED`],
+//! Parameters: [`Glow`] (a component on the view entity), presets [`Glow::NATURAL`] (the default), [`Glow::CLASSIC`], [`Glow::THRESHOLDED`],
 //! [`Glow::NATURAL_RG11B10`]. `intensity == 0` records no pass.
 //!
 //! # Why a copy of the color
@@ -38,9 +37,35 @@
 //! wgpu cannot storage-write that format, so each level is packed into a staging buffer and
 //! copied into the mip (one extra copy per level).
 //!
+//! ## `max_mip_dimension`
+//! [`Glow::max_mip_dimension`] (default `None` in every preset; `Some` in `[1, 16384]`, else
+//! `InvalidParameter`) caps the larger side of level 1, like Bevy's
+//! `Bloom::max_mip_dimension`. When the target is larger than `2m` on a side, level 1 is the
+//! target reduced by `f` = [`first_mip_factor`], the smallest power of two ≥ 2 with
+//! `ceil(size / f) ≤ m` on both axes (e.g. 1920×1080, m = 512 → f = 4, 480×270); later levels
+//! halve as before ([`mip_sizes_max`]), still ≥ 1×1 at any size. `down1` (def `FIRST_BOX`)
+//! fills its 20×20 tile with the means of `(f/2)×(f/2)` target blocks (each texel sanitized and
+//! prefiltered first; the fused copy is written while loading) and applies the same 13 taps
+//! and Karis weights (one per group of four taps) to that tile: the f = 2 filter with every step
+//! scaled by `f/2`, so level-1 texel `X` covers target texels `f·X .. f·X + f − 1` and f = 2 is
+//! exactly the default path. The composite maps pixel `x` to level-1 coordinate `(x + 0.5) / f`
+//! (exact, `ldexp`) with the same 12×12 tile. The bloom keeps its shape with every width
+//! scaled by `f/2` (`σ_k² = (f/2)² · 4.5 (4^k − 1)/3`, see [`reference`](mod@reference)); the
+//! pass count stays `2·n`, the chain memory and level traffic drop by ≈ `4/f²`; full-resolution
+//! traffic is unchanged (down1 still reads and copies every texel, the composite writes every
+//! pixel). down1 keeps one thread per level-1 texel, each loading ≈ `f²/4 · 400/64` texels, so
+//! very small maxima (f ≥ 16 at the target size) leave it few workgroups to spread that read
+//! over.
+//!
+//! ## CPU
+//! Warm frames allocate nothing in the node: the resource and plan keys are compared in place
+//! (levels in a reused `Vec`, shader defs as bits), the uniform bytes go through a reused
+//! buffer, and Classic's tap table is rebuilt only when `taps` or `radius` change.
+//!
 //! # Kernels and bounds
-//! See [`reference`]: Classic is measured against the same taps in f64; Bloom against
-//! `(1/n) Σ_k G_{σ_k} ∗ P` with `σ_k² = 4.5 (4^k − 1)/3` px². NaN/±Inf source texels count
+//! See [`reference`](mod@reference): Classic is measured against the same taps in f64; Bloom
+//! against `(1/n) Σ_k G_{σ_k} ∗ P` with `σ_k² = 4.5 (4^k − 1)/3` px² (times `(f/2)²` with a
+//! `max_mip_dimension` that reduces level 1 by `f`). NaN/±Inf source texels count
 //! as 0 (they do not spread), the color passes through sanitized (a NaN color pixel becomes the
 //! glow alone), and every output value lies in `[-65504, 65504]`.
 
@@ -57,7 +82,8 @@ use bevy_ecs::world::World;
 pub use bench::{bench_glow, bench_scene};
 pub use node::{classic_offsets, BloomParams, ClassicParams, GlowNode};
 pub use settings::{
-    mip_sizes, Glow, GlowComposite, GlowTier, MipFormat, F16_MAX, MAX_MIPS, MAX_TAPS,
+    first_mip_factor, mip_sizes, mip_sizes_max, Glow, GlowComposite, GlowTier, MipFormat, F16_MAX,
+    MAX_MIPS, MAX_MIP_DIMENSION, MAX_TAPS,
 };
 pub use stability::{render_glow, stability_cases};
 
@@ -66,8 +92,8 @@ use crate::node::EffectNode;
 use crate::noise::{NoiseVolume, NoiseVolumeDesc};
 use crate::scene::SceneEffect;
 
-/// The glow effect as the scene builder sees it: one [`GlowNode`] when the world holds a
-/// [`Glow`] resource, nothing otherwise. Glow reads no noise volume.
+/// The glow effect as the scene builder sees it: one [`GlowNode`] per [`Glow`] component (one
+/// per view entity), nothing without. Glow reads no noise volume.
 pub struct GlowSceneEffect;
 
 impl SceneEffect for GlowSceneEffect {
@@ -76,7 +102,7 @@ impl SceneEffect for GlowSceneEffect {
     }
 
     fn noise_request(&self, world: &mut World) -> Result<Option<NoiseVolumeDesc>> {
-        if let Some(g) = world.get_resource::<Glow>() {
+        for g in world.query::<&Glow>().iter(world) {
             g.validate()?;
         }
         Ok(None)
@@ -88,9 +114,10 @@ impl SceneEffect for GlowSceneEffect {
         _device: &wgpu::Device,
         _noise: Option<&Arc<NoiseVolume>>,
     ) -> Result<Vec<Box<dyn EffectNode>>> {
-        match world.get_resource::<Glow>() {
-            Some(g) => Ok(vec![Box::new(GlowNode::new(*g)?)]),
-            None => Ok(Vec::new()),
-        }
+        let glows: Vec<Glow> = world.query::<&Glow>().iter(world).copied().collect();
+        glows
+            .into_iter()
+            .map(|g| Ok(Box::new(GlowNode::new(g)?) as Box<dyn EffectNode>))
+            .collect()
     }
 }

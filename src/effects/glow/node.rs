@@ -8,7 +8,9 @@ use crate::node::{
 };
 use crate::shader::{ShaderDef, ShaderDefs};
 
-use super::settings::{mip_sizes, Glow, GlowTier, MipFormat, MAX_TAPS};
+use super::settings::{
+    first_mip_factor, mip_sizes_into, mip_sizes_max, Glow, GlowTier, MipFormat, MAX_MIPS, MAX_TAPS,
+};
 
 const BLOOM_PATH: &str = "wgsl/glow/bloom.wgsl";
 const BLOOM_SRC: &str = include_str!("../../../wgsl/glow/bloom.wgsl");
@@ -35,8 +37,10 @@ pub struct BloomParams {
     pub knee: f32,
     /// Rg11b10 staging buffer row stride in u32 words.
     pub row_words: u32,
-    /// Padding.
-    pub _pad: u32,
+    /// Reduction factor `f` of the first level (a power of two ≥ 2, see
+    /// [`crate::effects::glow::first_mip_factor`]); read by `down1` and the composite only when
+    /// `f > 2` (def `FIRST_BOX`).
+    pub first_factor: u32,
 }
 
 /// Uniform of the classic passes. Must be kept in sync with `Params` in
@@ -66,16 +70,42 @@ const SLOT: u64 = 256;
 /// The tap offsets of the classic blur: a Vogel (golden-angle) disk of `taps` points, radius
 /// `radius · sqrt((i + 0.5) / taps)`, angle `i · 2.39996…`, equal weights `1 / taps`.
 pub fn classic_offsets(taps: u32, radius: f64) -> Vec<[f64; 3]> {
+    (0..taps.max(1))
+        .map(|i| classic_tap(i, taps, radius))
+        .collect()
+}
+
+/// Tap `i` of [`classic_offsets`] (offset x, y in pixels, weight).
+fn classic_tap(i: u32, taps: u32, radius: f64) -> [f64; 3] {
     let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
     let n = f64::from(taps.max(1));
-    (0..taps.max(1))
-        .map(|i| {
-            let i = f64::from(i);
-            let r = radius * ((i + 0.5) / n).sqrt();
-            let a = i * golden;
-            [r * a.cos(), r * a.sin(), 1.0 / n]
-        })
-        .collect()
+    let i = f64::from(i);
+    let r = radius * ((i + 0.5) / n).sqrt();
+    let a = i * golden;
+    [r * a.cos(), r * a.sin(), 1.0 / n]
+}
+
+/// The classic tap table as the uniform holds it, kept in the node and rebuilt only when `taps`
+/// or `radius` change (no CPU allocation on warm frames).
+struct ClassicTable {
+    taps: u32,
+    radius_bits: u32,
+    offsets: [[f32; 4]; MAX_TAPS as usize],
+}
+
+impl ClassicTable {
+    fn new(taps: u32, radius: f32) -> Self {
+        let mut offsets = [[0.0f32; 4]; MAX_TAPS as usize];
+        for (i, o) in offsets.iter_mut().enumerate().take(taps.max(1) as usize) {
+            let t = classic_tap(i as u32, taps, f64::from(radius));
+            *o = [t[0] as f32, t[1] as f32, t[2] as f32, 0.0];
+        }
+        Self {
+            taps,
+            radius_bits: radius.to_bits(),
+            offsets,
+        }
+    }
 }
 
 /// A separate glow source (e.g. emissive only) set with [`GlowNode::set_glow_source`].
@@ -123,12 +153,33 @@ struct PlannedPass {
     copy_to: Option<(Chain, u32, [u32; 2])>,
 }
 
-#[derive(Clone, PartialEq)]
+/// What the passes and bind groups depend on besides the textures (a change of [`ResKey`]
+/// drops the plan). Compared every frame, field by field, without allocating.
 struct PlanKey {
     color: wgpu::TextureView,
     source: Option<wgpu::TextureView>,
-    res: ResKey,
-    defs: ShaderDefs,
+    /// Bit `i` set: def [`DEF_NAMES`]`[i]`.
+    defs: u8,
+}
+
+/// The node-wide shader defs, by bit of [`PlanKey::defs`].
+const DEF_NAMES: [&str; 7] = [
+    "OUT_RGBA32F",
+    "SEPARATE_SOURCE",
+    "MANUAL_BILINEAR",
+    "THRESHOLD",
+    "KARIS",
+    "MIP_RG11B10",
+    "FIRST_BOX",
+];
+
+fn defs_of(bits: u8) -> ShaderDefs {
+    DEF_NAMES
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| bits & (1 << i) != 0)
+        .map(|(_, n)| (*n, ShaderDef::Bool(true)))
+        .collect()
 }
 
 struct Plan {
@@ -149,6 +200,9 @@ pub struct GlowNode {
     res: Option<Resources>,
     plan: Option<Plan>,
     uniform_bytes: Vec<u8>,
+    classic_table: Option<Box<ClassicTable>>,
+    /// This frame's [`ResKey`], rebuilt in place (its `levels` keep their capacity).
+    res_scratch: ResKey,
 }
 
 impl GlowNode {
@@ -166,6 +220,14 @@ impl GlowNode {
             res: None,
             plan: None,
             uniform_bytes: Vec::new(),
+            classic_table: None,
+            res_scratch: ResKey {
+                size: [0, 0],
+                color_format: wgpu::TextureFormat::Rgba16Float,
+                tier: GlowTier::Bloom,
+                levels: Vec::with_capacity(MAX_MIPS as usize),
+                mip_format: MipFormat::Rgba16Float,
+            },
         })
     }
 
@@ -218,41 +280,38 @@ impl GlowNode {
         Ok(())
     }
 
-    /// The bloom levels this node uses at `width × height` (after clamping `mips`).
+    /// The bloom levels this node uses at `width × height` (after clamping `mips`, with
+    /// [`Glow::max_mip_dimension`]).
     pub fn levels(&self, width: u32, height: u32) -> Vec<[u32; 2]> {
-        mip_sizes(width, height, self.params.mips)
+        mip_sizes_max(
+            width,
+            height,
+            self.params.mips,
+            self.params.max_mip_dimension,
+        )
     }
 
-    fn plan_defs(&self, color_format: wgpu::TextureFormat) -> ShaderDefs {
-        let mut d = ShaderDefs::new();
-        if color_format == wgpu::TextureFormat::Rgba32Float {
-            d.insert("OUT_RGBA32F", ShaderDef::Bool(true));
-        }
-        if let Some(s) = &self.source {
-            if self.params.tier == GlowTier::Bloom {
-                d.insert("SEPARATE_SOURCE", ShaderDef::Bool(true));
-            }
-            if self.params.tier == GlowTier::Classic && s.format == wgpu::TextureFormat::Rgba32Float
-            {
-                d.insert("MANUAL_BILINEAR", ShaderDef::Bool(true));
-            }
-        } else if self.params.tier == GlowTier::Classic
-            && color_format == wgpu::TextureFormat::Rgba32Float
-        {
-            d.insert("MANUAL_BILINEAR", ShaderDef::Bool(true));
-        }
-        if self.params.tier == GlowTier::Bloom {
-            if self.params.threshold > 0.0 {
-                d.insert("THRESHOLD", ShaderDef::Bool(true));
-            }
-            if self.params.firefly_guard {
-                d.insert("KARIS", ShaderDef::Bool(true));
-            }
-            if self.params.mip_format == MipFormat::Rg11b10Ufloat {
-                d.insert("MIP_RG11B10", ShaderDef::Bool(true));
-            }
-        }
-        d
+    /// The node-wide shader defs as [`PlanKey::defs`] bits (see [`DEF_NAMES`]).
+    fn plan_defs(&self, color_format: wgpu::TextureFormat, size: [u32; 2]) -> u8 {
+        let p = &self.params;
+        let f32_color = color_format == wgpu::TextureFormat::Rgba32Float;
+        let bloom = p.tier == GlowTier::Bloom;
+        let manual = match &self.source {
+            Some(s) => s.format == wgpu::TextureFormat::Rgba32Float,
+            None => f32_color,
+        };
+        [
+            f32_color,
+            bloom && self.source.is_some(),
+            !bloom && manual,
+            bloom && p.threshold > 0.0,
+            bloom && p.firefly_guard,
+            bloom && p.mip_format == MipFormat::Rg11b10Ufloat,
+            bloom && first_mip_factor(size[0], size[1], p.max_mip_dimension) > 2,
+        ]
+        .iter()
+        .enumerate()
+        .fold(0, |bits, (i, &on)| bits | (u8::from(on) << i))
     }
 
     fn ensure_resources(&mut self, device: &wgpu::Device, key: ResKey) {
@@ -401,6 +460,9 @@ impl GlowNode {
         if pass == "PASS_COMPOSITE" {
             defs.remove("MIP_RG11B10");
         }
+        if pass != "PASS_DOWN_FIRST" && pass != "PASS_COMPOSITE" {
+            defs.remove("FIRST_BOX");
+        }
         if pass != "PASS_CLASSIC_BLUR" {
             defs.remove("MANUAL_BILINEAR");
         }
@@ -440,7 +502,7 @@ impl GlowNode {
         key: PlanKey,
     ) -> Result<()> {
         let format = targets.color_format();
-        let base = key.defs.clone();
+        let base = defs_of(key.defs);
         let mut passes = Vec::new();
         let sampler = self
             .sampler
@@ -455,8 +517,10 @@ impl GlowNode {
                 })
             })
             .clone();
-        let tier = key.res.tier;
-        let levels = key.res.levels.clone();
+        let (tier, levels) = match &self.res {
+            Some(r) => (r.key.tier, r.key.levels.clone()),
+            None => return Err(not_prepared()),
+        };
         let (w, h) = (targets.width(), targets.height());
         // Pipelines first (they borrow self mutably).
         let keys: Vec<PipelineKey> = if tier == GlowTier::Classic {
@@ -631,13 +695,10 @@ impl GlowNode {
         let buf = &mut self.uniform_bytes;
         buf.clear();
         if res.key.tier == GlowTier::Classic {
-            let mut offsets = [[0.0f32; 4]; MAX_TAPS as usize];
-            for (o, t) in offsets
-                .iter_mut()
-                .zip(classic_offsets(p.taps, f64::from(p.radius)))
-            {
-                *o = [t[0] as f32, t[1] as f32, t[2] as f32, 0.0];
-            }
+            let table = match &mut self.classic_table {
+                Some(t) if t.taps == p.taps && t.radius_bits == p.radius.to_bits() => t,
+                slot => slot.insert(Box::new(ClassicTable::new(p.taps, p.radius))),
+            };
             let u = ClassicParams {
                 size,
                 inv_size: [1.0 / size[0] as f32, 1.0 / size[1] as f32],
@@ -645,12 +706,13 @@ impl GlowNode {
                 glow_scale: p.intensity,
                 base_scale: p.base_scale(),
                 _pad: 0,
-                offsets,
+                offsets: table.offsets,
             };
             buf.extend_from_slice(bytemuck::bytes_of(&u));
         } else {
             let levels = &res.key.levels;
             let n = levels.len();
+            let first_factor = first_mip_factor(size[0], size[1], p.max_mip_dimension);
             let mut push = |src: [u32; 2], dst: [u32; 2], glow: f32, base: f32| {
                 let row = if res.key.mip_format == MipFormat::Rg11b10Ufloat {
                     padded_row(dst[0]) / 4
@@ -666,7 +728,7 @@ impl GlowNode {
                     threshold: p.threshold,
                     knee: p.threshold * p.softness,
                     row_words: row,
-                    _pad: 0,
+                    first_factor,
                 };
                 let start = buf.len();
                 buf.extend_from_slice(bytemuck::bytes_of(&u));
@@ -754,28 +816,31 @@ impl EffectNode for GlowNode {
                 ));
             }
         }
-        let tier = self.params.tier;
-        let levels = if tier == GlowTier::Bloom {
-            mip_sizes(size[0], size[1], self.params.mips)
-        } else {
-            Vec::new()
-        };
-        let res_key = ResKey {
-            size,
-            color_format: format,
-            tier,
-            levels,
-            mip_format: self.params.mip_format,
-        };
-        self.ensure_resources(cx.device, res_key.clone());
-        let defs = self.plan_defs(format);
-        let key = PlanKey {
-            color: targets.color().clone(),
-            source: self.source.as_ref().map(|s| s.view.clone()),
-            res: res_key,
-            defs,
-        };
-        if !matches!(&self.plan, Some(p) if p.key == key) {
+        // Warm frames compare the keys in place and allocate nothing on the CPU.
+        let p = self.params;
+        let k = &mut self.res_scratch;
+        k.size = size;
+        k.color_format = format;
+        k.tier = p.tier;
+        k.mip_format = p.mip_format;
+        k.levels.clear();
+        if p.tier == GlowTier::Bloom {
+            mip_sizes_into(&mut k.levels, size[0], size[1], p.mips, p.max_mip_dimension);
+        }
+        if !matches!(&self.res, Some(r) if r.key == self.res_scratch) {
+            self.ensure_resources(cx.device, self.res_scratch.clone());
+        }
+        let defs = self.plan_defs(format, size);
+        let source = self.source.as_ref().map(|s| &s.view);
+        let fresh = matches!(&self.plan, Some(plan) if plan.key.color == *targets.color()
+            && plan.key.source.as_ref() == source
+            && plan.key.defs == defs);
+        if !fresh {
+            let key = PlanKey {
+                color: targets.color().clone(),
+                source: source.cloned(),
+                defs,
+            };
             self.build_plan(cx, targets, key)?;
         }
         self.write_uniforms(cx.queue, size);

@@ -23,9 +23,26 @@
 //!   (weight 4) at the half-resolution texel centers and `σ'_k² = σ_k² − 1.75` (the 13-tap part
 //!   of σ_k is inside `D_1`). The lattice ripple of a Gaussian with σ' ≥ 1.66 px on a 2 px
 //!   lattice is < 1e-5 of the signal.
+//! - **Bloom with [`Glow::max_mip_dimension`]** (first-level factor `f > 2`, see
+//!   [`first_mip_factor`]): `down1` is the f = 2 filter with every step scaled by `h = f/2`:
+//!   the 13 taps read a grid `B` of `h×h` box means of `P` (clamp-to-edge at the target), so
+//!   level 1 has spacing `f` and level `k` spacing `f·2^{k−1}`. The variances, per axis:
+//!   box `(h² − 1)/12` + 13 taps `1.75 h²` (the first-level kernel, [`first_level_variance`]),
+//!   the composite tent `0.5 f²` + the bilinear phases `(2f² + 1)/12` px² (the mean of
+//!   `φ(1 − φ)` over the `f` phases `(2i + 1)/(2f)`: 3/16 texels² for f = 2), and every later
+//!   2× step as before (`4.5 · 4^{j−1}` in units of level-1 texels²):
+//!   `σ_k² = (h² − 1)/12 + 1.75 h² + (2f² + 1)/12 + 0.5 f² + 1.5 f² (4^{k−1} − 1)
+//!   = (f/2)² · 4.5 (4^k − 1)/3` — the −1/12 of the box and the +1/12 of the phases cancel,
+//!   so every σ_k is the f = 2 one scaled by `f/2` ([`bloom_sigmas_for`]). With the firefly
+//!   guard, `D_1` is evaluated exactly (the same `B`, taps and weights, [`first_level`]) and
+//!   taken as point masses on the `f`-px lattice of level-1 texel centres, with
+//!   `σ'_k² = σ_k² − first_level_variance(f)`; `σ'_1 ≈ 0.82 f`, so the lattice ripple stays
+//!   < 1e-5 at every `f`. The per-pixel phase of the composite's bilinear interpolation is not
+//!   shift-invariant for f > 2 (its variance varies by ±f²/16 px² around the mean used above),
+//!   a ripple of period `f` that the measured bounds include.
 
 use super::node::classic_offsets;
-use super::settings::{mip_sizes, Glow, GlowTier, F16_MAX};
+use super::settings::{first_mip_factor, mip_sizes_max, Glow, GlowTier, F16_MAX};
 
 const F16: f64 = F16_MAX as f64;
 
@@ -60,11 +77,26 @@ pub fn prefilter(c: [f64; 3], threshold: f64, knee: f64) -> [f64; 3] {
     ]
 }
 
-/// σ (full-resolution pixels) of each of `levels` bloom levels.
+/// σ (full-resolution pixels) of each of `levels` bloom levels (the default chain, f = 2).
 pub fn bloom_sigmas(levels: usize) -> Vec<f64> {
+    bloom_sigmas_for(levels, 2)
+}
+
+/// σ (full-resolution pixels) of each of `levels` bloom levels when the first level is the
+/// target reduced by `factor` (a power of two ≥ 2): `σ_k = (f/2) · sqrt(4.5 (4^k − 1) / 3)`
+/// (see the module docs).
+pub fn bloom_sigmas_for(levels: usize, factor: u32) -> Vec<f64> {
+    let half = f64::from(factor.max(2)) / 2.0;
     (1..=levels)
-        .map(|k| (4.5 * (4f64.powi(k as i32) - 1.0) / 3.0).sqrt())
+        .map(|k| half * (4.5 * (4f64.powi(k as i32) - 1.0) / 3.0).sqrt())
         .collect()
+}
+
+/// Variance (px², per axis) of the first downsample's kernel at factor `f`: the `f/2` box plus
+/// the 13 taps in units of `f/2`, `((f/2)² − 1)/12 + 1.75 (f/2)²` (1.75 for f = 2).
+pub fn first_level_variance(factor: u32) -> f64 {
+    let h = f64::from(factor.max(2)) / 2.0;
+    (h * h - 1.0) / 12.0 + 1.75 * h * h
 }
 
 fn rgb(p: &[f32; 4]) -> [f64; 3] {
@@ -151,7 +183,7 @@ pub fn glow_term(source: &[[f32; 4]], width: u32, height: u32, glow: &Glow) -> V
     match glow.tier {
         GlowTier::Classic => classic_term(source, width, height, glow),
         GlowTier::Bloom => {
-            let levels = mip_sizes(width, height, glow.mips).len();
+            let levels = mip_sizes_max(width, height, glow.mips, glow.max_mip_dimension).len();
             bloom_levels(source, width, height, glow, levels)
                 .into_iter()
                 .fold(vec![[0.0; 3]; source.len()], |mut acc, l| {
@@ -166,12 +198,52 @@ pub fn glow_term(source: &[[f32; 4]], width: u32, height: u32, glow: &Glow) -> V
     }
 }
 
-/// The first bloom level `D_1` in f64: the 13-tap downsample of `p` (`width × height`) at
-/// `ceil(width/2) × ceil(height/2)` with clamp-to-edge, Karis-weighted groups when `karis`.
-pub fn first_level(p: &[[f64; 3]], width: u32, height: u32, karis: bool) -> Vec<[f64; 3]> {
+/// The first bloom level `D_1` in f64 at first-level factor `factor` (2 without
+/// [`Glow::max_mip_dimension`]): the 13-tap downsample, at `ceil(width/f) × ceil(height/f)`,
+/// of the grid `B` of `(f/2)×(f/2)` box means of `p` (`B = p` for f = 2), clamp-to-edge at the
+/// target, Karis-weighted groups when `karis`.
+pub fn first_level(
+    p: &[[f64; 3]],
+    width: u32,
+    height: u32,
+    karis: bool,
+    factor: u32,
+) -> Vec<[f64; 3]> {
     let (w, h) = (i64::from(width), i64::from(height));
-    let (w1, h1) = (width.div_ceil(2), height.div_ceil(2));
-    let texel = |x: i64, y: i64| p[(y.clamp(0, h - 1) * w + x.clamp(0, w - 1)) as usize];
+    let hb = i64::from(factor.max(2) / 2);
+    let (w1, h1) = (
+        width.div_ceil(factor.max(2)),
+        height.div_ceil(factor.max(2)),
+    );
+    // B on [−2, 2·w1 + 2) × [−2, 2·h1 + 2): every texel the 13 taps read.
+    let (bw, bh) = (2 * i64::from(w1) + 4, 2 * i64::from(h1) + 4);
+    let inv = 1.0 / (hb * hb) as f64;
+    let mut rows = vec![[0.0; 3]; (bw * h) as usize];
+    par_rows(&mut rows, bw as usize, |y, row| {
+        for (i, o) in row.iter_mut().enumerate() {
+            let x0 = (i as i64 - 2) * hb;
+            for x in x0..x0 + hb {
+                let s = p[y * w as usize + x.clamp(0, w - 1) as usize];
+                for k in 0..3 {
+                    o[k] += s[k];
+                }
+            }
+        }
+    });
+    let mut b = vec![[0.0; 3]; (bw * bh) as usize];
+    par_rows(&mut b, bw as usize, |j, row| {
+        let y0 = (j as i64 - 2) * hb;
+        for y in y0..y0 + hb {
+            let src = &rows[(y.clamp(0, h - 1) * bw) as usize..][..bw as usize];
+            for (o, s) in row.iter_mut().zip(src) {
+                for k in 0..3 {
+                    o[k] += s[k];
+                }
+            }
+        }
+        row.iter_mut().for_each(|o| *o = o.map(|v| v * inv));
+    });
+    let texel = |x: i64, y: i64| b[((y + 2) * bw + x + 2) as usize];
     let corner = |cx: i64, cy: i64| {
         let (a, b) = (texel(cx - 1, cy - 1), texel(cx, cy - 1));
         let (c, d) = (texel(cx - 1, cy), texel(cx, cy));
@@ -207,21 +279,22 @@ pub fn first_level(p: &[[f64; 3]], width: u32, height: u32, karis: bool) -> Vec<
     out
 }
 
-/// Weights from a lattice of `n_in` point masses at `2q + 1` (clamped beyond the ends) to
-/// `n_out` pixel centers `x + 0.5`, Gaussian of `sigma`, normalised.
-fn folded_lattice(sigma: f64, n_out: usize, n_in: usize) -> Vec<(usize, Vec<f64>)> {
+/// Weights from a lattice of `n_in` point masses at `f·q + f/2` (`f` = `spacing`; clamped
+/// beyond the ends) to `n_out` pixel centers `x + 0.5`, Gaussian of `sigma`, normalised.
+fn folded_lattice(sigma: f64, n_out: usize, n_in: usize, spacing: u32) -> Vec<(usize, Vec<f64>)> {
     let r = 4.0 * sigma;
+    let f = f64::from(spacing);
     (0..n_out)
         .map(|x| {
             let t = x as f64 + 0.5;
-            let q0 = ((t - 1.0 - r) / 2.0).ceil() as i64;
-            let q1 = ((t - 1.0 + r) / 2.0).floor() as i64;
+            let q0 = ((t - 0.5 * f - r) / f).ceil() as i64;
+            let q1 = ((t - 0.5 * f + r) / f).floor() as i64;
             let lo = q0.clamp(0, n_in as i64 - 1);
             let hi = q1.clamp(0, n_in as i64 - 1);
             let mut w = vec![0.0; (hi - lo + 1) as usize];
             let mut total = 0.0;
             for q in q0..=q1 {
-                let d = (2 * q + 1) as f64 - t;
+                let d = f * q as f64 + 0.5 * f - t;
                 let g = (-d * d / (2.0 * sigma * sigma)).exp();
                 total += g;
                 w[(q.clamp(0, n_in as i64 - 1) - lo) as usize] += g;
@@ -233,18 +306,19 @@ fn folded_lattice(sigma: f64, n_out: usize, n_in: usize) -> Vec<(usize, Vec<f64>
 }
 
 /// `G_σ ∗ d` evaluated at full resolution, `d` (`w1 × h1`) taken as point masses at the
-/// half-resolution texel centers; separable, clamp-to-edge.
+/// texel centers of a level of spacing `spacing` px (2: half resolution); separable,
+/// clamp-to-edge.
 pub fn lattice_blur(
     d: &[[f64; 3]],
-    w1: u32,
-    h1: u32,
+    [w1, h1]: [u32; 2],
     width: u32,
     height: u32,
     sigma: f64,
+    spacing: u32,
 ) -> Vec<[f64; 3]> {
     let (w1, h1, w) = (w1 as usize, h1 as usize, width as usize);
-    let wx = folded_lattice(sigma, w, w1);
-    let wy = folded_lattice(sigma, height as usize, h1);
+    let wx = folded_lattice(sigma, w, w1, spacing);
+    let wy = folded_lattice(sigma, height as usize, h1, spacing);
     let mut tmp = vec![[0.0; 3]; w * h1];
     par_rows(&mut tmp, w, |y, row| {
         let src = &d[y * w1..(y + 1) * w1];
@@ -290,7 +364,8 @@ pub fn bloom_source(source: &[[f32; 4]], glow: &Glow) -> Vec<[f64; 3]> {
 }
 
 /// Level `k = 1..=levels` of the bloom kernel (unweighted): `G_{σ_k} ∗ P`, or with the firefly
-/// guard `G_{σ'_k} ∗ D_1` (see the module docs). Sweeps share them across mip counts.
+/// guard `G_{σ'_k} ∗ D_1` (see the module docs), at the first-level factor that
+/// `glow.max_mip_dimension` gives at `width × height`. Sweeps share them across mip counts.
 pub fn bloom_levels(
     source: &[[f32; 4]],
     width: u32,
@@ -299,15 +374,17 @@ pub fn bloom_levels(
     levels: usize,
 ) -> Vec<Vec<[f64; 3]>> {
     let p = bloom_source(source, glow);
+    let f = first_mip_factor(width, height, glow.max_mip_dimension);
     if glow.firefly_guard {
-        let d1 = first_level(&p, width, height, true);
-        let (w1, h1) = (width.div_ceil(2), height.div_ceil(2));
-        bloom_sigmas(levels)
+        let d1 = first_level(&p, width, height, true, f);
+        let l1 = [width.div_ceil(f), height.div_ceil(f)];
+        let v1 = first_level_variance(f);
+        bloom_sigmas_for(levels, f)
             .into_iter()
-            .map(|s| lattice_blur(&d1, w1, h1, width, height, (s * s - 1.75).sqrt()))
+            .map(|s| lattice_blur(&d1, l1, width, height, (s * s - v1).sqrt(), f))
             .collect()
     } else {
-        bloom_sigmas(levels)
+        bloom_sigmas_for(levels, f)
             .into_iter()
             .map(|s| gaussian_blur(&p, width, height, s))
             .collect()
@@ -405,5 +482,45 @@ mod tests {
             assert!((sk * sk - 1.5 * (4f64.powi(k) - 1.0)).abs() < 1e-9);
         }
         assert!((s[5] / s[4] - 2.0).abs() < 1e-3);
+    }
+
+    /// The closed form `σ_k² = (f/2)² · 4.5 (4^k − 1)/3` against the sum of the per-step
+    /// variances it comes from (module docs), and the f = 2 constants.
+    #[test]
+    fn sigmas_with_a_first_factor() {
+        assert!((first_level_variance(2) - 1.75).abs() < 1e-12);
+        for f in [2u32, 4, 8, 64] {
+            let (ff, h) = (f64::from(f), f64::from(f) / 2.0);
+            for (k, s) in bloom_sigmas_for(7, f).iter().enumerate() {
+                let k = k as i32 + 1;
+                let steps = (h * h - 1.0) / 12.0
+                    + 1.75 * h * h
+                    + (2.0 * ff * ff + 1.0) / 12.0
+                    + 0.5 * ff * ff
+                    + 1.5 * ff * ff * (4f64.powi(k - 1) - 1.0);
+                assert!((s * s - steps).abs() < 1e-9 * steps, "f {f} k {k}");
+            }
+        }
+        assert_eq!(bloom_sigmas_for(6, 2), bloom_sigmas(6));
+    }
+
+    /// `first_level` at f = 4 is the f = 2 filter on the 2×2 box means: a constant stays
+    /// constant, and an impulse keeps its mass (away from the borders, linear).
+    #[test]
+    fn first_level_with_a_box() {
+        let (w, h) = (64u32, 40u32);
+        let c = vec![[3.0, 1.0, 0.5]; (w * h) as usize];
+        for karis in [false, true] {
+            let d = first_level(&c, w, h, karis, 4);
+            assert_eq!(d.len(), 16 * 10);
+            assert!(d
+                .iter()
+                .all(|v| (v[0] - 3.0).abs() < 1e-12 && (v[2] - 0.5).abs() < 1e-12));
+        }
+        let mut p = vec![[0.0; 3]; (w * h) as usize];
+        p[(20 * w + 30) as usize] = [16.0, 0.0, 0.0];
+        let d = first_level(&p, w, h, false, 4);
+        let mass: f64 = d.iter().map(|v| v[0]).sum::<f64>() * 16.0;
+        assert!((mass - 16.0).abs() < 1e-9, "{mass}");
     }
 }

@@ -1,6 +1,6 @@
 //! The public glow parameters: tier, composite mode, knobs, presets and validation.
 
-use bevy_ecs::prelude::Resource;
+use bevy_ecs::prelude::Component;
 
 use crate::error::{check_range, Error, Result};
 
@@ -12,6 +12,9 @@ pub const MAX_TAPS: u32 = 64;
 
 /// Most mip levels of the [`GlowTier::Bloom`] chain a [`Glow`] may ask for.
 pub const MAX_MIPS: u32 = 16;
+
+/// Largest [`Glow::max_mip_dimension`] (the valid range is `[1, 16384]`).
+pub const MAX_MIP_DIMENSION: u32 = 16384;
 
 /// Which glow algorithm runs.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
@@ -73,12 +76,13 @@ impl MipFormat {
     }
 }
 
-/// Glow parameters. A per-view effect: the scene reads it as a `Resource` of the world (one glow
-/// node if present, none otherwise). In bevy_ecs 0.20 a `Resource` is also a `Component`, so
-/// hosts may keep it per camera entity as well.
+/// Glow parameters. A per-view effect: a `bevy_ecs` component on the view (camera) entity; the
+/// scene builds one glow node per `Glow` in the world and none without. (Not a resource: in
+/// bevy_ecs 0.20 a resource is a component that only one entity may hold, which would silently
+/// drop the glow of a second camera.)
 ///
 /// Fields that belong to the other tier are validated but ignored.
-#[derive(Resource, Clone, Copy, Debug, PartialEq)]
+#[derive(Component, Clone, Copy, Debug, PartialEq)]
 pub struct Glow {
     /// Algorithm. Default [`GlowTier::Bloom`].
     pub tier: GlowTier,
@@ -99,7 +103,8 @@ pub struct Glow {
     pub softness: f32,
     /// Bloom: mip levels of the chain, in `[1, 16]`; clamped at run time to the levels the target
     /// size allows (every level ≥ 1×1, see [`mip_sizes`]). Level `k` blurs with
-    /// σ ≈ 2.12·2^(k−1) px (see [`crate::effects::glow::reference::bloom_sigmas`]). Default 6.
+    /// σ ≈ 2.12·2^(k−1) px (see [`crate::effects::glow::reference::bloom_sigmas`]; × f/2 with
+    /// [`Glow::max_mip_dimension`]). Default 6.
     pub mips: u32,
     /// Bloom: storage format of the chain. Default [`MipFormat::Rgba16Float`].
     pub mip_format: MipFormat,
@@ -107,6 +112,16 @@ pub struct Glow {
     /// weighted by 1 / (1 + luma)), so a single bright pixel cannot flicker or dominate the
     /// bloom. Default true.
     pub firefly_guard: bool,
+    /// Bloom: the most texels the chain's first level may have on its larger side, `None` or
+    /// `Some` in `[1, 16384]`. Default `None` (every preset): level 1 is the target halved.
+    /// With `Some(m)` and a target larger than `2m` on a side, level 1 is the target reduced by
+    /// the smallest power of two `f ≥ 2` with `ceil(width / f) ≤ m` and `ceil(height / f) ≤ m`
+    /// (see [`first_mip_factor`]); the chain continues 2× from there. Every level widens by
+    /// `f / 2` in pixels (σ_k ≈ 2.12·2^(k−1)·f/2 px, the same kernel shape), and the chain's
+    /// memory and level passes cost about `4 / f²` of the default ones (the full-resolution
+    /// read, copy and composite stay). Like Bevy's `Bloom::max_mip_dimension`: the chain cost
+    /// and the glow's width relative to the frame stop growing with the resolution.
+    pub max_mip_dimension: Option<u32>,
 }
 
 impl Glow {
@@ -123,6 +138,7 @@ impl Glow {
         mips: 6,
         mip_format: MipFormat::Rgba16Float,
         firefly_guard: true,
+        max_mip_dimension: None,
     };
     /// The seed's glow: 13 taps on an 8 px disk, added at full strength.
     pub const CLASSIC: Self = Self {
@@ -191,6 +207,16 @@ impl Glow {
         if self.mips == 0 || self.mips > MAX_MIPS {
             return Err(Error::invalid("glow", "mips", self.mips, "in [1, 16]"));
         }
+        if let Some(m) = self.max_mip_dimension {
+            if m == 0 || m > MAX_MIP_DIMENSION {
+                return Err(Error::invalid(
+                    "glow",
+                    "max_mip_dimension",
+                    m,
+                    "None or Some in [1, 16384]",
+                ));
+            }
+        }
         Ok(())
     }
 
@@ -218,19 +244,59 @@ impl Default for Glow {
 /// `ceil(size_{k−1} / 2)` with level 0 the target, so every level is ≥ 1×1 at any size (odd
 /// sizes included: level `k` covers `2·size_k` texels of level `k−1`, the extra row/column being
 /// the clamped edge). At most `requested` levels and no level after the first 1×1 one; at
-/// least one level.
+/// least one level. The chain without [`Glow::max_mip_dimension`]; see [`mip_sizes_max`].
 pub fn mip_sizes(width: u32, height: u32, requested: u32) -> Vec<[u32; 2]> {
-    let (mut w, mut h) = (width.max(1), height.max(1));
-    let mut v = Vec::new();
-    while (v.len() as u32) < requested.max(1) {
-        if !v.is_empty() && w == 1 && h == 1 {
-            break;
-        }
+    mip_sizes_max(width, height, requested, None)
+}
+
+/// The reduction factor `f` of the bloom chain's first level: 2 for `None` (or a target that
+/// fits `2m` on both sides), otherwise the smallest power of two `f ≥ 2` with
+/// `ceil(width / f) ≤ m` and `ceil(height / f) ≤ m` — the largest first level that fits `m`.
+/// (`f` stops at 2^31, which only a side above 2^31 texels could reach.)
+pub fn first_mip_factor(width: u32, height: u32, max_mip_dimension: Option<u32>) -> u32 {
+    let Some(m) = max_mip_dimension else {
+        return 2;
+    };
+    let (w, h, m) = (width.max(1), height.max(1), m.max(1));
+    let mut f = 2u32;
+    while f < 1 << 31 && (w.div_ceil(f) > m || h.div_ceil(f) > m) {
+        f *= 2;
+    }
+    f
+}
+
+/// [`mip_sizes`] with an optional [`Glow::max_mip_dimension`]: level 1 is
+/// `ceil(size / f)` with `f` = [`first_mip_factor`] (texel `X` covers target texels
+/// `f·X .. f·X + f − 1`, clamped at the edge), every later level `ceil(size_{k−1} / 2)`. Every
+/// level is ≥ 1×1; at most `requested` levels and none after the first 1×1 one; at least one.
+pub fn mip_sizes_max(
+    width: u32,
+    height: u32,
+    requested: u32,
+    max_mip_dimension: Option<u32>,
+) -> Vec<[u32; 2]> {
+    let mut v = Vec::with_capacity(requested.clamp(1, 33) as usize);
+    mip_sizes_into(&mut v, width, height, requested, max_mip_dimension);
+    v
+}
+
+/// [`mip_sizes_max`] into `out` (cleared first; no allocation once `out` holds the capacity).
+pub(crate) fn mip_sizes_into(
+    out: &mut Vec<[u32; 2]>,
+    width: u32,
+    height: u32,
+    requested: u32,
+    max_mip_dimension: Option<u32>,
+) {
+    let f = first_mip_factor(width, height, max_mip_dimension);
+    let (mut w, mut h) = (width.max(1).div_ceil(f), height.max(1).div_ceil(f));
+    out.clear();
+    out.push([w, h]);
+    while (out.len() as u32) < requested.max(1) && (w, h) != (1, 1) {
         w = w.div_ceil(2);
         h = h.div_ceil(2);
-        v.push([w, h]);
+        out.push([w, h]);
     }
-    v
 }
 
 #[cfg(test)]
@@ -260,5 +326,66 @@ mod tests {
         assert_eq!(*s.last().unwrap(), [1, 1]);
         assert!(s.iter().all(|l| l[0] >= 1 && l[1] >= 1));
         assert_eq!(mip_sizes(1920, 1080, 6).len(), 6);
+    }
+
+    #[test]
+    fn max_mip_dimension_factor_and_sizes() {
+        // None and a target within 2m: the default chain.
+        assert_eq!(first_mip_factor(1920, 1080, None), 2);
+        assert_eq!(first_mip_factor(1024, 600, Some(512)), 2);
+        assert_eq!(
+            mip_sizes_max(1024, 600, 6, Some(512)),
+            mip_sizes(1024, 600, 6)
+        );
+        // 1919×1079, max 512: f = 4 (960 > 512 ≥ 480).
+        assert_eq!(first_mip_factor(1919, 1079, Some(512)), 4);
+        let s = mip_sizes_max(1919, 1079, 16, Some(512));
+        assert_eq!(s[0], [480, 270]);
+        assert_eq!(s.len(), 10);
+        assert_eq!(*s.last().unwrap(), [1, 1]);
+        assert!(s
+            .iter()
+            .all(|l| l[0] >= 1 && l[1] >= 1 && l[0].max(l[1]) <= 512));
+        // 256×144, max 64: f = 4.
+        assert_eq!(mip_sizes_max(256, 144, 6, Some(64))[0], [64, 36]);
+        // thin and tiny targets, every max: level 1 fits, every level ≥ 1×1.
+        for (w, h) in [(1, 1), (1, 4097), (4097, 1), (1, 77), (77, 1), (1919, 1079)] {
+            for m in [1, 2, 3, 64, 512, 16384] {
+                let f = first_mip_factor(w, h, Some(m));
+                assert!(f >= 2 && f.is_power_of_two());
+                let s = mip_sizes_max(w, h, 16, Some(m));
+                assert!(s.iter().all(|l| l[0] >= 1 && l[1] >= 1), "{w}x{h} {m}");
+                assert!(s[0][0].max(s[0][1]) <= m.max(1), "{w}x{h} {m}: {s:?}");
+                // the smallest such factor: half of it would not fit (unless it is 2)
+                assert!(f == 2 || w.div_ceil(f / 2).max(h.div_ceil(f / 2)) > m);
+                assert_eq!(*s.last().unwrap(), [1, 1], "{w}x{h} {m}");
+            }
+        }
+        // 4097 / 8 → 513 > 512, so f = 16.
+        assert_eq!(mip_sizes_max(1, 4097, 16, Some(512))[0], [1, 257]);
+        assert_eq!(mip_sizes_max(4097, 1, 16, Some(512))[0], [257, 1]);
+        assert_eq!(mip_sizes_max(1919, 1079, 6, Some(1)), vec![[1, 1]]);
+    }
+
+    #[test]
+    fn max_mip_dimension_is_validated() {
+        for m in [0, MAX_MIP_DIMENSION + 1, u32::MAX] {
+            let g = Glow {
+                max_mip_dimension: Some(m),
+                ..Glow::NATURAL
+            };
+            match g.validate() {
+                Err(Error::InvalidParameter { name, .. }) => assert_eq!(name, "max_mip_dimension"),
+                other => panic!("{m}: {other:?}"),
+            }
+        }
+        for m in [1, 512, MAX_MIP_DIMENSION] {
+            Glow {
+                max_mip_dimension: Some(m),
+                ..Glow::NATURAL
+            }
+            .validate()
+            .unwrap();
+        }
     }
 }

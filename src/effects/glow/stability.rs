@@ -305,6 +305,43 @@ pub fn stability_cases() -> Vec<StabilityCase> {
         },
         StabilityCase {
             effect: "glow",
+            name: "bloom_max_mip_dimension_1xN_Nx1_odd",
+            run: |ctx| {
+                // f = 32 at 1×77 / 77×1 (level 1 is 1×3 / 3×1); f = 4 at 383×215 (96×54).
+                let g = Glow {
+                    mips: 16,
+                    firefly_guard: false,
+                    max_mip_dimension: Some(4),
+                    ..Glow::NATURAL
+                };
+                for (w, h) in [(1, 77), (77, 1)] {
+                    let o = judged(ctx, g, w, h, blob, F32, Some(BLOOM_REL))?;
+                    if o.status != crate::harness::stability::CaseStatus::Ok {
+                        return Ok(o);
+                    }
+                }
+                let g = Glow {
+                    max_mip_dimension: Some(96),
+                    ..Glow::NATURAL
+                };
+                judged(ctx, g, 383, 215, blob, F16, Some(BLOOM_REL))
+            },
+        },
+        StabilityCase {
+            effect: "glow",
+            name: "max_mip_dimension_zero_rejected",
+            run: |_| {
+                rejected(
+                    Glow {
+                        max_mip_dimension: Some(0),
+                        ..Glow::NATURAL
+                    },
+                    "max_mip_dimension Some(0)",
+                )
+            },
+        },
+        StabilityCase {
+            effect: "glow",
             name: "more_mips_than_size_allows",
             run: |ctx| {
                 let g = Glow {
