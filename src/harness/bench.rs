@@ -98,8 +98,9 @@ pub fn time_nodes(
         }
         timer.submit(i, &ctx.device, &ctx.queue, enc)?;
     }
+    let stats = timer.finish(&ctx.device, &ctx.queue)?;
     ctx.check_errors()?;
-    Ok(timer.stats())
+    Ok(stats)
 }
 
 /// Times a compute copy of a `width × height` Rgba16Float image (one read + one write per
@@ -141,9 +142,10 @@ pub fn time_copy_floor(ctx: &HeadlessContext, cfg: &BenchConfig) -> Result<(Timi
             copy.encode(&mut enc, &targets, "copy", cfg.width, cfg.height);
         }
         timer.resolve(&mut enc);
-        ctx.queue.submit([enc.finish()]);
-        timer.end_frame(&ctx.device, &ctx.queue)?;
+        let index = ctx.queue.submit([enc.finish()]);
+        timer.end_frame_pipelined(&ctx.device, &ctx.queue, Some(index))?;
     }
+    timer.flush(&ctx.device, &ctx.queue)?;
     ctx.check_errors()?;
     let stats = timer.stats().get("copy").copied().unwrap_or(TimingStats {
         median_ms: f64::NAN,

@@ -24,6 +24,9 @@ pub struct GpuTimer {
     profiler: GpuProfiler,
     samples: BTreeMap<String, Vec<f64>>,
     recording: bool,
+    /// Recording flag of each ended frame whose results are not processed yet (in order).
+    pending: std::collections::VecDeque<bool>,
+    previous: Option<wgpu::SubmissionIndex>,
 }
 
 fn flatten(prefix: &str, results: &[GpuTimerQueryResult], out: &mut BTreeMap<String, Vec<f64>>) {
@@ -62,6 +65,8 @@ impl GpuTimer {
             profiler,
             samples: BTreeMap::new(),
             recording: true,
+            pending: std::collections::VecDeque::new(),
+            previous: None,
         })
     }
 
@@ -86,19 +91,60 @@ impl GpuTimer {
     /// [`Error::Profiler`] if the profiler's frame bookkeeping fails, [`Error::Readback`] on
     /// device poll failure.
     pub fn end_frame(&mut self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<()> {
+        self.end_frame_pipelined(device, queue, None)?;
+        self.flush(device, queue)
+    }
+
+    /// Ends the frame whose submission is `submitted` without draining the GPU: waits only for
+    /// the previous frame, so one frame is always queued and the GPU never idles between frames
+    /// (an idle GPU drops its clocks, and a per-frame drain measured the glow chain up to 4×
+    /// slower than in a pipelined Bevy app on the same card). Call [`GpuTimer::flush`] at the end.
+    ///
+    /// # Errors
+    /// As [`GpuTimer::end_frame`].
+    pub fn end_frame_pipelined(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        submitted: Option<wgpu::SubmissionIndex>,
+    ) -> Result<()> {
         self.profiler
             .end_frame()
             .map_err(|e| Error::Profiler(e.to_string()))?;
+        self.pending.push_back(self.recording);
+        if let Some(prev) = self.previous.take() {
+            device
+                .poll(wgpu::PollType::Wait {
+                    submission_index: Some(prev),
+                    timeout: None,
+                })
+                .map_err(|e| Error::Readback(e.to_string()))?;
+        }
+        self.previous = submitted;
+        self.collect(queue);
+        Ok(())
+    }
+
+    /// Waits for all submitted work and collects every remaining result.
+    ///
+    /// # Errors
+    /// [`Error::Readback`] on device poll failure.
+    pub fn flush(&mut self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<()> {
         crate::context::wait_idle(device)?;
+        self.previous = None;
+        self.collect(queue);
+        Ok(())
+    }
+
+    fn collect(&mut self, queue: &wgpu::Queue) {
         while let Some(results) = self
             .profiler
             .process_finished_frame(queue.get_timestamp_period())
         {
-            if self.recording {
+            if self.pending.pop_front().unwrap_or(false) {
                 flatten("", &results, &mut self.samples);
             }
         }
-        Ok(())
     }
 
     /// Forgets all collected samples.
@@ -177,7 +223,8 @@ impl FrameTimer {
         }
     }
 
-    /// Resolves iteration `i`'s queries into `encoder`, submits it, waits and collects.
+    /// Resolves iteration `i`'s queries into `encoder`, submits it and collects what finished
+    /// (frames are pipelined: only the previous frame is waited for).
     ///
     /// # Errors
     /// As [`GpuTimer::end_frame`].
@@ -197,8 +244,22 @@ impl FrameTimer {
         };
         timer.set_recording(recording);
         timer.resolve(&mut encoder);
-        queue.submit([encoder.finish()]);
-        timer.end_frame(device, queue)
+        let index = queue.submit([encoder.finish()]);
+        timer.end_frame_pipelined(device, queue, Some(index))
+    }
+
+    /// Waits for the GPU, collects what is left and returns [`FrameTimer::stats`].
+    ///
+    /// # Errors
+    /// [`Error::Readback`] on device poll failure.
+    pub fn finish(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+    ) -> Result<BTreeMap<String, TimingStats>> {
+        self.node.flush(device, queue)?;
+        self.pass.flush(device, queue)?;
+        Ok(self.stats())
     }
 
     /// Node paths from the node-level run, pass paths from the detail run.

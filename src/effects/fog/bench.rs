@@ -76,8 +76,8 @@ impl Bench<'_> {
         };
         let mut timer = FrameTimer::new(&ctx.device, warmup, frames)?;
         for i in 0..timer.total() {
-            // restore the scene in its own submission and wait, so no copy overlaps the timed
-            // work (a transfer copy of a storage image is slow on some GPUs)
+            // restore the scene before the node's scope (its begin timestamp is written at the
+            // bottom of the pipe, after the copy); frames stay pipelined
             let mut restore = ctx.device.create_command_encoder(&Default::default());
             restore.copy_texture_to_texture(
                 src.color.as_image_copy(),
@@ -85,7 +85,6 @@ impl Bench<'_> {
                 src.color.size(),
             );
             ctx.queue.submit([restore.finish()]);
-            ctx.wait()?;
             let mut enc = ctx.device.create_command_encoder(&Default::default());
             {
                 let targets = timer.attach(i, target.targets()?);
@@ -104,8 +103,9 @@ impl Bench<'_> {
             }
             timer.submit(i, &ctx.device, &ctx.queue, enc)?;
         }
+        let stats = timer.finish(&ctx.device, &ctx.queue)?;
         ctx.check_errors()?;
-        Ok((target.read(ctx)?, timer.stats()))
+        Ok((target.read(ctx)?, stats))
     }
 
     #[allow(clippy::too_many_arguments)]

@@ -117,10 +117,8 @@ fn time_glow(
     let mut timer = FrameTimer::new(&ctx.device, cfg.warmup, cfg.frames)?;
     let view = View::default();
     for i in 0..timer.total() {
-        // restore the scene and let the upload finish before the timed submission
+        // restore the scene (the upload runs before this frame's commands)
         write_color(ctx, target, scene);
-        ctx.queue.submit([]);
-        ctx.wait()?;
         let mut enc = ctx.device.create_command_encoder(&Default::default());
         {
             let targets = timer.attach(i, target.targets()?);
@@ -134,8 +132,9 @@ fn time_glow(
         }
         timer.submit(i, &ctx.device, &ctx.queue, enc)?;
     }
+    let stats = timer.finish(&ctx.device, &ctx.queue)?;
     ctx.check_errors()?;
-    Ok(timer.stats())
+    Ok(stats)
 }
 
 /// The glow term measured alone: the node runs once over a black color with the scene as a
