@@ -42,14 +42,16 @@ fn main() -> sfumato::Result<()> {
         include_str!("../wgsl/harness/empty.wgsl"),
         &Default::default(),
     )?;
-    let pipe = ctx.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-        label: Some("empty"),
-        layout: None,
-        module: &module,
-        entry_point: Some("main"),
-        compilation_options: Default::default(),
-        cache: None,
-    });
+    let pipe = ctx
+        .device
+        .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some("empty"),
+            layout: None,
+            module: &module,
+            entry_point: Some("main"),
+            compilation_options: Default::default(),
+            cache: None,
+        });
     let sink = ctx.device.create_buffer(&wgpu::BufferDescriptor {
         label: None,
         size: 256,
@@ -71,7 +73,10 @@ fn main() -> sfumato::Result<()> {
             timer.set_recording(i >= WARMUP);
             let mut enc = ctx.device.create_command_encoder(&Default::default());
             {
-                let t = target.targets()?.with_profiler(timer.profiler()).with_pass_timing(per_pass);
+                let t = target
+                    .targets()?
+                    .with_profiler(timer.profiler())
+                    .with_pass_timing(per_pass);
                 let q = timer.profiler().begin_query("all", &mut enc);
                 let t = t.with_parent_scope(&q);
                 for p in 0..n {
@@ -110,9 +115,17 @@ fn main() -> sfumato::Result<()> {
         for (name, per_pass, upload) in cases {
             let mut nodes: Vec<Box<dyn EffectNode>> = match effect {
                 "glow" => vec![Box::new(GlowNode::new(Glow::NATURAL)?)],
-                _ => vec![Box::new(FogNode::new(Fog::INTEGRATED, &street_lights(4, DVec3::ZERO), None)?)],
+                _ => vec![Box::new(FogNode::new(
+                    Fog::INTEGRATED,
+                    &street_lights(4, DVec3::ZERO),
+                    None,
+                )?)],
             };
-            let input = if effect == "glow" { &scene } else { &frame.color };
+            let input = if effect == "glow" {
+                &scene
+            } else {
+                &frame.color
+            };
             target.upload(&ctx.queue, input);
             let view: View = frame.view;
             let mut timer = GpuTimer::new(&ctx.device)?;
@@ -123,8 +136,10 @@ fn main() -> sfumato::Result<()> {
                 }
                 let mut enc = ctx.device.create_command_encoder(&Default::default());
                 {
-                    let t: FrameTargets<'_> =
-                        target.targets()?.with_profiler(timer.profiler()).with_pass_timing(per_pass);
+                    let t: FrameTargets<'_> = target
+                        .targets()?
+                        .with_profiler(timer.profiler())
+                        .with_pass_timing(per_pass);
                     let mut cx = PrepareContext {
                         device: &ctx.device,
                         queue: &ctx.queue,

@@ -206,11 +206,19 @@ impl FrameTimer {
     }
 
     /// Attaches the profiler of iteration `i` (and its pass-timing mode) to `targets`.
-    pub fn attach<'a>(&'a self, i: u32, targets: crate::node::FrameTargets<'a>) -> crate::node::FrameTargets<'a> {
+    pub fn attach<'a>(
+        &'a self,
+        i: u32,
+        targets: crate::node::FrameTargets<'a>,
+    ) -> crate::node::FrameTargets<'a> {
         if self.in_node_run(i) {
-            targets.with_profiler(self.node.profiler()).with_pass_timing(false)
+            targets
+                .with_profiler(self.node.profiler())
+                .with_pass_timing(false)
         } else {
-            targets.with_profiler(self.pass.profiler()).with_pass_timing(true)
+            targets
+                .with_profiler(self.pass.profiler())
+                .with_pass_timing(true)
         }
     }
 
@@ -236,7 +244,11 @@ impl FrameTimer {
         mut encoder: wgpu::CommandEncoder,
     ) -> Result<()> {
         let node_run = self.in_node_run(i);
-        let timer = if node_run { &mut self.node } else { &mut self.pass };
+        let timer = if node_run {
+            &mut self.node
+        } else {
+            &mut self.pass
+        };
         let recording = if node_run {
             i >= self.warmup
         } else {
@@ -270,7 +282,12 @@ impl FrameTimer {
             .into_iter()
             .filter(|(k, _)| !k.contains('/'))
             .collect();
-        s.extend(self.pass.stats().into_iter().filter(|(k, _)| k.contains('/')));
+        s.extend(
+            self.pass
+                .stats()
+                .into_iter()
+                .filter(|(k, _)| k.contains('/')),
+        );
         s
     }
 }
