@@ -17,8 +17,8 @@
 //!
 //! The scene: a ground plane, a ring of boxes, an emissive sphere (the glow source) and one
 //! point light with shadows, which is Bevy's `VolumetricLight` and sfumato's `FogLight` at once,
-//! inside a `FogVolume` box for Bevy's fog. `Msaa::Off` for the compared rows (sfumato's fog
-//! samples single-sample depth); three extra rows time glow, Bloom and VolumetricFog with MSAA 4,
+//! inside a `FogVolume` box for Bevy's fog. `Msaa::Off` for the compared rows; three extra rows
+//! time glow, Bloom and VolumetricFog with MSAA 4,
 //! Bevy's default.
 //! Tonemapping `AcesFitted` (no LUT feature needed).
 
@@ -131,7 +131,6 @@ const CONFIGS: &[Config] = &[
         what: "sfumato Fog Integrated (closed form, no march)",
     },
     // The same passes with MSAA 4 (Bevy's default), for comparison with earlier Bevy figures;
-    // sfumato's fog needs single-sample depth, so it has no MSAA row.
     Config {
         name: "sfumato_glow_msaa4",
         setup: Setup::SfumatoGlow,

@@ -144,7 +144,6 @@ fn camera_bundle(fixed_time: Option<f32>) -> impl Bundle {
     (
         Camera3d::default(),
         Hdr,
-        // sfumato's fog samples single-sample depth.
         Msaa::Off,
         Tonemapping::AcesFitted,
         orbit_transform(fixed_time.unwrap_or(0.0)),

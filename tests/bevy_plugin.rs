@@ -480,16 +480,21 @@ fn bevy_fog_brightens_toward_light() {
         "{s:?}"
     );
 
-    // Multisampled depth is refused with a logged error, never a panic or a wgpu error.
-    h.camera().insert(Msaa::Sample4);
+    // Multisampled depth (MSAA 4): fog reads sample 0 and still lights the mist.
+    h.camera().insert((Msaa::Sample4, Fog::INTEGRATED));
     let img = h.render();
     assert_finite(&img, "msaa");
     let s = h.stats();
-    let err = s
-        .effect("fog")
-        .and_then(|f| f.error.clone())
-        .unwrap_or_default();
-    assert!(err.contains("Msaa::Off"), "msaa error: {s:?}");
+    assert!(
+        s.effect("fog")
+            .is_some_and(|f| f.nodes == 1 && f.error.is_none()),
+        "msaa fog: {s:?}"
+    );
+    let msaa_centre = luma(at(&img, c, c));
+    assert!(
+        msaa_centre > 3.0 * base_centre,
+        "msaa fog glows around the light: {base_centre} -> {msaa_centre}"
+    );
 
     h.camera().insert(Msaa::Off).remove::<Fog>();
     let img = h.render();

@@ -598,3 +598,55 @@ fn volume_path_reads_a_volume_of_the_requested_size() {
     println!("volume 32^3, reverse-Z, f16 target: {m:?}");
     assert!(m.rel_rmse < 0.1, "{m:?}");
 }
+
+/// A multisampled depth buffer (a host rendering with MSAA, e.g. a Bevy camera with
+/// `Msaa::Sample4`) gives the same image as single-sample depth when every sample holds the same
+/// depth, against the same f64 reference, and builds its own pipeline variant.
+#[test]
+fn multisampled_depth_matches_single_sample() {
+    let ctx = ctx();
+    let frame = SyntheticFrame::street(W, H, DVec3::ZERO, Projection::Standard);
+    let lights = street_lights(4, DVec3::ZERO);
+    let mut outs = Vec::new();
+    for samples in [1, 4] {
+        let target = Offscreen::with_depth_samples(
+            &ctx.device,
+            W,
+            H,
+            wgpu::TextureFormat::Rgba32Float,
+            Some(samples),
+        );
+        target.upload(&ctx.queue, &frame.color);
+        let mut c = ShaderComposer::new().unwrap();
+        target.write_depth(&ctx, &mut c, &frame.depth).unwrap();
+        let mut node = FogNode::new(Fog::INTEGRATED, &lights, None).unwrap();
+        let targets = target.targets().unwrap();
+        let mut enc = ctx.device.create_command_encoder(&Default::default());
+        let mut cx = sfumato::node::PrepareContext {
+            device: &ctx.device,
+            queue: &ctx.queue,
+            composer: &mut c,
+            view: &frame.view,
+        };
+        node.prepare(&mut cx, &targets).unwrap();
+        node.encode(&mut enc, &targets).unwrap();
+        ctx.queue.submit([enc.finish()]);
+        outs.push(target.read(&ctx).unwrap());
+        ctx.check_errors().unwrap();
+    }
+    let m = compare(
+        &outs[1],
+        &outs[0].iter().map(|p| p.map(f64::from)).collect::<Vec<_>>(),
+        W,
+        3,
+    );
+    assert_eq!(m.nan_count + m.inf_count, 0);
+    assert!(m.max_abs < 1e-6, "MSAA depth vs single-sample: {m:?}");
+    // and the single-sample image is the fog, not a pass-through: it differs from the input
+    let moved = outs[0]
+        .iter()
+        .zip(&frame.color)
+        .filter(|(o, i)| (o[0] - i[0]).abs() > 1e-3)
+        .count();
+    assert!(moved > (W * H / 4) as usize, "only {moved} pixels changed");
+}

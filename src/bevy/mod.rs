@@ -5,7 +5,7 @@
 //! use sfumato::effects::{fog::{Fog, FogLight}, glow::Glow};
 //!
 //! app.add_plugins(SfumatoPlugin); // after Bevy's render plugins (DefaultPlugins)
-//! commands.spawn((Camera3d::default(), Msaa::Off, Glow::NATURAL, Fog::INTEGRATED));
+//! commands.spawn((Camera3d::default(), Glow::NATURAL, Fog::INTEGRATED));
 //! commands.spawn((FogLight::STREET_LIGHT, Transform::from_xyz(0.0, 2.0, -5.0)));
 //! ```
 //!
@@ -35,8 +35,7 @@
 //!   rebuilds it; nothing is allocated for effects no camera carries ([`SfumatoStats`]).
 //!
 //! # Limits
-//! - Effects that read depth (fog) need single-sample depth: `Msaa::Off` on the camera
-//!   (otherwise the effect is skipped and the camera is reported once through `bevy_log`).
+//! - With MSAA, fog reads sample 0 of the multisampled depth (edges use one sample).
 //! - The node covers the camera's whole main texture (camera sub-viewports are not clipped).
 //! - Errors never panic: each is logged once with `bevy_log::error!`, the view's effect is
 //!   skipped, and the error stands in [`SfumatoStats`] until it clears.

@@ -386,17 +386,6 @@ fn encode_effect<E: SfumatoEffect>(
             return;
         };
         let texture: &wgpu::Texture = depth.texture();
-        if texture.sample_count() > 1 {
-            state.fail(
-                entity,
-                format!(
-                    "the view's depth is multisampled ({} samples); this effect samples \
-                     single-sample depth: give the camera `Msaa::Off`",
-                    texture.sample_count()
-                ),
-            );
-            return;
-        }
         if !texture.usage().contains(TextureUsages::TEXTURE_BINDING) {
             state.fail(
                 entity,

@@ -29,6 +29,19 @@ impl Offscreen {
         format: wgpu::TextureFormat,
         with_depth: bool,
     ) -> Self {
+        Self::with_depth_samples(device, width, height, format, with_depth.then_some(1))
+    }
+
+    /// As [`Offscreen::new`], with a depth texture of `depth_samples` samples (e.g. 4, as a host
+    /// rendering with MSAA has) when `Some`.
+    pub fn with_depth_samples(
+        device: &wgpu::Device,
+        width: u32,
+        height: u32,
+        format: wgpu::TextureFormat,
+        depth_samples: Option<u32>,
+    ) -> Self {
+        let with_depth = depth_samples.is_some();
         let size = wgpu::Extent3d {
             width: width.max(1),
             height: height.max(1),
@@ -54,7 +67,7 @@ impl Offscreen {
                 label: Some("sfumato offscreen depth"),
                 size,
                 mip_level_count: 1,
-                sample_count: 1,
+                sample_count: depth_samples.unwrap_or(1),
                 dimension: wgpu::TextureDimension::D2,
                 format: wgpu::TextureFormat::Depth32Float,
                 usage: wgpu::TextureUsages::TEXTURE_BINDING
@@ -132,9 +145,10 @@ impl Offscreen {
     ) -> Result<()> {
         let target = self;
         use wgpu::util::DeviceExt;
-        let Some((_, depth_view)) = &target.depth else {
+        let Some((depth_texture, depth_view)) = &target.depth else {
             return Ok(());
         };
+        let depth_view_samples = depth_texture.sample_count();
         let device = &ctx.device;
         let module = composer.create_module(
             device,
@@ -159,7 +173,10 @@ impl Offscreen {
                 stencil: Default::default(),
                 bias: Default::default(),
             }),
-            multisample: Default::default(),
+            multisample: wgpu::MultisampleState {
+                count: depth_view_samples,
+                ..Default::default()
+            },
             fragment: Some(wgpu::FragmentState {
                 module: &module,
                 entry_point: Some("fs"),

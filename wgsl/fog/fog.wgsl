@@ -57,7 +57,12 @@ struct FogLight {
 @group(0) @binding(1) var<uniform> fog: FogParams;
 @group(0) @binding(2) var<storage, read> lights: array<FogLight>;
 @group(0) @binding(3) var scene_color: texture_2d<f32>;
+#ifdef DEPTH_MS
+// multisampled depth (a host rendering with MSAA): sample 0 of each pixel is read
+@group(0) @binding(4) var scene_depth: texture_depth_multisampled_2d;
+#else
 @group(0) @binding(4) var scene_depth: texture_depth_2d;
+#endif
 #ifdef OUT_RGBA32F
 @group(0) @binding(5) var out_color: texture_storage_2d<rgba32float, write>;
 #else

@@ -176,8 +176,12 @@ impl FogNode {
         self.params.volume_request().is_some()
     }
 
-    fn pipeline_key(&self, format: wgpu::TextureFormat) -> Result<PipelineKey> {
+    fn pipeline_key(&self, format: wgpu::TextureFormat, depth_samples: u32) -> Result<PipelineKey> {
         let mut defs = ShaderDefs::new();
+        if depth_samples > 1 {
+            // multisampled depth (e.g. a Bevy camera with MSAA): sample 0 is read
+            defs.insert("DEPTH_MS", ShaderDef::Bool(true));
+        }
         match format {
             wgpu::TextureFormat::Rgba32Float => {
                 defs.insert("OUT_RGBA32F", ShaderDef::Bool(true));
@@ -203,7 +207,7 @@ impl FogNode {
         }
         Ok(PipelineKey {
             format,
-            samples: 1,
+            samples: depth_samples.max(1),
             defs,
         })
     }
@@ -293,7 +297,7 @@ fn create_pipeline(
             ty: wgpu::BindingType::Texture {
                 sample_type: wgpu::TextureSampleType::Depth,
                 view_dimension: wgpu::TextureViewDimension::D2,
-                multisampled: false,
+                multisampled: key.samples > 1,
             },
             count: None,
         },
@@ -375,10 +379,10 @@ impl EffectNode for FogNode {
         let format = targets.color_format();
         if !storage_format_ok(format) {
             // typed error before any GPU work
-            self.pipeline_key(format)?;
+            self.pipeline_key(format, 1)?;
         }
         let depth = targets.depth().ok_or_else(|| missing(Slot::Depth))?;
-        let key = self.pipeline_key(format)?;
+        let key = self.pipeline_key(format, depth.texture().sample_count())?;
         let device = cx.device;
         let with_volume = self.reads_volume();
         let composer = &mut *cx.composer;
