@@ -40,7 +40,9 @@ mod tests {
 #[derive(Debug, Default)]
 pub struct CopyPass {
     pipelines: crate::node::PipelineCache<wgpu::ComputePipeline>,
-    bind: Option<(wgpu::TextureView, wgpu::TextureView, wgpu::BindGroup)>,
+    /// Bind groups of the last two `src → dst` pairs (hosts such as Bevy alternate two main
+    /// textures), most recent last.
+    bind: Vec<(wgpu::TextureView, wgpu::TextureView, wgpu::BindGroup)>,
     key: Option<crate::node::PipelineKey>,
 }
 
@@ -101,9 +103,13 @@ impl CopyPass {
                 }),
             )
         })?;
-        let fresh = matches!(&self.bind, Some((s, d, _)) if s == src && d == dst)
-            && self.key.as_ref() == Some(&key);
-        if !fresh {
+        if self.key.as_ref() != Some(&key) {
+            self.bind.clear();
+        }
+        if let Some(i) = self.bind.iter().position(|(s, d, _)| s == src && d == dst) {
+            let b = self.bind.remove(i);
+            self.bind.push(b);
+        } else {
             let bg = device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("sfumato copy"),
                 layout: &pipeline.get_bind_group_layout(0),
@@ -118,7 +124,10 @@ impl CopyPass {
                     },
                 ],
             });
-            self.bind = Some((src.clone(), dst.clone(), bg));
+            if self.bind.len() >= 2 {
+                self.bind.remove(0);
+            }
+            self.bind.push((src.clone(), dst.clone(), bg));
         }
         self.key = Some(key);
         Ok(())
@@ -134,7 +143,7 @@ impl CopyPass {
         width: u32,
         height: u32,
     ) {
-        let (Some(key), Some((_, _, bg))) = (&self.key, &self.bind) else {
+        let (Some(key), Some((_, _, bg))) = (&self.key, self.bind.last()) else {
             return;
         };
         let Some(pipeline) = self.pipelines.get(key) else {

@@ -50,3 +50,35 @@ fn compute_copy_is_exact_at_odd_sizes() {
         )
         .is_err());
 }
+
+/// Hosts that alternate two targets (Bevy's main textures) get the right bind group each frame.
+#[test]
+fn compute_copy_alternating_sources() {
+    let ctx = HeadlessContext::new().expect("a GPU adapter (install mesa-vulkan-drivers)");
+    let mut composer = ShaderComposer::new().unwrap();
+    let f = wgpu::TextureFormat::Rgba32Float;
+    let a = Offscreen::new(&ctx.device, 4, 3, f, false);
+    let b = Offscreen::new(&ctx.device, 4, 3, f, false);
+    let c = Offscreen::new(&ctx.device, 4, 3, f, false);
+    let pa: Vec<[f32; 4]> = (0..12).map(|i| [i as f32, 1.0, 2.0, 3.0]).collect();
+    let pb: Vec<[f32; 4]> = (0..12).map(|i| [-(i as f32), 5.0, 6.0, 7.0]).collect();
+    a.upload(&ctx.queue, &pa);
+    b.upload(&ctx.queue, &pb);
+    let mut copy = CopyPass::new();
+    for round in 0..6 {
+        let (src, want) = if round % 2 == 0 { (&a, &pa) } else { (&b, &pb) };
+        copy.prepare(
+            &ctx.device,
+            &mut composer,
+            &src.color_view,
+            &c.color_view,
+            f,
+        )
+        .unwrap();
+        let mut enc = ctx.device.create_command_encoder(&Default::default());
+        copy.encode(&mut enc, &c.targets().unwrap(), "copy", 4, 3);
+        ctx.queue.submit([enc.finish()]);
+        assert_eq!(&c.read(&ctx).unwrap(), want, "round {round}");
+    }
+    ctx.check_errors().unwrap();
+}

@@ -93,7 +93,9 @@ pub struct FogNode {
     scratch: Option<Scratch>,
     copy: crate::fullscreen::CopyPass,
     generation: u64,
-    bind: Option<BindCache>,
+    /// Bind groups of the last two color/depth view pairs (hosts such as Bevy alternate two
+    /// main textures), most recent last.
+    bind: Vec<BindCache>,
     key: Option<PipelineKey>,
 }
 
@@ -127,7 +129,7 @@ impl FogNode {
             scratch: None,
             copy: crate::fullscreen::CopyPass::new(),
             generation: 0,
-            bind: None,
+            bind: Vec::new(),
             key: None,
         })
     }
@@ -494,10 +496,18 @@ impl EffectNode for FogNode {
                 .prepare(device, cx.composer, targets.color(), &scratch.view, format)?;
         }
 
-        let stale = !matches!(&self.bind, Some(b)
-            if b.color == *targets.color() && b.depth == *depth && b.key == key
-                && b.generation == self.generation);
-        if stale {
+        let generation = self.generation;
+        let hit = self.bind.iter().position(|b| {
+            b.color == *targets.color()
+                && b.depth == *depth
+                && b.key == key
+                && b.generation == generation
+        });
+        if let Some(i) = hit {
+            // most recent last, so the other entry is the one evicted next
+            let b = self.bind.remove(i);
+            self.bind.push(b);
+        } else {
             let pipe = self
                 .pipelines
                 .get(&key)
@@ -551,11 +561,15 @@ impl EffectNode for FogNode {
                 layout: &pipe.layout,
                 entries: &entries,
             });
-            self.bind = Some(BindCache {
+            self.bind.retain(|b| b.generation == generation);
+            if self.bind.len() >= 2 {
+                self.bind.remove(0);
+            }
+            self.bind.push(BindCache {
                 color: targets.color().clone(),
                 depth: depth.clone(),
                 key: key.clone(),
-                generation: self.generation,
+                generation,
                 group,
             });
         }
@@ -574,7 +588,7 @@ impl EffectNode for FogNode {
             .get(key)
             .ok_or_else(|| missing(Slot::HdrColor))?;
         let depth = targets.depth().ok_or_else(|| missing(Slot::Depth))?;
-        let bind = match &self.bind {
+        let bind = match self.bind.last() {
             Some(b)
                 if b.color == *targets.color()
                     && b.depth == *depth
