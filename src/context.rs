@@ -19,7 +19,8 @@ pub struct HeadlessContext {
     pub instance: wgpu::Instance,
     /// The chosen adapter.
     pub adapter: wgpu::Adapter,
-    /// The device (features: timestamp queries where available).
+    /// The device (features where the adapter has them: timestamp queries,
+    /// `TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES`).
     pub device: wgpu::Device,
     /// The device's queue.
     pub queue: wgpu::Queue,
@@ -81,7 +82,8 @@ impl HeadlessContext {
         let info = adapter.get_info();
         let wanted = wgpu::Features::TIMESTAMP_QUERY
             | wgpu::Features::TIMESTAMP_QUERY_INSIDE_PASSES
-            | wgpu::Features::TIMESTAMP_QUERY_INSIDE_ENCODERS;
+            | wgpu::Features::TIMESTAMP_QUERY_INSIDE_ENCODERS
+            | wgpu::Features::TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES;
         let features = adapter.features() & wanted;
         let limits = adapter.limits();
         let (device, queue) = pollster_block_on(adapter.request_device(&wgpu::DeviceDescriptor {
@@ -107,6 +109,12 @@ impl HeadlessContext {
             info,
             errors,
         })
+    }
+
+    /// Whether `format` can be bound `read_write` on this device
+    /// ([`crate::node::color_read_write_supported`]).
+    pub fn color_read_write(&self, format: wgpu::TextureFormat) -> bool {
+        crate::node::color_read_write_supported(&self.adapter, &self.device, format)
     }
 
     /// Whether GPU timestamps are available on this device.

@@ -42,6 +42,7 @@ pub struct FrameTargets<'a> {
     profiler: Option<&'a GpuProfiler>,
     parent: Option<&'a GpuProfilerQuery>,
     pass_timing: bool,
+    color_read_write: bool,
 }
 
 impl std::fmt::Debug for FrameTargets<'_> {
@@ -52,6 +53,7 @@ impl std::fmt::Debug for FrameTargets<'_> {
             .field("width", &self.width)
             .field("height", &self.height)
             .field("profiler", &self.profiler.is_some())
+            .field("color_read_write", &self.color_read_write)
             .finish()
     }
 }
@@ -79,7 +81,24 @@ impl<'a> FrameTargets<'a> {
             profiler: None,
             parent: None,
             pass_timing: true,
+            color_read_write: false,
         })
+    }
+
+    /// Declares that the color texture can be bound as a `read_write` storage texture on this
+    /// device (check with [`color_read_write_supported`]). Default false. When true, nodes that
+    /// read and write the color in one pass (fog, the glow composite) do it in place; when
+    /// false they first copy the color into a node-owned texture (one extra full-screen read +
+    /// write). Setting it on a device that cannot bind the format `read_write` is a validation
+    /// error at `prepare`.
+    pub fn with_color_read_write(mut self, on: bool) -> Self {
+        self.color_read_write = on;
+        self
+    }
+
+    /// Whether the color may be bound `read_write` (see [`FrameTargets::with_color_read_write`]).
+    pub fn color_read_write(&self) -> bool {
+        self.color_read_write
     }
 
     /// Adds the host's depth view (sampled as `texture_depth_2d`). Default: none.
@@ -143,6 +162,25 @@ impl<'a> FrameTargets<'a> {
     pub fn parent_scope(&self) -> Option<&'a GpuProfilerQuery> {
         self.parent
     }
+}
+
+/// Whether `format` can be bound as a `read_write` storage texture on `device` (created from
+/// `adapter`): the device must have [`wgpu::Features::TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES`]
+/// (Bevy requests it by default; [`crate::context::HeadlessContext`] does where the adapter has
+/// it) and the adapter must report [`wgpu::TextureFormatFeatureFlags::STORAGE_READ_WRITE`] for
+/// the format. Pass the result to [`FrameTargets::with_color_read_write`].
+pub fn color_read_write_supported(
+    adapter: &wgpu::Adapter,
+    device: &wgpu::Device,
+    format: wgpu::TextureFormat,
+) -> bool {
+    device
+        .features()
+        .contains(wgpu::Features::TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES)
+        && adapter
+            .get_texture_format_features(format)
+            .flags
+            .contains(wgpu::TextureFormatFeatureFlags::STORAGE_READ_WRITE)
 }
 
 /// What a pipeline depends on: target format, sample count and shader defs. Pipelines are cached

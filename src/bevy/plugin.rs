@@ -16,7 +16,7 @@ use bevy_ecs::schedule::{IntoScheduleConfigs, SystemSet};
 use bevy_ecs::system::{Commands, Query, Res, ResMut};
 use bevy_render::diagnostic::RecordDiagnostics;
 use bevy_render::render_resource::TextureUsages;
-use bevy_render::renderer::{RenderContext, RenderQueue, ViewQuery};
+use bevy_render::renderer::{RenderAdapter, RenderContext, RenderQueue, ViewQuery};
 use bevy_render::sync_world::RenderEntity;
 use bevy_render::view::{ExtractedView, ViewDepthStencilTexture, ViewTarget};
 use bevy_render::{Extract, ExtractSchedule, GpuResourceAppExt, Render, RenderApp, RenderSystems};
@@ -347,6 +347,7 @@ fn encode_effect<E: SfumatoEffect>(
     mut cx: ResMut<SfumatoRenderContext>,
     clock: Res<SfumatoClock>,
     queue: Res<RenderQueue>,
+    adapter: Res<RenderAdapter>,
     mut ctx: RenderContext,
 ) {
     let entity = view.entity();
@@ -416,6 +417,15 @@ fn encode_effect<E: SfumatoEffect>(
             targets = targets.with_depth(depth_view);
         }
     }
+    // In-place read-write of the main texture where the device allows it (Bevy requests
+    // TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES by default): saves the nodes a full-screen copy.
+    let adapter: &wgpu::Adapter = &adapter;
+    let rw = crate::node::color_read_write_supported(
+        adapter,
+        ctx.render_device().wgpu_device(),
+        format,
+    );
+    targets = targets.with_color_read_write(rw);
 
     let world_from_view = extracted.world_from_view.to_matrix();
     let view = View {

@@ -18,6 +18,12 @@ pub struct Offscreen {
     pub width: u32,
     /// Height in pixels.
     pub height: u32,
+    /// Whether [`Offscreen::targets`] declares the color `read_write`
+    /// ([`FrameTargets::with_color_read_write`]). Default: the device has
+    /// `TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES` and the format is `Rgba16Float` or
+    /// `Rgba32Float` (storage images Vulkan requires; check other backends with
+    /// [`crate::node::color_read_write_supported`] and set this field).
+    pub read_write: bool,
 }
 
 impl Offscreen {
@@ -78,12 +84,20 @@ impl Offscreen {
             let v = t.create_view(&Default::default());
             (t, v)
         });
+        let read_write = device
+            .features()
+            .contains(wgpu::Features::TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES)
+            && matches!(
+                format,
+                wgpu::TextureFormat::Rgba16Float | wgpu::TextureFormat::Rgba32Float
+            );
         Self {
             color,
             color_view,
             depth,
             width,
             height,
+            read_write,
         }
     }
 
@@ -97,7 +111,8 @@ impl Offscreen {
             self.color.format(),
             self.width,
             self.height,
-        )?;
+        )?
+        .with_color_read_write(self.read_write);
         Ok(match &self.depth {
             Some((_, v)) => t.with_depth(v),
             None => t,
