@@ -3,6 +3,9 @@
 //! `case,scope,gpu_ms_median,gpu_ms_p90` (node-level scopes are encoder timestamps around
 //! the whole case; pass-level scopes are compute-pass timestamp writes).
 //!
+//! Each case runs with and without the [`ClockWarmer`] load in front of every frame (`warm` /
+//! `cold`): a GPU that idles between frames drops its clock.
+//!
 //! `cargo run --release --example overhead -- [--size WxH]` (default 1920×1080).
 
 mod support;
@@ -14,7 +17,7 @@ use sfumato::context::HeadlessContext;
 use sfumato::effects::fog::synthetic::{street_lights, write_depth, Projection, SyntheticFrame};
 use sfumato::effects::fog::{Fog, FogNode};
 use sfumato::effects::glow::{bench_scene, Glow, GlowNode};
-use sfumato::harness::{GpuTimer, Offscreen, TimingStats};
+use sfumato::harness::{ClockWarmer, GpuTimer, Offscreen, TimingStats};
 use sfumato::node::{compute_pass, run_nodes, EffectNode, FrameTargets, PrepareContext};
 use sfumato::shader::ShaderComposer;
 use sfumato::View;
@@ -67,10 +70,35 @@ fn main() -> sfumato::Result<()> {
         }],
     });
     let target = Offscreen::new(&ctx.device, w, h, wgpu::TextureFormat::Rgba16Float, true);
-    for (n, per_pass) in [(1, true), (12, true), (12, false)] {
+    let mut warmer = ClockWarmer::new(&ctx)?;
+    match &warmer {
+        Some(w) => eprintln!(
+            "overhead: clock warmer {} FMA rounds per thread (~{} ms)",
+            w.iterations(),
+            ClockWarmer::TARGET_MS
+        ),
+        None => eprintln!("overhead: no clock warmer on this adapter"),
+    }
+    let mut warm = |on: bool, enc: &mut wgpu::CommandEncoder| -> sfumato::Result<()> {
+        match (&mut warmer, on) {
+            (Some(wm), true) => wm.encode(&ctx.device, enc, &target),
+            _ => Ok(()),
+        }
+    };
+    for (n, per_pass, hot) in [
+        (1, true, false),
+        (12, true, false),
+        (12, false, false),
+        (1, true, true),
+        (12, true, true),
+        (12, false, true),
+    ] {
         let mut timer = GpuTimer::new(&ctx.device)?;
         for i in 0..WARMUP + FRAMES {
             timer.set_recording(i >= WARMUP);
+            let mut pre = ctx.device.create_command_encoder(&Default::default());
+            warm(hot, &mut pre)?;
+            ctx.queue.submit([pre.finish()]);
             let mut enc = ctx.device.create_command_encoder(&Default::default());
             {
                 let t = target
@@ -97,22 +125,23 @@ fn main() -> sfumato::Result<()> {
             .into_iter()
             .filter(|(k, _)| k == "all" || k.ends_with("p00") || k.ends_with("p11"))
             .collect();
-        print(&format!("empty_x{n}_perpass_{per_pass}"), &stats);
+        print(&format!("empty_x{n}_perpass_{per_pass}_warm_{hot}"), &stats);
     }
 
-    // 2. glow default and fog integrated: per-pass timing on/off, upload before frame on/off
+    // 2. glow default and fog integrated: per-pass timing on/off, clock warmer on/off (the scene
+    // is uploaded before every frame)
     let scene = bench_scene(w, h);
     let mut frame = SyntheticFrame::street(w, h, DVec3::ZERO, Projection::Standard);
     frame.view.time = 0.0;
     write_depth(&ctx, &mut composer, &target, &frame.depth)?;
     let cases: [(&str, bool, bool); 4] = [
-        ("perpass_upload", true, true),
-        ("perpass_noupload", true, false),
-        ("nodeonly_upload", false, true),
-        ("nodeonly_noupload", false, false),
+        ("perpass_warm", true, true),
+        ("nodeonly_warm", false, true),
+        ("perpass_cold", true, false),
+        ("nodeonly_cold", false, false),
     ];
     for effect in ["glow", "fog"] {
-        for (name, per_pass, upload) in cases {
+        for (name, per_pass, hot) in cases {
             let mut nodes: Vec<Box<dyn EffectNode>> = match effect {
                 "glow" => vec![Box::new(GlowNode::new(Glow::NATURAL)?)],
                 _ => vec![Box::new(FogNode::new(
@@ -131,9 +160,10 @@ fn main() -> sfumato::Result<()> {
             let mut timer = GpuTimer::new(&ctx.device)?;
             for i in 0..WARMUP + FRAMES {
                 timer.set_recording(i >= WARMUP);
-                if upload {
-                    target.upload(&ctx.queue, input);
-                }
+                let mut pre = ctx.device.create_command_encoder(&Default::default());
+                warm(hot, &mut pre)?;
+                ctx.queue.submit([pre.finish()]);
+                target.upload(&ctx.queue, input);
                 let mut enc = ctx.device.create_command_encoder(&Default::default());
                 {
                     let t: FrameTargets<'_> = target

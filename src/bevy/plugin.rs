@@ -420,11 +420,8 @@ fn encode_effect<E: SfumatoEffect>(
     // In-place read-write of the main texture where the device allows it (Bevy requests
     // TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES by default): saves the nodes a full-screen copy.
     let adapter: &wgpu::Adapter = &adapter;
-    let rw = crate::node::color_read_write_supported(
-        adapter,
-        ctx.render_device().wgpu_device(),
-        format,
-    );
+    let rw =
+        crate::node::color_read_write_supported(adapter, ctx.render_device().wgpu_device(), format);
     targets = targets.with_color_read_write(rw);
 
     let world_from_view = extracted.world_from_view.to_matrix();

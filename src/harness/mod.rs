@@ -9,7 +9,9 @@ pub mod metrics;
 pub mod offscreen;
 pub mod stability;
 pub mod timing;
+pub mod warm;
 
 pub use metrics::{compare, scan, ErrorMetrics, Scan};
 pub use offscreen::Offscreen;
 pub use timing::{FrameTimer, GpuTimer, TimingStats};
+pub use warm::ClockWarmer;

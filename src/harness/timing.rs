@@ -182,6 +182,8 @@ pub struct FrameTimer {
     warmup: u32,
     frames: u32,
     detail: u32,
+    /// `None`: not created yet; `Some(None)`: off on this adapter.
+    warmer: Option<Option<crate::harness::warm::ClockWarmer>>,
 }
 
 impl FrameTimer {
@@ -193,7 +195,30 @@ impl FrameTimer {
             warmup,
             frames,
             detail: (frames / 3).max(5),
+            warmer: None,
         })
+    }
+
+    /// Submits the [`crate::harness::ClockWarmer`] load ordered before this frame's passes on
+    /// `target` (call once per iteration, before the frame's own submission). Does nothing on
+    /// CPU adapters and on targets that are not `read_write`.
+    ///
+    /// # Errors
+    /// Shader errors creating the warmer.
+    pub fn keep_warm(
+        &mut self,
+        ctx: &crate::context::HeadlessContext,
+        target: &crate::harness::Offscreen,
+    ) -> Result<()> {
+        if self.warmer.is_none() {
+            self.warmer = Some(crate::harness::warm::ClockWarmer::new(ctx)?);
+        }
+        if let Some(Some(w)) = &mut self.warmer {
+            let mut enc = ctx.device.create_command_encoder(&Default::default());
+            w.encode(&ctx.device, &mut enc, target)?;
+            ctx.queue.submit([enc.finish()]);
+        }
+        Ok(())
     }
 
     /// Total iterations to run (`i` in `0..total()`).

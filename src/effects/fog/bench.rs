@@ -76,6 +76,7 @@ impl Bench<'_> {
         };
         let mut timer = FrameTimer::new(&ctx.device, warmup, frames)?;
         for i in 0..timer.total() {
+            timer.keep_warm(ctx, target)?;
             // restore the scene before the node's scope (its begin timestamp is written at the
             // bottom of the pipe, after the copy); frames stay pipelined
             let mut restore = ctx.device.create_command_encoder(&Default::default());
