@@ -69,6 +69,30 @@ fn main() -> sfumato::Result<()> {
             resource: sink.as_entire_binding(),
         }],
     });
+    let dep_pipe = ctx
+        .device
+        .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some("dependent"),
+            layout: None,
+            module: &module,
+            entry_point: Some("dependent"),
+            compilation_options: Default::default(),
+            cache: None,
+        });
+    let dep_sink = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        label: None,
+        size: 2048 * 4,
+        usage: wgpu::BufferUsages::STORAGE,
+        mapped_at_creation: false,
+    });
+    let dep_bg = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: None,
+        layout: &dep_pipe.get_bind_group_layout(0),
+        entries: &[wgpu::BindGroupEntry {
+            binding: 0,
+            resource: dep_sink.as_entire_binding(),
+        }],
+    });
     let target = Offscreen::new(&ctx.device, w, h, wgpu::TextureFormat::Rgba16Float, true);
     let mut warmer = ClockWarmer::new(&ctx)?;
     match &warmer {
@@ -85,21 +109,24 @@ fn main() -> sfumato::Result<()> {
             _ => Ok(()),
         }
     };
-    for (n, per_pass, hot) in [
-        (1, true, false),
-        (12, true, false),
-        (12, false, false),
-        (1, true, true),
-        (12, true, true),
-        (12, false, true),
+    // kind: "empty" (independent 1-workgroup passes), "chain" (dependent 32-workgroup
+    // dispatches, one pass each), "chain1" (the same dispatches inside one compute pass)
+    for (kind, n, per_pass, hot) in [
+        ("empty", 1, true, false),
+        ("empty", 12, true, false),
+        ("empty", 12, false, false),
+        ("empty", 1, true, true),
+        ("empty", 12, true, true),
+        ("empty", 12, false, true),
+        ("chain", 12, false, true),
+        ("chain", 12, true, true),
+        ("chain1", 12, false, true),
     ] {
         let mut timer = GpuTimer::new(&ctx.device)?;
         for i in 0..WARMUP + FRAMES {
             timer.set_recording(i >= WARMUP);
-            let mut pre = ctx.device.create_command_encoder(&Default::default());
-            warm(hot, &mut pre)?;
-            ctx.queue.submit([pre.finish()]);
             let mut enc = ctx.device.create_command_encoder(&Default::default());
+            warm(hot, &mut enc)?;
             {
                 let t = target
                     .targets()?
@@ -107,25 +134,47 @@ fn main() -> sfumato::Result<()> {
                     .with_pass_timing(per_pass);
                 let q = timer.profiler().begin_query("all", &mut enc);
                 let t = t.with_parent_scope(&q);
-                for p in 0..n {
-                    compute_pass(&mut enc, &t, &format!("p{p:02}"), |pass| {
-                        pass.set_pipeline(&pipe);
-                        pass.set_bind_group(0, &bg, &[]);
-                        pass.dispatch_workgroups(1, 1, 1);
-                    });
+                match kind {
+                    "chain1" => compute_pass(&mut enc, &t, "p00", |pass| {
+                        pass.set_pipeline(&dep_pipe);
+                        pass.set_bind_group(0, &dep_bg, &[]);
+                        for _ in 0..n {
+                            pass.dispatch_workgroups(32, 1, 1);
+                        }
+                    }),
+                    _ => {
+                        for p in 0..n {
+                            let chain = kind == "chain";
+                            compute_pass(&mut enc, &t, &format!("p{p:02}"), |pass| {
+                                if chain {
+                                    pass.set_pipeline(&dep_pipe);
+                                    pass.set_bind_group(0, &dep_bg, &[]);
+                                    pass.dispatch_workgroups(32, 1, 1);
+                                } else {
+                                    pass.set_pipeline(&pipe);
+                                    pass.set_bind_group(0, &bg, &[]);
+                                    pass.dispatch_workgroups(1, 1, 1);
+                                }
+                            });
+                        }
+                    }
                 }
                 timer.profiler().end_query(&mut enc, q);
             }
             timer.resolve(&mut enc);
-            ctx.queue.submit([enc.finish()]);
-            timer.end_frame(&ctx.device, &ctx.queue)?;
+            let index = ctx.queue.submit([enc.finish()]);
+            timer.end_frame_pipelined(&ctx.device, &ctx.queue, Some(index))?;
         }
+        timer.flush(&ctx.device, &ctx.queue)?;
         let stats: BTreeMap<_, _> = timer
             .stats()
             .into_iter()
             .filter(|(k, _)| k == "all" || k.ends_with("p00") || k.ends_with("p11"))
             .collect();
-        print(&format!("empty_x{n}_perpass_{per_pass}_warm_{hot}"), &stats);
+        print(
+            &format!("{kind}_x{n}_perpass_{per_pass}_warm_{hot}"),
+            &stats,
+        );
     }
 
     // 2. glow default and fog integrated: per-pass timing on/off, clock warmer on/off (the scene
@@ -160,11 +209,9 @@ fn main() -> sfumato::Result<()> {
             let mut timer = GpuTimer::new(&ctx.device)?;
             for i in 0..WARMUP + FRAMES {
                 timer.set_recording(i >= WARMUP);
-                let mut pre = ctx.device.create_command_encoder(&Default::default());
-                warm(hot, &mut pre)?;
-                ctx.queue.submit([pre.finish()]);
                 target.upload(&ctx.queue, input);
                 let mut enc = ctx.device.create_command_encoder(&Default::default());
+                warm(hot, &mut enc)?;
                 {
                     let t: FrameTargets<'_> = target
                         .targets()?
@@ -179,9 +226,10 @@ fn main() -> sfumato::Result<()> {
                     run_nodes(&mut nodes, &mut cx, &mut enc, &t)?;
                 }
                 timer.resolve(&mut enc);
-                ctx.queue.submit([enc.finish()]);
-                timer.end_frame(&ctx.device, &ctx.queue)?;
+                let index = ctx.queue.submit([enc.finish()]);
+                timer.end_frame_pipelined(&ctx.device, &ctx.queue, Some(index))?;
             }
+            timer.flush(&ctx.device, &ctx.queue)?;
             print(&format!("{effect}_{name}"), &timer.stats());
         }
     }

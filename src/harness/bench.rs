@@ -85,8 +85,8 @@ pub fn time_nodes(
 ) -> Result<BTreeMap<String, TimingStats>> {
     let mut timer = FrameTimer::new(&ctx.device, cfg.warmup, cfg.frames)?;
     for i in 0..timer.total() {
-        timer.keep_warm(ctx, target)?;
         let mut enc = ctx.device.create_command_encoder(&Default::default());
+        timer.keep_warm(ctx, &mut enc, target)?;
         {
             let targets = timer.attach(i, target.targets()?);
             let mut cx = PrepareContext {
@@ -137,14 +137,12 @@ pub fn time_copy_floor(ctx: &HeadlessContext, cfg: &BenchConfig) -> Result<(Timi
     let mut timer = GpuTimer::new(&ctx.device)?;
     let mut warmer = crate::harness::ClockWarmer::new(ctx)?;
     for i in 0..cfg.warmup + cfg.frames {
-        if let Some(w) = &mut warmer {
-            // `a` is read by the copy: the load is ordered before it through `a`
-            let mut enc = ctx.device.create_command_encoder(&Default::default());
-            w.encode(&ctx.device, &mut enc, &a)?;
-            ctx.queue.submit([enc.finish()]);
-        }
         timer.set_recording(i >= cfg.warmup);
         let mut enc = ctx.device.create_command_encoder(&Default::default());
+        if let Some(w) = &mut warmer {
+            // `a` is read by the copy: the load is ordered before it through `a`
+            w.encode(&ctx.device, &mut enc, &a)?;
+        }
         {
             let targets = b.targets()?.with_profiler(timer.profiler());
             copy.encode(&mut enc, &targets, "copy", cfg.width, cfg.height);

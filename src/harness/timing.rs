@@ -199,24 +199,25 @@ impl FrameTimer {
         })
     }
 
-    /// Submits the [`crate::harness::ClockWarmer`] load ordered before this frame's passes on
-    /// `target` (call once per iteration, before the frame's own submission). Does nothing on
-    /// CPU adapters and on targets that are not `read_write`.
+    /// Records the [`crate::harness::ClockWarmer`] load into `encoder`, ordered before this
+    /// frame's passes on `target` (call once per iteration, in the frame's own encoder just
+    /// before the timed work, so the GPU goes from the load straight into the timed passes as it
+    /// would from the rest of a game's frame). Does nothing on CPU adapters and on targets that
+    /// are not `read_write`.
     ///
     /// # Errors
     /// Shader errors creating the warmer.
     pub fn keep_warm(
         &mut self,
         ctx: &crate::context::HeadlessContext,
+        encoder: &mut wgpu::CommandEncoder,
         target: &crate::harness::Offscreen,
     ) -> Result<()> {
         if self.warmer.is_none() {
             self.warmer = Some(crate::harness::warm::ClockWarmer::new(ctx)?);
         }
         if let Some(Some(w)) = &mut self.warmer {
-            let mut enc = ctx.device.create_command_encoder(&Default::default());
-            w.encode(&ctx.device, &mut enc, target)?;
-            ctx.queue.submit([enc.finish()]);
+            w.encode(&ctx.device, encoder, target)?;
         }
         Ok(())
     }

@@ -76,7 +76,6 @@ impl Bench<'_> {
         };
         let mut timer = FrameTimer::new(&ctx.device, warmup, frames)?;
         for i in 0..timer.total() {
-            timer.keep_warm(ctx, target)?;
             // restore the scene before the node's scope (its begin timestamp is written at the
             // bottom of the pipe, after the copy); frames stay pipelined
             let mut restore = ctx.device.create_command_encoder(&Default::default());
@@ -87,6 +86,7 @@ impl Bench<'_> {
             );
             ctx.queue.submit([restore.finish()]);
             let mut enc = ctx.device.create_command_encoder(&Default::default());
+            timer.keep_warm(ctx, &mut enc, target)?;
             {
                 let targets = timer.attach(i, target.targets()?);
                 check_inputs(node.label(), node.inputs(), &targets)?;

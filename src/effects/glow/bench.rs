@@ -117,10 +117,10 @@ fn time_glow(
     let mut timer = FrameTimer::new(&ctx.device, cfg.warmup, cfg.frames)?;
     let view = View::default();
     for i in 0..timer.total() {
-        timer.keep_warm(ctx, target)?;
         // restore the scene (the upload runs before this frame's commands)
         write_color(ctx, target, scene);
         let mut enc = ctx.device.create_command_encoder(&Default::default());
+        timer.keep_warm(ctx, &mut enc, target)?;
         {
             let targets = timer.attach(i, target.targets()?);
             let mut cx = PrepareContext {
