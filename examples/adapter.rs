@@ -5,13 +5,16 @@ fn main() {
     match sfumato::context::HeadlessContext::new() {
         Ok(ctx) => {
             println!(
-                "adapter: {} | backend {:?} | type {:?} | driver {} {} | timestamps: {}",
+                "adapter: {} | backend {:?} | type {:?} | driver {} {} | timestamps: {} | \
+                 read_write color: rgba16f {} rgba32f {}",
                 ctx.info.name,
                 ctx.info.backend,
                 ctx.info.device_type,
                 ctx.info.driver,
                 ctx.info.driver_info,
-                ctx.has_timestamps()
+                ctx.has_timestamps(),
+                ctx.color_read_write(wgpu::TextureFormat::Rgba16Float),
+                ctx.color_read_write(wgpu::TextureFormat::Rgba32Float)
             );
         }
         Err(e) => {

@@ -86,21 +86,12 @@ impl CopyPass {
             defs,
         };
         let pipeline = self.pipelines.get_or_try_insert(key.clone(), |k| {
-            let module = composer.create_module(
+            composer.compute_pipeline(
                 device,
                 "wgsl/common/copy.wgsl",
                 include_str!("../wgsl/common/copy.wgsl"),
                 &k.defs,
-            )?;
-            Ok(
-                device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                    label: Some("sfumato copy"),
-                    layout: None,
-                    module: &module,
-                    entry_point: Some("main"),
-                    compilation_options: Default::default(),
-                    cache: None,
-                }),
+                "sfumato copy",
             )
         })?;
         if self.key.as_ref() != Some(&key) {

@@ -151,6 +151,32 @@ impl ShaderComposer {
             source: wgpu::ShaderSource::Naga(Cow::Owned(module)),
         }))
     }
+
+    /// Composes `source` and creates a compute pipeline of its entry point `main` with an
+    /// automatic layout (every sfumato pass: one bind group, derived from the shader).
+    ///
+    /// # Errors
+    /// As [`ShaderComposer::compose`].
+    pub fn compute_pipeline(
+        &mut self,
+        device: &wgpu::Device,
+        path: &str,
+        source: &str,
+        defs: &ShaderDefs,
+        label: &str,
+    ) -> Result<wgpu::ComputePipeline> {
+        let module = self.create_module(device, path, source, defs)?;
+        Ok(
+            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(label),
+                layout: None,
+                module: &module,
+                entry_point: Some("main"),
+                compilation_options: Default::default(),
+                cache: None,
+            }),
+        )
+    }
 }
 
 #[cfg(test)]

@@ -341,22 +341,13 @@ pub fn remap_gpu(ctx: &HeadlessContext, x0: f32, x1: f32, a: f64) -> Result<Vec<
     use wgpu::util::DeviceExt;
     let inv = crate::remap::plywood_inv_max(a)?;
     let mut composer = ShaderComposer::new()?;
-    let module = composer.create_module(
+    let pipe = composer.compute_pipeline(
         &ctx.device,
         "wgsl/harness/remap_eval.wgsl",
         include_str!("../../wgsl/harness/remap_eval.wgsl"),
         &Default::default(),
+        "remap eval",
     )?;
-    let pipe = ctx
-        .device
-        .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some("remap eval"),
-            layout: None,
-            module: &module,
-            entry_point: Some("main"),
-            compilation_options: Default::default(),
-            cache: None,
-        });
     let n = REMAP_INPUTS.len() as u32;
     let params = RemapParams {
         count: n,

@@ -82,17 +82,13 @@ impl ClockWarmer {
             if f32_target {
                 defs.insert("OUT_RGBA32F", ShaderDef::Bool(true));
             }
-            let module = composer.create_module(&ctx.device, PATH, SRC, &defs)?;
-            pipelines[i] = Some(ctx.device.create_compute_pipeline(
-                &wgpu::ComputePipelineDescriptor {
-                    label: Some("sfumato clock warmer"),
-                    layout: None,
-                    module: &module,
-                    entry_point: Some("main"),
-                    compilation_options: Default::default(),
-                    cache: None,
-                },
-            ));
+            pipelines[i] = Some(composer.compute_pipeline(
+                &ctx.device,
+                PATH,
+                SRC,
+                &defs,
+                "sfumato clock warmer",
+            )?);
         }
         let uniform = ctx.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("sfumato clock warmer params"),

@@ -234,21 +234,12 @@ impl EffectNode for NoiseProbeNode {
         let device = cx.device;
         let composer = &mut *cx.composer;
         let pipeline = self.pipelines.get_or_try_insert(key.clone(), |k| {
-            let module = composer.create_module(
+            composer.compute_pipeline(
                 device,
                 "wgsl/noise/probe.wgsl",
                 include_str!("../../wgsl/noise/probe.wgsl"),
                 &k.defs,
-            )?;
-            Ok(
-                device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                    label: Some("sfumato noise probe"),
-                    layout: None,
-                    module: &module,
-                    entry_point: Some("main"),
-                    compilation_options: Default::default(),
-                    cache: None,
-                }),
+                "sfumato noise probe",
             )
         })?;
         let uniform = self.uniform.get_or_insert_with(|| {

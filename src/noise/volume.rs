@@ -191,22 +191,11 @@ impl NoiseVolume {
             NoiseFormat::Rgba8Unorm => {}
         }
         let src = include_str!("../../wgsl/noise/generate.wgsl");
-        let base_module = composer.create_module(device, "wgsl/noise/generate.wgsl", src, &defs)?;
+        let path = "wgsl/noise/generate.wgsl";
+        let base_pipe =
+            composer.compute_pipeline(device, path, src, &defs, "sfumato noise generate")?;
         defs.insert("MIP", ShaderDef::Bool(true));
-        let mip_module = composer.create_module(device, "wgsl/noise/generate.wgsl", src, &defs)?;
-
-        let make = |module: &wgpu::ShaderModule, label: &str| {
-            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some(label),
-                layout: None,
-                module,
-                entry_point: Some("main"),
-                compilation_options: Default::default(),
-                cache: None,
-            })
-        };
-        let base_pipe = make(&base_module, "sfumato noise generate");
-        let mip_pipe = make(&mip_module, "sfumato noise mip");
+        let mip_pipe = composer.compute_pipeline(device, path, src, &defs, "sfumato noise mip")?;
 
         let bpp = format.bytes_per_texel();
         let row_bytes = (desc.size * bpp).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
