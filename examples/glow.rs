@@ -85,7 +85,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut nodes: Vec<Box<dyn EffectNode>> = vec![Box::new(GlowNode::new(Glow::NATURAL)?)];
     let mut composer = ShaderComposer::new()?;
     let mut encoder = ctx.device.create_command_encoder(&Default::default());
-    let targets = FrameTargets::new(&view, format, width, height)?;
+    // In place where the device allows it (the host's device needs
+    // TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES; the headless context requests it).
+    let targets = FrameTargets::new(&view, format, width, height)?
+        .with_color_read_write(ctx.color_read_write(format));
     let mut cx = PrepareContext {
         device: &ctx.device,
         queue: &ctx.queue,
