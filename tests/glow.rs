@@ -6,8 +6,8 @@ use bevy_ecs::world::World;
 use sfumato::context::HeadlessContext;
 use sfumato::effects::glow::reference::{bloom_sigmas_for, composite, glow_reference, glow_term};
 use sfumato::effects::glow::{
-    bench_scene, first_mip_factor, mip_sizes, mip_sizes_max, render_glow, BloomParams,
-    ClassicParams, Glow, GlowComposite, GlowNode, GlowTier, MipFormat, F16_MAX,
+    bench_scene, first_mip_factor, mip_sizes, mip_sizes_max, render_glow, render_glow_in_place,
+    BloomParams, ClassicParams, Glow, GlowComposite, GlowNode, GlowTier, MipFormat, F16_MAX,
 };
 use sfumato::harness::{compare, Offscreen};
 use sfumato::node::{run_nodes, EffectNode, PrepareContext};
@@ -23,6 +23,35 @@ fn ctx() -> HeadlessContext {
 
 fn black(n: usize) -> Vec<[f32; 4]> {
     vec![[0.0, 0.0, 0.0, 1.0]; n]
+}
+
+/// Passes a bloom of `n` levels records: `down1`, one `chain` pass (down2..n and up(n−1)..up2
+/// as dispatches) when n ≥ 2, `composite`; Rg11b10 chains one pass per level (each is followed
+/// by a staging copy).
+fn bloom_passes(n: usize, rg11b10: bool) -> u32 {
+    match (n, rg11b10) {
+        (1, _) => 2,
+        (_, false) => 3,
+        (_, true) => 2 * n as u32 - 1,
+    }
+}
+
+/// Bytes of the up levels 2..n−1 (1-based; U_n is D_n and the composite builds U_1 in shared
+/// memory) at 8 bytes per texel.
+fn up_bytes(levels: &[[u32; 2]]) -> u64 {
+    let n = levels.len();
+    if n < 3 {
+        return 0;
+    }
+    levels[1..n - 1]
+        .iter()
+        .map(|l| u64::from(l[0] * l[1]) * 8)
+        .sum()
+}
+
+/// Uniform bytes of an `n`-level bloom (down1..n, up(n−1)..up2, composite; 256 B slots).
+fn uniform_bytes(n: usize) -> u64 {
+    (n + n.saturating_sub(2) + 1) as u64 * 256
 }
 
 /// The glow term alone: black color, `scene` as a separate source; returns (gpu, f64 ref).
@@ -186,19 +215,21 @@ fn scene_with_only_glow_has_no_noise_volume() {
     let s = scene.stats();
     assert!(!s.noise_volume);
     assert!(scene.noise_volume().is_none());
-    let levels = mip_sizes(w, h, 6).len() as u32;
-    assert_eq!(levels, 6);
-    assert_eq!(s.passes_per_frame, 2 * levels);
+    let levels = mip_sizes(w, h, 6);
+    assert_eq!(levels.len(), 6);
+    assert_eq!(s.passes_per_frame, bloom_passes(6, false));
     assert_eq!(s.pipelines, 4);
-    // copy + down chain + up chain (levels 1..6 and 1..5, Rgba16Float) + uniforms
-    let chain: u64 = mip_sizes(w, h, 6)
-        .iter()
-        .map(|l| u64::from(l[0] * l[1]) * 8)
-        .sum();
-    let up: u64 = chain - 8;
+    // [copy, only without read_write] + down chain (levels 1..6) + up levels 2..5 (Rgba16Float)
+    // + uniforms
+    let chain: u64 = levels.iter().map(|l| u64::from(l[0] * l[1]) * 8).sum();
+    let copy = if target.read_write {
+        0
+    } else {
+        u64::from(w * h) * 8
+    };
     assert_eq!(
         s.gpu_bytes,
-        u64::from(w * h) * 8 + chain + up + 12 * 256,
+        copy + chain + up_bytes(&levels) + uniform_bytes(6),
         "{s:?}"
     );
     // no glow resource: no node
@@ -426,7 +457,7 @@ fn tiny_and_thin_targets_and_too_many_mips() {
         assert!(levels.iter().all(|l| l[0] >= 1 && l[1] >= 1));
         assert_eq!(*levels.last().unwrap(), [1, 1]);
         let (out, stats) = render_glow(&ctx, g, &img, None, w, h, F32).unwrap();
-        assert_eq!(stats.passes_per_frame, 2 * levels.len() as u32);
+        assert_eq!(stats.passes_per_frame, bloom_passes(levels.len(), false));
         let m = compare(&out, &glow_reference(&img, None, w, h, &g), w, 3);
         println!("{w}x{h}: {} levels, {m:?}", levels.len());
         assert_eq!(m.nan_count + m.inf_count, 0);
@@ -627,20 +658,27 @@ fn bloom_max_mip_dimension_matches_its_kernel() {
         assert_eq!(m.nan_count + m.inf_count, 0, "{name}");
         assert!(m.rel_rmse < bound, "{name}: {m:?}");
     }
-    // the whole node and its stats: 2·n passes, the smaller chain in gpu_bytes
-    let (full, stats) = render_glow(&ctx, max64, &scene, None, w, h, F16).unwrap();
-    let mf = compare(&full, &glow_reference(&scene, None, w, h, &max64), w, 4);
-    println!("bloom max 64 full node: {mf:?}");
-    assert!(mf.rel_rmse < 2e-3, "{mf:?}"); // 7.2e-4 (the color passes through)
-    assert_eq!(stats.passes_per_frame, 2 * levels.len() as u32);
-    assert_eq!(stats.pipelines, 4);
+    // the whole node and its stats (both composite paths): 3 passes, the smaller chain in
+    // gpu_bytes
     let chain: u64 = levels.iter().map(|l| u64::from(l[0] * l[1]) * 8).sum();
-    let up = chain - u64::from(levels[5][0] * levels[5][1]) * 8;
-    assert_eq!(
-        stats.gpu_bytes,
-        u64::from(w * h) * 8 + chain + up + 12 * 256,
-        "{stats:?}"
-    );
+    for in_place in [true, false] {
+        if in_place && !ctx.color_read_write(F16) {
+            continue;
+        }
+        let (full, stats) =
+            render_glow_in_place(&ctx, max64, &scene, None, w, h, F16, in_place).unwrap();
+        let mf = compare(&full, &glow_reference(&scene, None, w, h, &max64), w, 4);
+        println!("bloom max 64 full node (in place {in_place}): {mf:?}");
+        assert!(mf.rel_rmse < 2e-3, "{mf:?}"); // 7.2e-4 (the color passes through)
+        assert_eq!(stats.passes_per_frame, bloom_passes(levels.len(), false));
+        assert_eq!(stats.pipelines, 4);
+        let copy = if in_place { 0 } else { u64::from(w * h) * 8 };
+        assert_eq!(
+            stats.gpu_bytes,
+            copy + chain + up_bytes(&levels) + uniform_bytes(6),
+            "{stats:?}"
+        );
+    }
     // a max that the target already fits (f = 2) is the default chain, bit for bit
     let fits = Glow {
         max_mip_dimension: Some(128),
@@ -741,11 +779,385 @@ fn max_mip_dimension_sizes_on_thin_and_odd_targets() {
         let img = smooth(w, h);
         let levels = mip_sizes_max(w, h, 16, Some(4));
         let (out, stats) = render_glow(&ctx, g, &img, None, w, h, F32).unwrap();
-        assert_eq!(stats.passes_per_frame, 2 * levels.len() as u32);
+        assert_eq!(stats.passes_per_frame, bloom_passes(levels.len(), false));
         let m = compare(&out, &glow_reference(&img, None, w, h, &g), w, 3);
         println!("{w}x{h} max 4: {levels:?} {m:?}");
         assert_eq!(m.nan_count + m.inf_count, 0);
         // full output; lavapipe: 2.4e-2 (1×77), 1.9e-2 (77×1), 6.8e-5 (1×1)
         assert!(m.rel_rmse < 4e-2, "{w}x{h}: {m:?}");
     }
+}
+
+/// Largest |a − b| / max(|b|, 1) over two outputs (every value finite).
+fn max_rel_diff(a: &[[f32; 4]], b: &[[f32; 4]]) -> f64 {
+    a.iter()
+        .flatten()
+        .zip(b.iter().flatten())
+        .map(|(&x, &y)| {
+            assert!(x.is_finite() && y.is_finite(), "{x} {y}");
+            f64::from((x - y).abs()) / f64::from(y.abs()).max(1.0)
+        })
+        .fold(0.0, f64::max)
+}
+
+/// The in-place composite (color bound `read_write`, no node-owned copy) and the fallback
+/// (fused copy in down1) give the same pixels, both within the f64 reference's bounds, and the
+/// in-place path owns one full-resolution texture less.
+#[test]
+fn in_place_and_fallback_composites_agree() {
+    let ctx = ctx();
+    if !ctx.color_read_write(F16) || !ctx.color_read_write(F32) {
+        eprintln!("skipped: this device cannot bind Rgba16Float/Rgba32Float read_write");
+        return;
+    }
+    let with_nan = |w: u32, h: u32| {
+        let mut v = bench_scene(w, h);
+        for (i, p) in v.iter_mut().enumerate() {
+            match i % 89 {
+                3 => *p = [f32::NAN, 1.0, f32::INFINITY, 1.0],
+                40 => *p = [f32::NEG_INFINITY, 2.0, 0.5, f32::NAN],
+                _ => {}
+            }
+        }
+        v
+    };
+    let lin = Glow {
+        firefly_guard: false,
+        ..Glow::NATURAL
+    };
+    // (name, glow, w, h, format, separate source, bound on the full output vs f64); measured
+    // on lavapipe in the comments (the same for both paths).
+    let cases = [
+        ("default", Glow::NATURAL, 256, 144, F16, false, 2e-3), // 9.7e-4
+        (
+            "default f32 odd, NaN/Inf",
+            Glow::NATURAL,
+            255,
+            143,
+            F32,
+            false,
+            1e-3,
+        ), // 2.5e-4
+        (
+            "rg11b10 odd",
+            Glow::NATURAL_RG11B10,
+            97,
+            61,
+            F16,
+            false,
+            3e-3,
+        ), // 1.0e-3
+        (
+            "max 64",
+            Glow {
+                max_mip_dimension: Some(64),
+                ..Glow::NATURAL
+            },
+            256,
+            144,
+            F16,
+            false,
+            2e-3, // 7.2e-4
+        ),
+        (
+            "thresholded, separate source",
+            Glow {
+                mips: 4,
+                ..Glow::THRESHOLDED
+            },
+            160,
+            96,
+            F32,
+            true,
+            1e-4, // 1.4e-5
+        ),
+        ("1 level", Glow { mips: 1, ..lin }, 37, 21, F32, false, 5e-3), // 1.6e-3
+        (
+            "2 levels",
+            Glow { mips: 2, ..lin },
+            37,
+            21,
+            F16,
+            false,
+            5e-3,
+        ), // 1.7e-3
+        ("1x1", Glow { mips: 16, ..lin }, 1, 1, F32, false, 1e-6),      // 3.0e-8
+        ("1x45", Glow { mips: 16, ..lin }, 1, 45, F32, false, 2e-2),    // 6.1e-3
+        ("45x1", Glow { mips: 16, ..lin }, 45, 1, F16, false, 2e-2),    // 7.9e-3
+    ];
+    for (name, g, w, h, format, separate, bound) in cases {
+        let color = if format == F32 && name.contains("NaN") {
+            with_nan(w, h)
+        } else {
+            bench_scene(w, h)
+        };
+        let source = separate.then(|| smooth(w, h));
+        let r = glow_reference(&color, source.as_deref(), w, h, &g);
+        let mut outs = Vec::new();
+        for in_place in [true, false] {
+            let (out, stats) =
+                render_glow_in_place(&ctx, g, &color, source.as_deref(), w, h, format, in_place)
+                    .unwrap();
+            let m = compare(&out, &r, w, 4);
+            println!("{name} (in place {in_place}): {m:?}");
+            assert_eq!(m.nan_count + m.inf_count, 0, "{name}");
+            assert!(m.rel_rmse < bound, "{name} in place {in_place}: {m:?}");
+            outs.push((out, stats));
+        }
+        let d = max_rel_diff(&outs[0].0, &outs[1].0);
+        println!("{name}: in place vs fallback {d:.3e}");
+        assert!(d <= 1e-6, "{name}: {d}");
+        let texel = if format == F32 { 16 } else { 8 };
+        assert_eq!(
+            outs[1].1.gpu_bytes - outs[0].1.gpu_bytes,
+            u64::from(w * h) * texel,
+            "{name}: the fallback owns the copy, the in-place path does not"
+        );
+        assert_eq!(outs[0].1.passes_per_frame, outs[1].1.passes_per_frame);
+    }
+}
+
+/// One frame of `node` on `target` (re-uploading `pixels` first); returns the output.
+fn node_frame(
+    ctx: &HeadlessContext,
+    composer: &mut ShaderComposer,
+    node: &mut GlowNode,
+    target: &Offscreen,
+    pixels: &[[f32; 4]],
+) -> Vec<[f32; 4]> {
+    target.upload(&ctx.queue, pixels);
+    let view = View::default();
+    let mut cx = PrepareContext {
+        device: &ctx.device,
+        queue: &ctx.queue,
+        composer,
+        view: &view,
+    };
+    let targets = target.targets().unwrap();
+    node.prepare(&mut cx, &targets).unwrap();
+    let mut enc = ctx.device.create_command_encoder(&Default::default());
+    node.encode(&mut enc, &targets).unwrap();
+    ctx.queue.submit([enc.finish()]);
+    let out = target.read(ctx).unwrap();
+    ctx.check_errors().unwrap();
+    out
+}
+
+/// The default Bloom records `down1`, one `chain` pass holding down2..n and up(n−1)..up2 as
+/// dispatches, and the composite (which builds U_1 itself); Rg11b10 keeps one pass per level.
+#[test]
+fn bloom_records_down1_chain_composite() {
+    let ctx = ctx();
+    let mut composer = ShaderComposer::new().unwrap();
+    let (w, h) = (64, 40);
+    let scene = bench_scene(w, h);
+    let p = |v: &[(&str, usize)]| -> Vec<(String, usize)> {
+        v.iter().map(|(l, n)| (l.to_string(), *n)).collect()
+    };
+    for rw in [true, false] {
+        let mut t = Offscreen::new(&ctx.device, w, h, F16, false);
+        t.read_write = rw && ctx.color_read_write(F16);
+        for (g, want) in [
+            (
+                Glow::NATURAL,
+                p(&[("down1", 1), ("chain", 9), ("composite", 1)]),
+            ),
+            (
+                Glow {
+                    mips: 2,
+                    ..Glow::NATURAL
+                },
+                p(&[("down1", 1), ("chain", 1), ("composite", 1)]),
+            ),
+            (
+                Glow {
+                    mips: 1,
+                    ..Glow::NATURAL
+                },
+                p(&[("down1", 1), ("composite", 1)]),
+            ),
+            (
+                Glow::NATURAL_RG11B10,
+                p(&[
+                    ("down1", 1),
+                    ("down2", 1),
+                    ("down3", 1),
+                    ("down4", 1),
+                    ("down5", 1),
+                    ("down6", 1),
+                    ("up5", 1),
+                    ("up4", 1),
+                    ("up3", 1),
+                    ("up2", 1),
+                    ("composite", 1),
+                ]),
+            ),
+        ] {
+            let mut node = GlowNode::new(g).unwrap();
+            assert!(node.planned_passes().is_empty());
+            node_frame(&ctx, &mut composer, &mut node, &t, &scene);
+            assert_eq!(node.planned_passes(), want, "{g:?} rw {}", t.read_write);
+            assert_eq!(node.stats().passes_per_frame, want.len() as u32);
+        }
+    }
+}
+
+/// Hosts that alternate two color textures (Bevy's main textures) keep both plans: after the
+/// first two frames no plan is rebuilt, and every frame's output is the one-shot output of its
+/// input. A third target evicts the least recently used plan.
+#[test]
+fn alternating_targets_keep_two_plans() {
+    let ctx = ctx();
+    let mut composer = ShaderComposer::new().unwrap();
+    let (w, h) = (64, 48);
+    let inputs = [bench_scene(w, h), smooth(w, h), {
+        let mut v = smooth(w, h);
+        v.reverse();
+        v
+    }];
+    for rw in [true, false] {
+        let rw = rw && ctx.color_read_write(F16);
+        let targets: Vec<Offscreen> = (0..3)
+            .map(|_| {
+                let mut t = Offscreen::new(&ctx.device, w, h, F16, false);
+                t.read_write = rw;
+                t
+            })
+            .collect();
+        let want: Vec<Vec<[f32; 4]>> = inputs
+            .iter()
+            .map(|i| {
+                render_glow_in_place(&ctx, Glow::NATURAL, i, None, w, h, F16, rw)
+                    .unwrap()
+                    .0
+            })
+            .collect();
+        let mut node = GlowNode::new(Glow::NATURAL).unwrap();
+        let mut frame = |node: &mut GlowNode, k: usize| {
+            let out = node_frame(&ctx, &mut composer, node, &targets[k], &inputs[k]);
+            let same = out
+                .iter()
+                .zip(&want[k])
+                .all(|(a, b)| a.map(f32::to_bits) == b.map(f32::to_bits));
+            assert!(
+                same,
+                "target {k} (rw {rw}): output differs from one frame alone"
+            );
+        };
+        let mut stats = None;
+        for f in 0..8 {
+            frame(&mut node, f % 2);
+            let s = node.stats();
+            assert_eq!(*stats.get_or_insert(s), s, "frame {f}");
+            assert_eq!(
+                node.plan_builds(),
+                (f as u64 + 1).min(2),
+                "frame {f} (rw {rw})"
+            );
+        }
+        // [A, B] held (B most recent); C evicts A, B is still warm, A is built again.
+        frame(&mut node, 2);
+        assert_eq!(node.plan_builds(), 3);
+        frame(&mut node, 1);
+        assert_eq!(node.plan_builds(), 3);
+        frame(&mut node, 0);
+        assert_eq!(node.plan_builds(), 4);
+        // a parameter change that keeps the textures rebuilds the plan, not the memory
+        let before = node.stats().gpu_bytes;
+        node.set_params(Glow {
+            threshold: 0.5,
+            ..Glow::NATURAL
+        })
+        .unwrap();
+        node_frame(&ctx, &mut composer, &mut node, &targets[1], &inputs[1]);
+        assert_eq!(node.plan_builds(), 5);
+        assert_eq!(node.stats().gpu_bytes, before);
+    }
+}
+
+/// Every bloom pass fits WebGPU's default 16 KiB of workgroup storage
+/// (`max_compute_workgroup_storage_size`), whatever limits the host's device was created with.
+#[test]
+fn bloom_workgroup_storage_fits_webgpu_default() {
+    let mut c = ShaderComposer::new().unwrap();
+    let src = include_str!("../wgsl/glow/bloom.wgsl");
+    let limit = wgpu::Limits::default().max_compute_workgroup_storage_size;
+    assert_eq!(limit, 16384);
+    for (pass, extra) in [
+        (
+            "PASS_DOWN_FIRST",
+            &["MIP_OUT", "KARIS", "THRESHOLD", "FIRST_BOX"][..],
+        ),
+        (
+            "PASS_DOWN_FIRST",
+            &["MIP_OUT", "SEPARATE_SOURCE", "IN_PLACE"][..],
+        ),
+        ("PASS_DOWN", &["MIP_OUT"][..]),
+        ("PASS_UP", &["MIP_OUT", "MIP_RG11B10"][..]),
+        ("PASS_COMPOSITE", &["FUSE_UP", "FIRST_BOX"][..]),
+        (
+            "PASS_COMPOSITE",
+            &["FUSE_UP", "IN_PLACE", "OUT_RGBA32F"][..],
+        ),
+        ("PASS_COMPOSITE", &[][..]),
+    ] {
+        let mut defs = ShaderDefs::new();
+        for d in std::iter::once(&pass).chain(extra) {
+            defs.insert(*d, ShaderDef::Bool(true));
+        }
+        let m = c.compose("wgsl/glow/bloom.wgsl", src, &defs).unwrap();
+        let mut layouter = wgpu::naga::proc::Layouter::default();
+        layouter.update(m.to_ctx()).unwrap();
+        let bytes: u32 = m
+            .global_variables
+            .iter()
+            .filter(|(_, v)| v.space == wgpu::naga::AddressSpace::WorkGroup)
+            .map(|(_, v)| layouter[v.ty].size)
+            .sum();
+        println!("{pass} {extra:?}: {bytes} B of workgroup storage");
+        assert!(bytes <= limit, "{pass} {extra:?}: {bytes} > {limit}");
+    }
+}
+
+/// Under a profiler with per-pass timing the default Bloom shows `glow/down1`, `glow/chain` and
+/// `glow/composite` (the chain's nine dispatches share one timestamp scope), and the frames
+/// still validate.
+#[test]
+fn pass_timing_scopes_are_down1_chain_composite() {
+    let ctx = ctx();
+    if !ctx.has_timestamps() {
+        eprintln!("skipped: no timestamp queries on this device");
+        return;
+    }
+    let mut composer = ShaderComposer::new().unwrap();
+    let (w, h) = (64, 40);
+    let target = Offscreen::new(&ctx.device, w, h, F16, false);
+    let scene = bench_scene(w, h);
+    let mut nodes: Vec<Box<dyn EffectNode>> = vec![Box::new(GlowNode::new(Glow::NATURAL).unwrap())];
+    let mut timer = sfumato::harness::FrameTimer::new(&ctx.device, 1, 3).unwrap();
+    let view = View::default();
+    for i in 0..timer.total() {
+        target.upload(&ctx.queue, &scene);
+        let mut enc = ctx.device.create_command_encoder(&Default::default());
+        {
+            let targets = timer.attach(i, target.targets().unwrap());
+            let mut cx = PrepareContext {
+                device: &ctx.device,
+                queue: &ctx.queue,
+                composer: &mut composer,
+                view: &view,
+            };
+            run_nodes(&mut nodes, &mut cx, &mut enc, &targets).unwrap();
+        }
+        timer.submit(i, &ctx.device, &ctx.queue, enc).unwrap();
+    }
+    let stats = timer.finish(&ctx.device, &ctx.queue).unwrap();
+    ctx.check_errors().unwrap();
+    let keys: Vec<&str> = stats.keys().map(String::as_str).collect();
+    println!("{keys:?}");
+    assert_eq!(
+        keys,
+        ["glow", "glow/chain", "glow/composite", "glow/down1"],
+        "{keys:?}"
+    );
 }

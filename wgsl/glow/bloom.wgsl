@@ -2,25 +2,33 @@
 //
 // The chain is an exact 2x pyramid with clamp-to-edge: texel X of level k covers texels 2X and
 // 2X+1 of level k-1 (clamped), so odd sizes need no special case.
-//   PASS_DOWN_FIRST  target (level 0) -> level 1. Workgroup tile of 20x20 texels in shared
-//                    memory: each texel is loaded once, sanitized (non-finite -> 0, clamp to
-//                    [0, F16_MAX]) and prefiltered (THRESHOLD: soft knee) per texel, and the
-//                    interior texels are written to the node's copy of the color (fused copy).
-//                    13-tap filter (CoD: 5 groups of 4 corner taps), KARIS: each group weighted
-//                    by 1 / (1 + luma).
+//   PASS_DOWN_FIRST  target (level 0) -> level 1, 16x16 outputs per workgroup. Tile of 36x36
+//                    texels in shared memory: each texel is loaded once, sanitized (non-finite
+//                    -> 0, clamp to [0, F16_MAX]) and prefiltered (THRESHOLD: soft knee) per
+//                    texel; without IN_PLACE the interior texels are also written to the node's
+//                    copy of the color (fused copy). The tile is then replaced by its 2x2 means
+//                    at the corners the taps use, and the 13-tap filter (CoD: 5 groups of 4
+//                    corner taps; KARIS: each group weighted by 1 / (1 + luma)) reads those.
 //   PASS_DOWN        level k-1 -> level k: the same 13 taps, as bilinear samples at texel
 //                    corners (exact 2x2 means).
-//   PASS_UP          U_k = D_k + tent3x3(U_{k+1}) (bilinear samples of the coarser level).
-//   PASS_COMPOSITE   out = base_scale * copy + glow_scale * tent3x3(U_1), full resolution, the
-//                    tent evaluated from a 12x12 shared-memory tile of level 1.
+//   PASS_UP          U_k = D_k + tent3x3(U_{k+1}) (bilinear samples of the coarser level), for
+//                    k >= 2 only (U_n = D_n).
+//   PASS_COMPOSITE   out = base_scale * color + glow_scale * tent3x3(U_1) at full resolution,
+//                    32x32 pixels per workgroup. It builds its own tile of U_1 = D_1 +
+//                    tent3x3(U_2) (FUSE_UP: U_2, or D_2 with two levels; without FUSE_UP,
+//                    one level, U_1 = D_1) in shared memory and evaluates both tents
+//                    separably there (the 3x3 tent of bilinear samples is the outer product
+//                    of two 4-tap 1D kernels). IN_PLACE: the color is bound read_write and
+//                    loaded at the pixel written; otherwise it is read from the copy.
 // FIRST_BOX (max_mip_dimension): level 1 is the target reduced by first_factor = f > 2 (a power
-// of two) instead of 2. PASS_DOWN_FIRST then fills its 20x20 tile with means of (f/2)x(f/2)
-// blocks of the target (each texel sanitized and prefiltered before the mean, the fused copy
-// written while loading) and applies the same 13 taps / Karis groups to that tile: the f = 2
-// filter with every step scaled by f/2, so level-1 texel X covers target texels fX..fX+f-1.
+// of two) instead of 2. PASS_DOWN_FIRST then fills its tile with means of (f/2)x(f/2) blocks
+// of the target (each texel sanitized and prefiltered before the mean, the fused copy written
+// while loading) and applies the same 13 taps / Karis groups to that tile: the f = 2 filter
+// with every step scaled by f/2, so level-1 texel X covers target texels fX..fX+f-1.
 // PASS_COMPOSITE maps pixel x to level-1 coordinate (x + 0.5) / f (exact: ldexp).
 // Mip outputs: MIP_RG11B10 packs texels into a storage buffer (copied into the Rg11b10Ufloat
 // mip afterwards), otherwise rgba16float storage. Copy/color formats: COPY_RGBA32F, OUT_RGBA32F.
+// Workgroup storage stays within WebGPU's default 16 KiB (one array per channel).
 // Params must stay in sync with `BloomParams` in src/effects/glow/node.rs.
 #import sfumato::math::{is_finite_f32, F16_MAX}
 
@@ -108,6 +116,7 @@ fn write_mip(p: vec2<u32>, v: vec3<f32>) {
 // ---------------------------------------------------------------- first downsample
 #ifdef PASS_DOWN_FIRST
 @group(0) @binding(2) var src: texture_2d<f32>;
+#ifndef IN_PLACE
 #ifdef SEPARATE_SOURCE
 @group(0) @binding(3) var color: texture_2d<f32>;
 #endif
@@ -116,15 +125,48 @@ fn write_mip(p: vec2<u32>, v: vec3<f32>) {
 #else
 @group(0) @binding(4) var copy_out: texture_storage_2d<rgba16float, write>;
 #endif
+#endif
 
-const TILE: u32 = 20u;
-var<workgroup> tile: array<vec3<f32>, 400>;
+// 16x16 outputs per workgroup: a 36x36 tile (32 texels + 2 each side), one channel per array
+// (15.2 KiB, within WebGPU's 16 KiB of workgroup storage). After the tile is loaded, the same
+// storage holds the 2x2 means the 13 taps read: NA x NA "aligned" means (corners at odd tile
+// coordinates) from index 0, then NO x NO "odd" means (even coordinates) from index NA * NA.
+const TILE: u32 = 36u;
+const NA: u32 = 18u;
+const NO: u32 = 17u;
+var<workgroup> tile_r: array<f32, 1296>;
+var<workgroup> tile_g: array<f32, 1296>;
+var<workgroup> tile_b: array<f32, 1296>;
 
-/// Mean of the 2x2 texels around the corner at tile coordinate `c + (dx, dy)` (texels at
-/// coordinates corner-1 and corner).
-fn corner(c: vec2<i32>, dx: i32, dy: i32) -> vec3<f32> {
-    let i = u32(c.y + dy - 1) * TILE + u32(c.x + dx - 1);
-    return 0.25 * (tile[i] + tile[i + 1u] + tile[i + TILE] + tile[i + TILE + 1u]);
+fn tile_ld(i: u32) -> vec3<f32> {
+    return vec3<f32>(tile_r[i], tile_g[i], tile_b[i]);
+}
+
+fn tile_st(i: u32, v: vec3<f32>) {
+    tile_r[i] = v.x;
+    tile_g[i] = v.y;
+    tile_b[i] = v.z;
+}
+
+/// Mean `n` of the grids above (n < NA * NA + NO * NO): the 2x2 tile texels at coordinates
+/// corner - 1 and corner, for corner (2A + 1) (aligned) or (2B + 2) (odd).
+fn grid_mean(n: u32) -> vec3<f32> {
+    var i: u32;
+    if (n < NA * NA) {
+        i = 2u * (n / NA) * TILE + 2u * (n % NA);
+    } else {
+        let o = n - NA * NA;
+        i = (2u * (o / NO) + 1u) * TILE + 2u * (o % NO) + 1u;
+    }
+    return 0.25 * (tile_ld(i) + tile_ld(i + 1u) + tile_ld(i + TILE) + tile_ld(i + TILE + 1u));
+}
+
+fn aligned(a: vec2<u32>) -> vec3<f32> {
+    return tile_ld(a.y * NA + a.x);
+}
+
+fn odd(b: vec2<u32>) -> vec3<f32> {
+    return tile_ld(NA * NA + b.y * NO + b.x);
 }
 
 #ifdef KARIS
@@ -133,23 +175,25 @@ fn karis(v: vec3<f32>) -> f32 {
 }
 #endif
 
-@compute @workgroup_size(8, 8, 1)
+@compute @workgroup_size(16, 16, 1)
 fn main(
     @builtin(workgroup_id) wg: vec3<u32>,
     @builtin(local_invocation_id) lid: vec3<u32>,
     @builtin(local_invocation_index) li: u32,
 ) {
     let size = vec2<i32>(params.src_size);
-    let origin = vec2<i32>(wg.xy) * 16 - vec2<i32>(2);
+    let origin = vec2<i32>(wg.xy) * 32 - vec2<i32>(2);
 #ifdef FIRST_BOX
     // Tile texels are means of hb x hb target blocks (hb = f / 2 = 2^sh), in tile coordinates
     // `origin + t` of that half-factor grid; interior ones are this workgroup's to copy.
     let sh = i32(countTrailingZeros(params.first_factor)) - 1;
     let hb = 1 << u32(sh);
-    for (var i = li; i < TILE * TILE; i += 64u) {
+    for (var i = li; i < TILE * TILE; i += 256u) {
         let t = vec2<i32>(i32(i % TILE), i32(i / TILE));
         let b0 = (origin + t) * hb;
-        let inside = all(t >= vec2<i32>(2)) && all(t < vec2<i32>(18));
+#ifndef IN_PLACE
+        let inside = all(t >= vec2<i32>(2)) && all(t < vec2<i32>(34));
+#endif
         var acc = vec3<f32>(0.0);
         for (var dy = 0; dy < hb; dy++) {
             for (var dx = 0; dx < hb; dx++) {
@@ -160,6 +204,7 @@ fn main(
                 g = prefilter(g);
 #endif
                 acc += g;
+#ifndef IN_PLACE
                 if (inside && all(q < size)) {
 #ifdef SEPARATE_SOURCE
                     let c = textureLoad(color, q, 0);
@@ -168,12 +213,13 @@ fn main(
 #endif
                     textureStore(copy_out, q, sanitize_base(c));
                 }
+#endif
             }
         }
-        tile[i] = ldexp(acc, vec3<i32>(-2 * sh));
+        tile_st(i, ldexp(acc, vec3<i32>(-2 * sh)));
     }
 #else
-    for (var i = li; i < TILE * TILE; i += 64u) {
+    for (var i = li; i < TILE * TILE; i += 256u) {
         let t = vec2<i32>(i32(i % TILE), i32(i / TILE));
         let q = origin + t;
         let s = textureLoad(src, clamp(q, vec2<i32>(0), size - vec2<i32>(1)), 0);
@@ -181,9 +227,10 @@ fn main(
 #ifdef THRESHOLD
         g = prefilter(g);
 #endif
-        tile[i] = g;
-        // Fused copy: the 16x16 interior texels of this tile belong to this workgroup.
-        let inside = all(t >= vec2<i32>(2)) && all(t < vec2<i32>(18)) && all(q < size);
+        tile_st(i, g);
+#ifndef IN_PLACE
+        // Fused copy: the 32x32 interior texels of this tile belong to this workgroup.
+        let inside = all(t >= vec2<i32>(2)) && all(t < vec2<i32>(34)) && all(q < size);
         if (inside) {
 #ifdef SEPARATE_SOURCE
             let c = textureLoad(color, q, 0);
@@ -192,28 +239,45 @@ fn main(
 #endif
             textureStore(copy_out, q, sanitize_base(c));
         }
+#endif
     }
 #endif
     workgroupBarrier();
-    let x = wg.xy * 8u + lid.xy;
+    // The 2x2 means (NA^2 + NO^2 = 613 < 3 * 256 of them), then the tile storage holds them.
+    let n2 = li + 512u;
+    let m0 = grid_mean(li);
+    let m1 = grid_mean(li + 256u);
+    var m2 = vec3<f32>(0.0);
+    if (n2 < NA * NA + NO * NO) {
+        m2 = grid_mean(n2);
+    }
+    workgroupBarrier();
+    tile_st(li, m0);
+    tile_st(li + 256u, m1);
+    if (n2 < NA * NA + NO * NO) {
+        tile_st(n2, m2);
+    }
+    workgroupBarrier();
+    let x = wg.xy * 16u + lid.xy;
     if (any(x >= params.dst_size)) {
         return;
     }
-    // Corner 2x+1 of the level below, in tile coordinates; taps at corner offsets in [-2, 2].
-    let c = vec2<i32>(lid.xy) * 2 + vec2<i32>(3);
-    let a = corner(c, -2, -2);
-    let b = corner(c, 0, -2);
-    let cc = corner(c, 2, -2);
-    let d = corner(c, -1, -1);
-    let e = corner(c, 1, -1);
-    let f = corner(c, -2, 0);
-    let g = corner(c, 0, 0);
-    let h = corner(c, 2, 0);
-    let i = corner(c, -1, 1);
-    let j = corner(c, 1, 1);
-    let k = corner(c, -2, 2);
-    let l = corner(c, 0, 2);
-    let m = corner(c, 2, 2);
+    // The 13 taps at corner offsets in [-2, 2] around corner 2x+1 of the level below: even
+    // offsets are aligned means, odd ones odd means.
+    let p = lid.xy;
+    let a = aligned(p);
+    let b = aligned(p + vec2<u32>(1u, 0u));
+    let cc = aligned(p + vec2<u32>(2u, 0u));
+    let d = odd(p);
+    let e = odd(p + vec2<u32>(1u, 0u));
+    let f = aligned(p + vec2<u32>(0u, 1u));
+    let g = aligned(p + vec2<u32>(1u, 1u));
+    let h = aligned(p + vec2<u32>(2u, 1u));
+    let i = odd(p + vec2<u32>(0u, 1u));
+    let j = odd(p + vec2<u32>(1u, 1u));
+    let k = aligned(p + vec2<u32>(0u, 2u));
+    let l = aligned(p + vec2<u32>(1u, 2u));
+    let m = aligned(p + vec2<u32>(2u, 2u));
     let g0 = 0.25 * (d + e + i + j);
     let g1 = 0.25 * (a + b + f + g);
     let g2 = 0.25 * (b + cc + g + h);
@@ -283,25 +347,88 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
 
 // ---------------------------------------------------------------- composite
 #ifdef PASS_COMPOSITE
-@group(0) @binding(2) var src: texture_2d<f32>;
+@group(0) @binding(2) var d1: texture_2d<f32>;
+#ifdef FUSE_UP
+@group(0) @binding(5) var u2: texture_2d<f32>;
+#endif
+#ifdef IN_PLACE
+#ifdef OUT_RGBA32F
+@group(0) @binding(4) var out_tex: texture_storage_2d<rgba32float, read_write>;
+#else
+@group(0) @binding(4) var out_tex: texture_storage_2d<rgba16float, read_write>;
+#endif
+#else
 @group(0) @binding(3) var copy_in: texture_2d<f32>;
 #ifdef OUT_RGBA32F
 @group(0) @binding(4) var out_tex: texture_storage_2d<rgba32float, write>;
 #else
 @group(0) @binding(4) var out_tex: texture_storage_2d<rgba16float, write>;
 #endif
+#endif
 
-const CT: u32 = 12u;
-var<workgroup> ctile: array<vec3<f32>, 144>;
+// The workgroup covers 32x32 pixels (each thread a 2x2 quad); level-1 tile CT x CT from
+// base_t (f = 2: 16 texels + 2 each side; FIRST_BOX: fewer, 20 cover any f >= 2).
+const CT: u32 = 20u;
+// Two workgroup buffers, one channel per array (12.4 KiB in all, within WebGPU's 16 KiB):
+//   X: the coarser level's tile u2t (FUSE_UP: U_2, or D_2 with two levels; C2 x C2 texels
+//      clamp(base2 + s)), then the U_1 tile ut (CT x CT texels clamp(base_t + t));
+//   Y: u2t filtered horizontally at ut's CT columns (hu, C2 rows x CT), then ut filtered
+//      horizontally at the workgroup's 32 pixel columns (hc, CT rows of HS: the padding keeps
+//      the two rows a warp reads in distinct banks).
+const C2: u32 = 14u;
+const HS: u32 = 33u;
+var<workgroup> x_r: array<f32, 400>;
+var<workgroup> x_g: array<f32, 400>;
+var<workgroup> x_b: array<f32, 400>;
+var<workgroup> y_r: array<f32, 660>;
+var<workgroup> y_g: array<f32, 660>;
+var<workgroup> y_b: array<f32, 660>;
 
-fn bilinear_tile(p: vec2<f32>) -> vec3<f32> {
-    let q = p - vec2<f32>(0.5);
-    let i0 = floor(q);
-    let f = q - i0;
-    let i = u32(i0.y) * CT + u32(i0.x);
-    let top = mix(ctile[i], ctile[i + 1u], f.x);
-    let bottom = mix(ctile[i + CT], ctile[i + CT + 1u], f.x);
-    return mix(top, bottom, f.y);
+fn x_ld(i: u32) -> vec3<f32> {
+    return vec3<f32>(x_r[i], x_g[i], x_b[i]);
+}
+
+fn x_st(i: u32, v: vec3<f32>) {
+    x_r[i] = v.x;
+    x_g[i] = v.y;
+    x_b[i] = v.z;
+}
+
+fn y_ld(i: u32) -> vec3<f32> {
+    return vec3<f32>(y_r[i], y_g[i], y_b[i]);
+}
+
+fn y_st(i: u32, v: vec3<f32>) {
+    y_r[i] = v.x;
+    y_g[i] = v.y;
+    y_b[i] = v.z;
+}
+
+/// 1D weights of texels i-1, i, i+1, i+2 for the tent (1/4, 1/2, 1/4 at offsets -1, 0, +1) of
+/// linear interpolations at q + {-1, 0, 1}, q = i + fr (texel-center units, i = floor(q)). The
+/// 3x3 tent of bilinear samples is the outer product of two of these.
+fn tent_weights(fr: f32) -> vec4<f32> {
+    let g = 1.0 - fr;
+    return vec4<f32>(0.25 * g, 0.25 * fr + 0.5 * g, 0.5 * fr + 0.25 * g, 0.25 * fr);
+}
+
+/// Tile-relative level-1 coordinate minus 0.5 of pixel coordinate `x` (pixel centers at x + 0.5).
+fn level1_q(x: u32, base: i32) -> f32 {
+#ifdef FIRST_BOX
+    return ldexp(f32(x) + 0.5, -i32(countTrailingZeros(params.first_factor))) - f32(base) - 0.5;
+#else
+    return (f32(x) + 0.5) * 0.5 - f32(base) - 0.5;
+#endif
+}
+
+/// w . (v0, v1, v2, v3) when `shift` is false, w . (v1, v2, v3, v4) when true.
+fn dot5(w: vec4<f32>, shift: bool, v0: vec3<f32>, v1: vec3<f32>, v2: vec3<f32>, v3: vec3<f32>,
+        v4: vec3<f32>) -> vec3<f32> {
+    let a0 = select(v0, v1, shift);
+    let a1 = select(v1, v2, shift);
+    let a2 = select(v2, v3, shift);
+    let a3 = select(v3, v4, shift);
+    return w.x * a0 + w.y * a1 + w.z * a2 + w.w * a3;
 }
 
 @compute @workgroup_size(16, 16, 1)
@@ -311,36 +438,116 @@ fn main(
     @builtin(local_invocation_index) li: u32,
 ) {
     let size1 = vec2<i32>(params.src_size);
+    let origin = wg.xy * 32u;
 #ifdef FIRST_BOX
-    // First level-1 texel the workgroup's 16 pixels reach, minus 2 (tent + bilinear): 12 texels
-    // cover any f >= 2.
+    // First level-1 texel the workgroup's 32 pixels reach, minus 2 (tent + bilinear).
     let shift = countTrailingZeros(params.first_factor);
-    let base_t = vec2<i32>((wg.xy * 16u) >> vec2<u32>(shift)) - vec2<i32>(2);
+    let base_t = vec2<i32>(origin >> vec2<u32>(shift)) - vec2<i32>(2);
 #else
-    let base_t = vec2<i32>(wg.xy) * 8 - vec2<i32>(2);
+    let base_t = vec2<i32>(wg.xy) * 16 - vec2<i32>(2);
 #endif
-    for (var i = li; i < CT * CT; i += 256u) {
-        let t = vec2<i32>(i32(i % CT), i32(i / CT));
-        let q = clamp(base_t + t, vec2<i32>(0), size1 - vec2<i32>(1));
-        ctile[i] = textureLoad(src, q, 0).rgb;
+#ifdef FUSE_UP
+    // U_1 = D_1 + tent3x3(U_2) (what PASS_UP computes, with bilinear samples at (c + 0.5) / 2
+    // in U_2 texels), built here for the tile only. The level-2 texels any tile texel reaches
+    // (clamped to the level) lie in [base2, base2 + C2).
+    let size2 = vec2<i32>(textureDimensions(u2));
+    let base2 = (base_t >> vec2<u32>(1u)) - vec2<i32>(2);
+    if (li < C2 * C2) {
+        let s = vec2<i32>(i32(li % C2), i32(li / C2));
+        let q = clamp(base2 + s, vec2<i32>(0), size2 - vec2<i32>(1));
+        x_st(li, textureLoad(u2, q, 0).rgb);
     }
     workgroupBarrier();
-    let x = wg.xy * 16u + lid.xy;
+    for (var n = li; n < C2 * CT; n += 256u) {
+        let r = n / CT;
+        let cx = clamp(base_t.x + i32(n % CT), 0, size1.x - 1);
+        let q = f32(cx) * 0.5 - 0.25;
+        let i = i32(floor(q));
+        let w = tent_weights(q - f32(i));
+        var acc = vec3<f32>(0.0);
+        for (var j = 0; j < 4; j++) {
+            let k = clamp(i - 1 + j, 0, size2.x - 1) - base2.x;
+            acc += w[j] * x_ld(r * C2 + u32(k));
+        }
+        y_st(n, acc);
+    }
+    workgroupBarrier();
+#endif
+    for (var n = li; n < CT * CT; n += 256u) {
+        let t = vec2<i32>(i32(n % CT), i32(n / CT));
+        let c = clamp(base_t + t, vec2<i32>(0), size1 - vec2<i32>(1));
+        var u = textureLoad(d1, c, 0).rgb;
+#ifdef FUSE_UP
+        let q = f32(c.y) * 0.5 - 0.25;
+        let i = i32(floor(q));
+        let w = tent_weights(q - f32(i));
+        var acc = vec3<f32>(0.0);
+        for (var j = 0; j < 4; j++) {
+            let k = clamp(i - 1 + j, 0, size2.y - 1) - base2.y;
+            acc += w[j] * y_ld(u32(k) * CT + u32(t.x));
+        }
+        // as PASS_UP stores it (rgba16float storage clamps to [0, F16_MAX])
+        u = clamp(u + acc, vec3<f32>(0.0), vec3<f32>(F16_MAX));
+#endif
+        x_st(n, u);
+    }
+    workgroupBarrier();
+    // Tent of bilinear samples of U_1 at full resolution, separably: rows first, two adjacent
+    // pixel columns per item (their taps span 5 tile texels).
+    for (var n = li; n < CT * 16u; n += 256u) {
+        let r = n / 16u;
+        let px = (n % 16u) * 2u;
+        let q0 = level1_q(origin.x + px, base_t.x);
+        let q1 = level1_q(origin.x + px + 1u, base_t.x);
+        let i0 = i32(floor(q0));
+        let i1 = i32(floor(q1));
+        let row = r * CT + u32(i0 - 1);
+        let v0 = x_ld(row);
+        let v1 = x_ld(row + 1u);
+        let v2 = x_ld(row + 2u);
+        let v3 = x_ld(row + 3u);
+        let v4 = x_ld(min(row + 4u, r * CT + CT - 1u));
+        let w0 = tent_weights(q0 - f32(i0));
+        let w1 = tent_weights(q1 - f32(i1));
+        y_st(r * HS + px, dot5(w0, false, v0, v1, v2, v3, v4));
+        y_st(r * HS + px + 1u, dot5(w1, i1 > i0, v0, v1, v2, v3, v4));
+    }
+    workgroupBarrier();
+    // Columns, one 2x2 quad per thread.
+    let cx = lid.x * 2u;
+    let y0 = origin.y + lid.y * 2u;
+    let q0 = level1_q(y0, base_t.y);
+    let q1 = level1_q(y0 + 1u, base_t.y);
+    let i0 = i32(floor(q0));
+    let i1 = i32(floor(q1));
+    let w0 = tent_weights(q0 - f32(i0));
+    let w1 = tent_weights(q1 - f32(i1));
+    let s1 = i1 > i0;
+    let top = u32(i0 - 1) * HS + cx;
+    let last = (CT - 1u) * HS + cx;
+    for (var k = 0u; k < 2u; k++) {
+        let col = top + k;
+        let v0 = y_ld(col);
+        let v1 = y_ld(col + HS);
+        let v2 = y_ld(col + 2u * HS);
+        let v3 = y_ld(col + 3u * HS);
+        let v4 = y_ld(min(col + 4u * HS, last + k));
+        let x = vec2<u32>(origin.x + cx + k, y0);
+        composite_store(x, dot5(w0, false, v0, v1, v2, v3, v4));
+        composite_store(x + vec2<u32>(0u, 1u), dot5(w1, s1, v0, v1, v2, v3, v4));
+    }
+}
+
+/// out = base_scale * color + glow_scale * bloom at pixel `x` (skipped outside the target).
+fn composite_store(x: vec2<u32>, bloom: vec3<f32>) {
     if (any(x >= params.dst_size)) {
         return;
     }
-    // Pixel center in level-1 texel units, relative to the tile.
-#ifdef FIRST_BOX
-    let p = ldexp(vec2<f32>(x) + vec2<f32>(0.5), vec2<i32>(-i32(shift))) - vec2<f32>(base_t);
+#ifdef IN_PLACE
+    let base = sanitize_base(textureLoad(out_tex, vec2<i32>(x)));
 #else
-    let p = (vec2<f32>(x) + vec2<f32>(0.5)) * 0.5 - vec2<f32>(base_t);
-#endif
-    let edges = bilinear_tile(p + vec2<f32>(0.0, -1.0)) + bilinear_tile(p + vec2<f32>(-1.0, 0.0))
-        + bilinear_tile(p + vec2<f32>(1.0, 0.0)) + bilinear_tile(p + vec2<f32>(0.0, 1.0));
-    let corners = bilinear_tile(p + vec2<f32>(-1.0, -1.0)) + bilinear_tile(p + vec2<f32>(1.0, -1.0))
-        + bilinear_tile(p + vec2<f32>(-1.0, 1.0)) + bilinear_tile(p + vec2<f32>(1.0, 1.0));
-    let bloom = 0.25 * bilinear_tile(p) + 0.125 * edges + 0.0625 * corners;
     let base = textureLoad(copy_in, vec2<i32>(x), 0);
+#endif
     let rgb = base.rgb * params.base_scale + bloom * params.glow_scale;
     let out = vec4<f32>(clamp(rgb, vec3<f32>(-F16_MAX), vec3<f32>(F16_MAX)), base.a);
     textureStore(out_tex, vec2<i32>(x), out);

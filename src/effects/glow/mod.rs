@@ -5,12 +5,20 @@
 //! Parameters: [`Glow`] (a component on the view entity), presets [`Glow::NATURAL`] (the default), [`Glow::CLASSIC`], [`Glow::THRESHOLDED`],
 //! [`Glow::NATURAL_RG11B10`]. `intensity == 0` records no pass.
 //!
-//! # Why a copy of the color
-//! A compute pass cannot sample and storage-write the same texture, so the composite reads the
-//! original color from a node-owned copy (the host's format, sanitized: non-finite → 0, clamped
-//! to ±65504). Bloom fuses the copy into its first downsample (each workgroup writes the texels
-//! it owns while it loads them into shared memory: one extra full-resolution write); Classic
-//! has no earlier pass, so it runs a copy pass first (one read + one write).
+//! # In place, or through a copy of the color
+//! The composite reads and writes the color. Where the host declares that the color may be
+//! bound `read_write` ([`FrameTargets::with_color_read_write`]; the Bevy plugin and
+//! [`Offscreen`](crate::harness::Offscreen) set it where the device can),
+//! Bloom composites in place: each invocation loads its own pixel from the `read_write` storage
+//! binding and stores the result, and the node owns no full-resolution texture. Otherwise a
+//! compute pass cannot sample and storage-write the same texture, so the composite reads the
+//! original color from a node-owned copy (the host's format, sanitized: non-finite → 0,
+//! clamped to ±65504): Bloom fuses the copy into its first downsample (each workgroup writes
+//! the texels it owns while it loads them into shared memory: one extra full-resolution
+//! write). Both paths give the same pixels. Classic's blur reads the neighbours of the pixel it
+//! writes, so it always runs a copy pass first (one read + one write).
+//!
+//! [`FrameTargets::with_color_read_write`]: crate::node::FrameTargets::with_color_read_write
 //!
 //! # Classic (the seed's glow): 2 passes
 //! `copy` (read + write, the floor), then `blur`: `out = base · copy + intensity · Σ_i w_i ·
@@ -18,24 +26,32 @@
 //! `radius` px, equal weights, clamp-to-edge. Cost: 1 full-res read + `taps` bilinear fetches
 //! (cached) + 1 write per pixel; it is fetch-bound for large `taps`.
 //!
-//! # Bloom: `2·n` passes for `n` levels
+//! # Bloom: 3 passes for `n ≥ 2` levels (2 for one level)
 //! An exact 2× pyramid with clamp-to-edge (texel `X` of level `k` covers texels `2X`, `2X+1` of
 //! level `k−1`), so every level of every size is ≥ 1×1 and odd sizes need no special case.
-//! - `down1`: 8×8 workgroups load a 20×20 tile of the target into shared memory (each texel read
-//!   once, sanitized and soft-knee prefiltered per texel), write the interior texels to the
-//!   copy, and apply the 13-tap filter (Jimenez 2014: 5 groups of four 2×2 means, weights 0.5
-//!   and 4 × 0.125); with `firefly_guard` each group is weighted by `1 / (1 + luma)` (Karis).
-//!   Cost ≈ 1 full-res read + 1 full-res write + ¼ (level-1) write.
-//! - `down2..n`: the same 13 taps as bilinear samples at texel corners (exact 2×2 means).
-//! - `up{n−1}..1`: `U_k = D_k + tent3×3(U_{k+1})` (9 bilinear samples of the coarser level).
-//! - `composite`: 16×16 workgroups load a 12×12 tile of level 1 into shared memory, evaluate the
-//!   tent at full resolution from it (no texture fetches beyond the tile), and write
-//!   `base_scale · copy + (intensity / n) · tent(U_1)`. Cost ≈ 1 full-res read + 1 write.
+//! - `down1`: 16×16 workgroups load a 36×36 tile of the target into shared memory (each texel
+//!   read once, sanitized and soft-knee prefiltered per texel; without `read_write` the
+//!   interior texels are also written to the copy), replace it by the 2×2 means the taps read,
+//!   and apply the 13-tap filter (Jimenez 2014: 5 groups of four 2×2 means, weights 0.5 and
+//!   4 × 0.125); with `firefly_guard` each group is weighted by `1 / (1 + luma)` (Karis).
+//!   Cost ≈ 1 full-res read (+ 1 full-res write through a copy) + ¼ (level-1) write.
+//! - `chain`: one compute pass of `2n − 3` dispatches: `down2..n` (the same 13 taps as
+//!   bilinear samples at texel corners, exact 2×2 means), then `up(n−1)..2`
+//!   (`U_k = D_k + tent3×3(U_{k+1})`, 9 bilinear samples of the coarser level; `U_n = D_n`).
+//!   wgpu orders each dispatch's storage writes before the next one's reads, and the small
+//!   levels pay one pass's fixed cost instead of one per level.
+//! - `composite`: 32×32-pixel workgroups build a 20×20 tile of `U_1 = D_1 + tent3×3(U_2)` in
+//!   shared memory (from a 14×14 tile of `U_2`), evaluate the tent of bilinear samples at full
+//!   resolution from it separably (no texture fetches beyond the tiles), and write
+//!   `base_scale · color + (intensity / n) · tent(U_1)`. Cost ≈ 1 full-res read + 1 write.
 //!
-//! Full-resolution traffic is therefore ≈ 2 reads + 2 writes (the floor is 1 + 1); the levels add
-//! ⅓ of a full-res image at the mip format. `Rg11b10Ufloat` chains halve the chain memory; core
-//! wgpu cannot storage-write that format, so each level is packed into a staging buffer and
-//! copied into the mip (one extra copy per level).
+//! Full-resolution traffic is therefore ≈ 2 reads + 1 write in place (2 + 2 through the copy;
+//! the floor is 1 + 1); the levels add writes of ≈ 0.42 of a full-res image at the mip format
+//! (`D_1..D_n` ≈ ⅓, `U_2..U_{n−1}` ≈ 1/12) and about as much in reads. `U_1` is never stored,
+//! so it is not rounded to the mip format. `Rg11b10Ufloat` chains halve the chain
+//! memory; core wgpu cannot storage-write that format, so each level is packed into a staging
+//! buffer and copied into the mip (one extra copy per level), and the small levels run as one
+//! pass each (`down2..n`, `up(n−1)..up2`: `2n − 1` passes in all).
 //!
 //! ## `max_mip_dimension`
 //! [`Glow::max_mip_dimension`] (default `None` in every preset; `Some` in `[1, 16384]`, else
@@ -49,18 +65,20 @@
 //! and Karis weights (one per group of four taps) to that tile: the f = 2 filter with every step
 //! scaled by `f/2`, so level-1 texel `X` covers target texels `f·X .. f·X + f − 1` and f = 2 is
 //! exactly the default path. The composite maps pixel `x` to level-1 coordinate `(x + 0.5) / f`
-//! (exact, `ldexp`) with the same 12×12 tile. The bloom keeps its shape with every width
+//! (exact, `ldexp`) with the same 20×20 tile. The bloom keeps its shape with every width
 //! scaled by `f/2` (`σ_k² = (f/2)² · 4.5 (4^k − 1)/3`, see [`reference`](mod@reference)); the
-//! pass count stays `2·n`, the chain memory and level traffic drop by ≈ `4/f²`; full-resolution
-//! traffic is unchanged (down1 still reads and copies every texel, the composite writes every
-//! pixel). down1 keeps one thread per level-1 texel, each loading ≈ `f²/4 · 400/64` texels, so
-//! very small maxima (f ≥ 16 at the target size) leave it few workgroups to spread that read
-//! over.
+//! passes stay the same, the chain memory and level traffic drop by ≈ `4/f²`; full-resolution
+//! traffic is unchanged (down1 still reads every texel, and copies it without `read_write`;
+//! the composite writes every pixel). down1 keeps one thread per level-1 texel, each loading
+//! ≈ `f²/4 · 1296/256` texels, so very small maxima (f ≥ 16 at the target size) leave it few
+//! workgroups to spread that read over.
 //!
 //! ## CPU
 //! Warm frames allocate nothing in the node: the resource and plan keys are compared in place
 //! (levels in a reused `Vec`, shader defs as bits), the uniform bytes go through a reused
-//! buffer, and Classic's tap table is rebuilt only when `taps` or `radius` change.
+//! buffer, and Classic's tap table is rebuilt only when `taps` or `radius` change. The node
+//! keeps the plans (bind groups) of the last two color views, so hosts that alternate two
+//! main textures (Bevy) rebuild nothing on warm frames.
 //!
 //! # Kernels and bounds
 //! See [`reference`](mod@reference): Classic is measured against the same taps in f64; Bloom
@@ -85,7 +103,7 @@ pub use settings::{
     first_mip_factor, mip_sizes, mip_sizes_max, Glow, GlowComposite, GlowTier, MipFormat, F16_MAX,
     MAX_MIPS, MAX_MIP_DIMENSION, MAX_TAPS,
 };
-pub use stability::{render_glow, stability_cases};
+pub use stability::{render_glow, render_glow_in_place, stability_cases};
 
 use crate::error::Result;
 use crate::node::EffectNode;

@@ -123,12 +123,15 @@ struct ResKey {
     tier: GlowTier,
     levels: Vec<[u32; 2]>,
     mip_format: MipFormat,
+    /// Whether the node keeps a full-resolution copy of the color: Classic always, Bloom only
+    /// when the color cannot be bound `read_write` ([`FrameTargets::color_read_write`]).
+    copy: bool,
 }
 
 /// Node-owned textures, (re)allocated only when [`ResKey`] changes.
 struct Resources {
     key: ResKey,
-    copy_view: wgpu::TextureView,
+    copy_view: Option<wgpu::TextureView>,
     down_views: Vec<wgpu::TextureView>,
     up_views: Vec<wgpu::TextureView>,
     down: Vec<wgpu::Texture>,
@@ -145,12 +148,23 @@ enum Chain {
     Up,
 }
 
-struct PlannedPass {
-    label: String,
-    key: PipelineKey,
+/// A staging copy after a pass (Rg11b10): into level `.1` of chain `.0`, of size `.2`.
+type StagingCopy = (Chain, u32, [u32; 2]);
+
+/// One dispatch of a planned pass.
+struct PlannedDispatch {
+    pipeline: wgpu::ComputePipeline,
     bind: wgpu::BindGroup,
     groups: [u32; 3],
-    copy_to: Option<(Chain, u32, [u32; 2])>,
+}
+
+/// One compute pass: its dispatches in order (wgpu orders the storage writes of one dispatch
+/// before the reads of the next), then an optional staging copy (Rg11b10, single-dispatch
+/// passes only).
+struct PlannedPass {
+    label: String,
+    dispatches: Vec<PlannedDispatch>,
+    copy_to: Option<StagingCopy>,
 }
 
 /// What the passes and bind groups depend on besides the textures (a change of [`ResKey`]
@@ -163,7 +177,7 @@ struct PlanKey {
 }
 
 /// The node-wide shader defs, by bit of [`PlanKey::defs`].
-const DEF_NAMES: [&str; 7] = [
+const DEF_NAMES: [&str; 8] = [
     "OUT_RGBA32F",
     "SEPARATE_SOURCE",
     "MANUAL_BILINEAR",
@@ -171,7 +185,11 @@ const DEF_NAMES: [&str; 7] = [
     "KARIS",
     "MIP_RG11B10",
     "FIRST_BOX",
+    "IN_PLACE",
 ];
+
+/// Bit of `IN_PLACE` in [`PlanKey::defs`].
+const IN_PLACE_BIT: u32 = 7;
 
 fn defs_of(bits: u8) -> ShaderDefs {
     DEF_NAMES
@@ -187,9 +205,18 @@ struct Plan {
     passes: Vec<PlannedPass>,
 }
 
+/// Plans kept for the last this many color views (hosts such as Bevy alternate two main
+/// textures).
+const PLANS_KEPT: usize = 2;
+
 /// The glow node. Reads the host's HDR color (and optionally a separate glow source) and writes
 /// the color with glow added, from compute passes: the color target must be `Rgba16Float` or
 /// `Rgba32Float` with `STORAGE_BINDING | TEXTURE_BINDING`.
+///
+/// With [`FrameTargets::color_read_write`] (default false) Bloom composites in place and owns
+/// no full-resolution texture; without it, it keeps a copy of the color (see the
+/// [module docs](super)). Both give the same pixels. The plans (bind groups) of the last two
+/// color views are kept, so a host alternating two textures rebuilds nothing when warm.
 ///
 /// Nothing is allocated on the GPU until the first `prepare` with `intensity > 0`.
 pub struct GlowNode {
@@ -198,7 +225,9 @@ pub struct GlowNode {
     pipelines: PipelineCache<wgpu::ComputePipeline>,
     sampler: Option<wgpu::Sampler>,
     res: Option<Resources>,
-    plan: Option<Plan>,
+    /// Plans of the last [`PLANS_KEPT`] color views (same resources), most recent last.
+    plans: Vec<Plan>,
+    plan_builds: u64,
     uniform_bytes: Vec<u8>,
     classic_table: Option<Box<ClassicTable>>,
     /// This frame's [`ResKey`], rebuilt in place (its `levels` keep their capacity).
@@ -218,7 +247,8 @@ impl GlowNode {
             pipelines: PipelineCache::default(),
             sampler: None,
             res: None,
-            plan: None,
+            plans: Vec::with_capacity(PLANS_KEPT),
+            plan_builds: 0,
             uniform_bytes: Vec::new(),
             classic_table: None,
             res_scratch: ResKey {
@@ -227,6 +257,7 @@ impl GlowNode {
                 tier: GlowTier::Bloom,
                 levels: Vec::with_capacity(MAX_MIPS as usize),
                 mip_format: MipFormat::Rgba16Float,
+                copy: true,
             },
         })
     }
@@ -291,8 +322,30 @@ impl GlowNode {
         )
     }
 
+    /// How many times the node built a plan (bind groups for one color view): for tests that
+    /// check warm frames rebuild nothing. Starts at 0.
+    #[doc(hidden)]
+    pub fn plan_builds(&self) -> u64 {
+        self.plan_builds
+    }
+
+    /// The passes the node records with its current plan: (label, dispatches) in order; empty
+    /// before the first `prepare` or while `intensity == 0`.
+    #[doc(hidden)]
+    pub fn planned_passes(&self) -> Vec<(String, usize)> {
+        if !self.params.is_active() {
+            return Vec::new();
+        }
+        self.plans.last().map_or_else(Vec::new, |p| {
+            p.passes
+                .iter()
+                .map(|q| (q.label.clone(), q.dispatches.len()))
+                .collect()
+        })
+    }
+
     /// The node-wide shader defs as [`PlanKey::defs`] bits (see [`DEF_NAMES`]).
-    fn plan_defs(&self, color_format: wgpu::TextureFormat, size: [u32; 2]) -> u8 {
+    fn plan_defs(&self, color_format: wgpu::TextureFormat, size: [u32; 2], rw: bool) -> u8 {
         let p = &self.params;
         let f32_color = color_format == wgpu::TextureFormat::Rgba32Float;
         let bloom = p.tier == GlowTier::Bloom;
@@ -308,6 +361,7 @@ impl GlowNode {
             bloom && p.firefly_guard,
             bloom && p.mip_format == MipFormat::Rg11b10Ufloat,
             bloom && first_mip_factor(size[0], size[1], p.max_mip_dimension) > 2,
+            bloom && rw,
         ]
         .iter()
         .enumerate()
@@ -318,26 +372,29 @@ impl GlowNode {
         if matches!(&self.res, Some(r) if r.key == key) {
             return;
         }
-        self.plan = None;
+        self.plans.clear();
         let [w, h] = key.size;
         let usage = wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING;
-        let copy = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("sfumato glow color copy"),
-            size: wgpu::Extent3d {
-                width: w,
-                height: h,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: key.color_format,
-            usage,
-            view_formats: &[],
+        let mut bytes = 0;
+        let copy_view = key.copy.then(|| {
+            let copy = device.create_texture(&wgpu::TextureDescriptor {
+                label: Some("sfumato glow color copy"),
+                size: wgpu::Extent3d {
+                    width: w,
+                    height: h,
+                    depth_or_array_layers: 1,
+                },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: key.color_format,
+                usage,
+                view_formats: &[],
+            });
+            let texel = crate::readback::texel_bytes(key.color_format).map_or(16, u64::from);
+            bytes += u64::from(w) * u64::from(h) * texel;
+            copy.create_view(&Default::default())
         });
-        let texel = crate::readback::texel_bytes(key.color_format).map_or(16, u64::from);
-        let mut bytes = u64::from(w) * u64::from(h) * texel;
-        let copy_view = copy.create_view(&Default::default());
         let (mut down, mut up, mut staging) = (Vec::new(), Vec::new(), None);
         let (mut down_views, mut up_views) = (Vec::new(), Vec::new());
         let slots;
@@ -349,16 +406,16 @@ impl GlowNode {
                     wgpu::TextureUsages::COPY_DST | wgpu::TextureUsages::TEXTURE_BINDING
                 }
             };
-            let chain_bytes = |count: usize| -> u64 {
-                key.levels[..count]
+            let chain_bytes = |levels: &[[u32; 2]]| -> u64 {
+                levels
                     .iter()
                     .map(|l| u64::from(l[0]) * u64::from(l[1]) * key.mip_format.bytes_per_texel())
                     .sum()
             };
             // One texture per level: the levels halve with ceil (every level ≥ 1×1), which a
             // mip chain (floor) cannot hold.
-            let make = |label: &'static str, count: usize| {
-                key.levels[..count]
+            let make = |label: &'static str, levels: &[[u32; 2]]| {
+                levels
                     .iter()
                     .map(|&[lw, lh]| {
                         let t = device.create_texture(&wgpu::TextureDescriptor {
@@ -380,15 +437,18 @@ impl GlowNode {
                     })
                     .unzip::<_, _, Vec<_>, Vec<_>>()
             };
-            let (t, v) = make("sfumato glow down level", n as usize);
+            let (t, v) = make("sfumato glow down level", &key.levels);
             down = t;
             down_views = v;
-            bytes += chain_bytes(n as usize);
-            if n > 1 {
-                let (t, v) = make("sfumato glow up level", n as usize - 1);
+            bytes += chain_bytes(&key.levels);
+            // U_k for levels 2..n-1 (1-based; up index k - 2): U_n is D_n, and the composite
+            // builds U_1 in shared memory.
+            if n > 2 {
+                let mid = &key.levels[1..n as usize - 1];
+                let (t, v) = make("sfumato glow up level", mid);
                 up = t;
                 up_views = v;
-                bytes += chain_bytes(n as usize - 1);
+                bytes += chain_bytes(mid);
             }
             if key.mip_format == MipFormat::Rg11b10Ufloat {
                 let [lw, lh] = key.levels[0];
@@ -401,7 +461,7 @@ impl GlowNode {
                 }));
                 bytes += size;
             }
-            slots = 2 * u64::from(n);
+            slots = bloom_slots(n as usize);
         } else {
             slots = (std::mem::size_of::<ClassicParams>() as u64).div_ceil(SLOT);
         }
@@ -431,7 +491,8 @@ impl GlowNode {
         format: wgpu::TextureFormat,
         base: &ShaderDefs,
         pass: &'static str,
-    ) -> Result<PipelineKey> {
+        extra: &[&'static str],
+    ) -> Result<wgpu::ComputePipeline> {
         let mut defs = base.clone();
         defs.insert(pass, ShaderDef::Bool(true));
         let (path, src) = if pass.starts_with("PASS_CLASSIC") {
@@ -451,6 +512,9 @@ impl GlowNode {
             }
             (BLOOM_PATH, BLOOM_SRC)
         };
+        for d in extra {
+            defs.insert(*d, ShaderDef::Bool(true));
+        }
         // Keep only the defs a pass reads, so equal passes share one pipeline.
         if pass != "PASS_DOWN_FIRST" {
             defs.remove("KARIS");
@@ -462,6 +526,11 @@ impl GlowNode {
         }
         if pass != "PASS_DOWN_FIRST" && pass != "PASS_COMPOSITE" {
             defs.remove("FIRST_BOX");
+            defs.remove("IN_PLACE");
+        }
+        if defs.contains_key("IN_PLACE") {
+            // no fused copy, so down1 reads only the glow source
+            defs.remove("SEPARATE_SOURCE");
         }
         if pass != "PASS_CLASSIC_BLUR" {
             defs.remove("MANUAL_BILINEAR");
@@ -473,7 +542,7 @@ impl GlowNode {
         };
         let device = cx.device;
         let composer = &mut *cx.composer;
-        self.pipelines.get_or_try_insert(key.clone(), |k| {
+        let p = self.pipelines.get_or_try_insert(key, |k| {
             let mut defs = k.defs.clone();
             // The copy and color formats are the same (the copy is in the host's format).
             if defs.contains_key("OUT_RGBA32F") {
@@ -491,9 +560,11 @@ impl GlowNode {
                 }),
             )
         })?;
-        Ok(key)
+        Ok(p.clone())
     }
 
+    /// Builds the passes and bind groups for `key` (this frame's color view) and keeps them as
+    /// the most recent plan, dropping the oldest beyond [`PLANS_KEPT`].
     #[allow(clippy::needless_range_loop)] // `k` indexes levels, views and uniform slots together
     fn build_plan(
         &mut self,
@@ -503,6 +574,7 @@ impl GlowNode {
     ) -> Result<()> {
         let format = targets.color_format();
         let base = defs_of(key.defs);
+        let in_place = key.defs & (1 << IN_PLACE_BIT) != 0;
         let mut passes = Vec::new();
         let sampler = self
             .sampler
@@ -521,34 +593,27 @@ impl GlowNode {
             Some(r) => (r.key.tier, r.key.levels.clone()),
             None => return Err(not_prepared()),
         };
+        let n = levels.len();
         let (w, h) = (targets.width(), targets.height());
-        // Pipelines first (they borrow self mutably).
-        let keys: Vec<PipelineKey> = if tier == GlowTier::Classic {
+        // Pipelines first (they borrow self mutably); only those the plan records.
+        let pipes: Vec<wgpu::ComputePipeline> = if tier == GlowTier::Classic {
             vec![
-                self.pipeline(cx, format, &base, "PASS_CLASSIC_COPY")?,
-                self.pipeline(cx, format, &base, "PASS_CLASSIC_BLUR")?,
+                self.pipeline(cx, format, &base, "PASS_CLASSIC_COPY", &[])?,
+                self.pipeline(cx, format, &base, "PASS_CLASSIC_BLUR", &[])?,
             ]
         } else {
-            vec![
-                self.pipeline(cx, format, &base, "PASS_DOWN_FIRST")?,
-                self.pipeline(cx, format, &base, "PASS_DOWN")?,
-                self.pipeline(cx, format, &base, "PASS_UP")?,
-                self.pipeline(cx, format, &base, "PASS_COMPOSITE")?,
-            ]
+            let mut v = vec![self.pipeline(cx, format, &base, "PASS_DOWN_FIRST", &[])?];
+            let fuse: &[&'static str] = if n > 1 { &["FUSE_UP"] } else { &[] };
+            v.push(self.pipeline(cx, format, &base, "PASS_COMPOSITE", fuse)?);
+            if n > 1 {
+                v.push(self.pipeline(cx, format, &base, "PASS_DOWN", &[])?);
+            }
+            if n > 2 {
+                v.push(self.pipeline(cx, format, &base, "PASS_UP", &[])?);
+            }
+            v
         };
-        let res = self.res.as_ref().ok_or(Error::MissingInput {
-            node: "glow",
-            slot: Slot::HdrColor,
-        })?;
-        let layout = |k: &PipelineKey| -> Result<wgpu::BindGroupLayout> {
-            self.pipelines
-                .get(k)
-                .map(|p| p.get_bind_group_layout(0))
-                .ok_or(Error::MissingInput {
-                    node: "glow",
-                    slot: Slot::HdrColor,
-                })
-        };
+        let res = self.res.as_ref().ok_or_else(not_prepared)?;
         let slot = |i: u64, size: u64| {
             wgpu::BindingResource::Buffer(wgpu::BufferBinding {
                 buffer: &res.uniform,
@@ -559,74 +624,96 @@ impl GlowNode {
         let tv = wgpu::BindingResource::TextureView;
         let entry = |binding: u32, resource| wgpu::BindGroupEntry { binding, resource };
         let source_view = key.source.as_ref().unwrap_or(&key.color);
-        let make = |k: &PipelineKey, entries: &[wgpu::BindGroupEntry<'_>]| -> Result<_> {
-            Ok(cx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+        let dispatch = |p: &wgpu::ComputePipeline,
+                        entries: &[wgpu::BindGroupEntry<'_>],
+                        groups: [u32; 3]| PlannedDispatch {
+            pipeline: p.clone(),
+            bind: cx.device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("sfumato glow"),
-                layout: &layout(k)?,
+                layout: &p.get_bind_group_layout(0),
                 entries,
-            }))
+            }),
+            groups,
+        };
+        let single = |label: &str, d: PlannedDispatch, copy_to| PlannedPass {
+            label: label.into(),
+            dispatches: vec![d],
+            copy_to,
         };
         if tier == GlowTier::Classic {
+            let copy_view = res.copy_view.as_ref().ok_or_else(not_prepared)?;
             let size = std::mem::size_of::<ClassicParams>() as u64;
-            let copy = make(
-                &keys[0],
+            let copy = dispatch(
+                &pipes[0],
                 &[
                     entry(0, slot(0, size)),
                     entry(1, tv(&key.color)),
-                    entry(2, tv(&res.copy_view)),
+                    entry(2, tv(copy_view)),
                 ],
-            )?;
-            passes.push(PlannedPass {
-                label: "copy".into(),
-                key: keys[0].clone(),
-                bind: copy,
-                groups: workgroups_2d(w, h),
-                copy_to: None,
-            });
-            let src = key.source.as_ref().unwrap_or(&res.copy_view);
-            let manual = keys[1].defs.contains_key("MANUAL_BILINEAR");
+                workgroups_2d(w, h),
+            );
+            passes.push(single("copy", copy, None));
+            let src = key.source.as_ref().unwrap_or(copy_view);
+            let manual = base.contains_key("MANUAL_BILINEAR");
             let mut e = vec![
                 entry(0, slot(0, size)),
-                entry(1, tv(&res.copy_view)),
+                entry(1, tv(copy_view)),
                 entry(2, tv(src)),
                 entry(4, tv(&key.color)),
             ];
             if !manual {
                 e.push(entry(3, wgpu::BindingResource::Sampler(&sampler)));
             }
-            let blur = make(&keys[1], &e)?;
-            passes.push(PlannedPass {
-                label: "blur".into(),
-                key: keys[1].clone(),
-                bind: blur,
-                groups: workgroups_2d(w, h),
-                copy_to: None,
-            });
+            passes.push(single(
+                "blur",
+                dispatch(&pipes[1], &e, workgroups_2d(w, h)),
+                None,
+            ));
         } else {
-            let n = levels.len();
             let psize = std::mem::size_of::<BloomParams>() as u64;
             let rg = res.key.mip_format == MipFormat::Rg11b10Ufloat;
             let staging = res.staging.as_ref();
             let out_entry = |view| out_binding(rg, staging, view);
+            let copy_view = if in_place {
+                None
+            } else {
+                Some(res.copy_view.as_ref().ok_or_else(not_prepared)?)
+            };
+            // U_k of 0-based level k in 1..n-1 (U_{n-1} is D_{n-1}).
+            let up_view = |k: usize| -> Result<&wgpu::TextureView> {
+                if k + 1 == n {
+                    res.down_views.get(k)
+                } else {
+                    res.up_views.get(k.wrapping_sub(1))
+                }
+                .ok_or_else(not_prepared)
+            };
             let mut slot_i = 0u64;
             // down 1
             let mut e = vec![
                 entry(0, slot(slot_i, psize)),
                 entry(1, out_entry(&res.down_views[0])?),
                 entry(2, tv(source_view)),
-                entry(4, tv(&res.copy_view)),
             ];
-            if key.source.is_some() {
-                e.push(entry(3, tv(&key.color)));
+            if let Some(c) = copy_view {
+                e.push(entry(4, tv(c)));
+                if key.source.is_some() {
+                    e.push(entry(3, tv(&key.color)));
+                }
             }
-            passes.push(PlannedPass {
-                label: "down1".into(),
-                key: keys[0].clone(),
-                bind: make(&keys[0], &e)?,
-                groups: workgroups_2d(levels[0][0], levels[0][1]),
-                copy_to: rg.then_some((Chain::Down, 0, levels[0])),
-            });
+            passes.push(single(
+                "down1",
+                dispatch(
+                    &pipes[0],
+                    &e,
+                    [levels[0][0].div_ceil(16), levels[0][1].div_ceil(16), 1],
+                ),
+                rg.then_some((Chain::Down, 0, levels[0])),
+            ));
             slot_i += 1;
+            // The small levels: down2..n, then up(n-1)..up2, in one pass (Rgba16Float chains)
+            // or one pass each (Rg11b10: a staging copy follows every level).
+            let mut chain: Vec<(String, PlannedDispatch, Option<StagingCopy>)> = Vec::new();
             for k in 1..n {
                 let e = [
                     entry(0, slot(slot_i, psize)),
@@ -634,61 +721,69 @@ impl GlowNode {
                     entry(2, tv(&res.down_views[k - 1])),
                     entry(5, wgpu::BindingResource::Sampler(&sampler)),
                 ];
-                passes.push(PlannedPass {
-                    label: format!("down{}", k + 1),
-                    key: keys[1].clone(),
-                    bind: make(&keys[1], &e)?,
-                    groups: workgroups_2d(levels[k][0], levels[k][1]),
-                    copy_to: rg.then_some((Chain::Down, k as u32, levels[k])),
-                });
+                chain.push((
+                    format!("down{}", k + 1),
+                    dispatch(&pipes[2], &e, workgroups_2d(levels[k][0], levels[k][1])),
+                    rg.then_some((Chain::Down, k as u32, levels[k])),
+                ));
                 slot_i += 1;
             }
-            for k in (0..n.saturating_sub(1)).rev() {
-                let src = if k + 1 == n - 1 {
-                    &res.down_views[k + 1]
-                } else {
-                    &res.up_views[k + 1]
-                };
+            for k in (1..n.saturating_sub(1)).rev() {
                 let e = [
                     entry(0, slot(slot_i, psize)),
-                    entry(1, out_entry(&res.up_views[k])?),
-                    entry(2, tv(src)),
+                    entry(1, out_entry(up_view(k)?)?),
+                    entry(2, tv(up_view(k + 1)?)),
                     entry(5, wgpu::BindingResource::Sampler(&sampler)),
                     entry(6, tv(&res.down_views[k])),
                 ];
-                passes.push(PlannedPass {
-                    label: format!("up{}", k + 1),
-                    key: keys[2].clone(),
-                    bind: make(&keys[2], &e)?,
-                    groups: workgroups_2d(levels[k][0], levels[k][1]),
-                    copy_to: rg.then_some((Chain::Up, k as u32, levels[k])),
-                });
+                chain.push((
+                    format!("up{}", k + 1),
+                    dispatch(&pipes[3], &e, workgroups_2d(levels[k][0], levels[k][1])),
+                    rg.then_some((Chain::Up, k as u32 - 1, levels[k])),
+                ));
                 slot_i += 1;
             }
-            let top = if n == 1 {
-                &res.down_views[0]
-            } else {
-                &res.up_views[0]
-            };
-            let e = [
+            if rg {
+                passes.extend(
+                    chain
+                        .into_iter()
+                        .map(|(label, d, copy_to)| single(&label, d, copy_to)),
+                );
+            } else if !chain.is_empty() {
+                passes.push(PlannedPass {
+                    label: "chain".into(),
+                    dispatches: chain.into_iter().map(|c| c.1).collect(),
+                    copy_to: None,
+                });
+            }
+            // composite, building U_1 = D_1 + tent(U_2) in shared memory
+            let mut e = vec![
                 entry(0, slot(slot_i, psize)),
-                entry(2, tv(top)),
-                entry(3, tv(&res.copy_view)),
+                entry(2, tv(&res.down_views[0])),
                 entry(4, tv(&key.color)),
             ];
-            passes.push(PlannedPass {
-                label: "composite".into(),
-                key: keys[3].clone(),
-                bind: make(&keys[3], &e)?,
-                groups: [w.div_ceil(16), h.div_ceil(16), 1],
-                copy_to: None,
-            });
+            if n > 1 {
+                e.push(entry(5, tv(up_view(1)?)));
+            }
+            if let Some(c) = copy_view {
+                e.push(entry(3, tv(c)));
+            }
+            passes.push(single(
+                "composite",
+                dispatch(&pipes[1], &e, [w.div_ceil(32), h.div_ceil(32), 1]),
+                None,
+            ));
         }
-        self.plan = Some(Plan { key, passes });
+        if self.plans.len() >= PLANS_KEPT {
+            self.plans.remove(0);
+        }
+        self.plans.push(Plan { key, passes });
+        self.plan_builds += 1;
         Ok(())
     }
 
-    /// Fills the per-pass uniforms of the current plan (no allocation once warm).
+    /// Fills the per-pass uniforms (no allocation once warm). The slots follow the order of
+    /// [`GlowNode::build_plan`]: down1, down2..n, up(n−1)..up2, composite.
     fn write_uniforms(&mut self, queue: &wgpu::Queue, size: [u32; 2]) {
         let Some(res) = &self.res else { return };
         let p = &self.params;
@@ -738,13 +833,18 @@ impl GlowNode {
             for k in 1..n {
                 push(levels[k - 1], levels[k], 0.0, 1.0);
             }
-            for k in (0..n.saturating_sub(1)).rev() {
+            for k in (1..n.saturating_sub(1)).rev() {
                 push(levels[k + 1], levels[k], 0.0, 1.0);
             }
             push(levels[0], size, p.intensity / n as f32, p.base_scale());
         }
         queue.write_buffer(&res.uniform, 0, buf);
     }
+}
+
+/// Uniform slots of an `n`-level bloom: down1..n, up(n−1)..up2 and the composite.
+fn bloom_slots(n: usize) -> u64 {
+    (n + n.saturating_sub(2) + 1) as u64
 }
 
 /// The binding a mip-writing pass stores into: the mip's view, or the Rg11b10 staging buffer.
@@ -823,6 +923,7 @@ impl EffectNode for GlowNode {
         k.color_format = format;
         k.tier = p.tier;
         k.mip_format = p.mip_format;
+        k.copy = p.tier == GlowTier::Classic || !targets.color_read_write();
         k.levels.clear();
         if p.tier == GlowTier::Bloom {
             mip_sizes_into(&mut k.levels, size[0], size[1], p.mips, p.max_mip_dimension);
@@ -830,12 +931,20 @@ impl EffectNode for GlowNode {
         if !matches!(&self.res, Some(r) if r.key == self.res_scratch) {
             self.ensure_resources(cx.device, self.res_scratch.clone());
         }
-        let defs = self.plan_defs(format, size);
+        let defs = self.plan_defs(format, size, targets.color_read_write());
         let source = self.source.as_ref().map(|s| &s.view);
-        let fresh = matches!(&self.plan, Some(plan) if plan.key.color == *targets.color()
-            && plan.key.source.as_ref() == source
-            && plan.key.defs == defs);
-        if !fresh {
+        let hit = self.plans.iter().position(|plan| {
+            plan.key.color == *targets.color()
+                && plan.key.source.as_ref() == source
+                && plan.key.defs == defs
+        });
+        if let Some(i) = hit {
+            // most recent last, so the other entry is the one evicted next
+            if i + 1 != self.plans.len() {
+                let plan = self.plans.remove(i);
+                self.plans.push(plan);
+            }
+        } else {
             let key = PlanKey {
                 color: targets.color().clone(),
                 source: source.cloned(),
@@ -855,17 +964,18 @@ impl EffectNode for GlowNode {
         if !self.params.is_active() {
             return Ok(());
         }
-        let plan = self.plan.as_ref().ok_or_else(not_prepared)?;
+        let plan = self.plans.last().ok_or_else(not_prepared)?;
         if plan.key.color != *targets.color() {
             return Err(not_prepared());
         }
         let res = self.res.as_ref().ok_or_else(not_prepared)?;
         for pass in &plan.passes {
-            let pipeline = self.pipelines.get(&pass.key).ok_or_else(not_prepared)?;
             compute_pass(encoder, targets, &pass.label, |cp| {
-                cp.set_pipeline(pipeline);
-                cp.set_bind_group(0, &pass.bind, &[]);
-                cp.dispatch_workgroups(pass.groups[0], pass.groups[1], pass.groups[2]);
+                for d in &pass.dispatches {
+                    cp.set_pipeline(&d.pipeline);
+                    cp.set_bind_group(0, &d.bind, &[]);
+                    cp.dispatch_workgroups(d.groups[0], d.groups[1], d.groups[2]);
+                }
             });
             if let (Some((chain, level, [lw, lh])), Some(staging)) = (pass.copy_to, &res.staging) {
                 let texture = match chain {
@@ -901,7 +1011,7 @@ impl EffectNode for GlowNode {
 
     fn stats(&self) -> NodeStats {
         let passes = if self.params.is_active() {
-            self.plan.as_ref().map_or(0, |p| p.passes.len() as u32)
+            self.plans.last().map_or(0, |p| p.passes.len() as u32)
         } else {
             0
         };

@@ -5,7 +5,7 @@ use crate::context::HeadlessContext;
 use crate::error::Result;
 use crate::harness::metrics::compare;
 use crate::harness::offscreen::Offscreen;
-use crate::harness::stability::{CaseOutcome, StabilityCase};
+use crate::harness::stability::{CaseOutcome, CaseStatus, StabilityCase};
 use crate::node::{run_nodes, EffectNode, NodeStats, PrepareContext};
 use crate::shader::ShaderComposer;
 use crate::view::View;
@@ -17,7 +17,9 @@ use super::settings::{Glow, GlowComposite, MipFormat, F16_MAX};
 
 /// Runs one glow frame over `color` (uploaded into a `format` target; Rgba16Float rounds it)
 /// with an optional separate glow source (uploaded as `format` too) and reads the result back.
-/// Returns the output and the node's stats after the frame.
+/// Returns the output and the node's stats after the frame. The color is declared `read_write`
+/// as [`Offscreen::targets`] does by default (in place on lavapipe and most Vulkan devices);
+/// [`render_glow_in_place`] chooses.
 ///
 /// # Errors
 /// Parameter, node, readback and device validation errors.
@@ -30,8 +32,53 @@ pub fn render_glow(
     height: u32,
     format: wgpu::TextureFormat,
 ) -> Result<(Vec<[f32; 4]>, NodeStats)> {
+    render_glow_on(ctx, glow, color, source, [width, height], format, None)
+}
+
+/// [`render_glow`] with the color's `read_write` flag
+/// ([`crate::node::FrameTargets::with_color_read_write`]) set to `in_place`: `true` composites
+/// in place (a device validation error where the format cannot be bound `read_write`, see
+/// [`HeadlessContext::color_read_write`]), `false` takes the fallback through the node's copy
+/// of the color.
+///
+/// # Errors
+/// As [`render_glow`].
+#[allow(clippy::too_many_arguments)]
+pub fn render_glow_in_place(
+    ctx: &HeadlessContext,
+    glow: Glow,
+    color: &[[f32; 4]],
+    source: Option<&[[f32; 4]]>,
+    width: u32,
+    height: u32,
+    format: wgpu::TextureFormat,
+    in_place: bool,
+) -> Result<(Vec<[f32; 4]>, NodeStats)> {
+    render_glow_on(
+        ctx,
+        glow,
+        color,
+        source,
+        [width, height],
+        format,
+        Some(in_place),
+    )
+}
+
+fn render_glow_on(
+    ctx: &HeadlessContext,
+    glow: Glow,
+    color: &[[f32; 4]],
+    source: Option<&[[f32; 4]]>,
+    [width, height]: [u32; 2],
+    format: wgpu::TextureFormat,
+    in_place: Option<bool>,
+) -> Result<(Vec<[f32; 4]>, NodeStats)> {
     let mut node = GlowNode::new(glow)?;
-    let target = Offscreen::new(&ctx.device, width, height, format, false);
+    let mut target = Offscreen::new(&ctx.device, width, height, format, false);
+    if let Some(on) = in_place {
+        target.read_write = on;
+    }
     target.upload(&ctx.queue, color);
     let src = source.map(|s| {
         let t = Offscreen::new(&ctx.device, width, height, format, false);
@@ -104,8 +151,20 @@ fn blob(x: u32, y: u32, w: u32, h: u32) -> [f32; 4] {
     bench_scene_pixel(x, y, w, h)
 }
 
-/// Runs `glow` on `pattern` at `w × h` and judges: no NaN/Inf, |out| ≤ 65504, and the f64
-/// reference (where finite) within `rel` relative RMSE (`None`: values only).
+/// The `read_write` flags a case runs with: the fallback (copy) always, in place where the
+/// device can bind `format` `read_write`.
+fn paths(ctx: &HeadlessContext, format: wgpu::TextureFormat) -> &'static [bool] {
+    if ctx.color_read_write(format) {
+        &[true, false]
+    } else {
+        &[false]
+    }
+}
+
+/// Runs `glow` on `pattern` at `w × h` through every path of [`paths`] and judges each: no
+/// NaN/Inf, |out| ≤ 65504, the f64 reference (where finite) within `rel` relative RMSE
+/// (`None`: values only), and the paths within 1e-6 (relative) of each other. Returns the
+/// first failing path's outcome, else the in-place one's.
 fn judged(
     ctx: &HeadlessContext,
     glow: Glow,
@@ -115,6 +174,64 @@ fn judged(
     format: wgpu::TextureFormat,
     rel: Option<f64>,
 ) -> Result<CaseOutcome> {
+    let mut first: Option<(CaseOutcome, Vec<[f32; 4]>)> = None;
+    for &in_place in paths(ctx, format) {
+        let (o, out) = judged_path(ctx, glow, w, h, pattern, format, rel, in_place)?;
+        let name = if in_place { "in place" } else { "fallback" };
+        if let CaseStatus::Fail(m) = &o.status {
+            return Ok(CaseOutcome {
+                status: CaseStatus::Fail(format!("{name}: {m}")),
+                ..o
+            });
+        }
+        match &first {
+            None => first = Some((o, out)),
+            Some((_, a)) => {
+                let d = max_rel_diff(a, &out);
+                if d > 1e-6 {
+                    return Ok(CaseOutcome {
+                        status: CaseStatus::Fail(format!(
+                            "in place and fallback differ by {d:.3e} (relative)"
+                        )),
+                        ..o
+                    });
+                }
+            }
+        }
+    }
+    first.map(|f| f.0).ok_or_else(|| {
+        crate::error::Error::invalid("glow", "stability paths", "none", "at least one path")
+    })
+}
+
+/// Largest |a − b| / max(1, |b|) over finite values (non-finite values must match in class).
+fn max_rel_diff(a: &[[f32; 4]], b: &[[f32; 4]]) -> f64 {
+    a.iter()
+        .flatten()
+        .zip(b.iter().flatten())
+        .map(|(&x, &y)| {
+            if x.is_finite() && y.is_finite() {
+                f64::from((x - y).abs()) / f64::from(y.abs()).max(1.0)
+            } else if x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()) {
+                0.0
+            } else {
+                f64::INFINITY
+            }
+        })
+        .fold(0.0, f64::max)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn judged_path(
+    ctx: &HeadlessContext,
+    glow: Glow,
+    w: u32,
+    h: u32,
+    pattern: Pattern,
+    format: wgpu::TextureFormat,
+    rel: Option<f64>,
+    in_place: bool,
+) -> Result<(CaseOutcome, Vec<[f32; 4]>)> {
     let color = image(w, h, pattern);
     let color: Vec<[f32; 4]> = if format == wgpu::TextureFormat::Rgba16Float {
         color
@@ -124,7 +241,7 @@ fn judged(
     } else {
         color
     };
-    let (out, _) = render_glow(ctx, glow, &color, None, w, h, format)?;
+    let (out, _) = render_glow_in_place(ctx, glow, &color, None, w, h, format, in_place)?;
     let r = glow_reference(&color, None, w, h, &glow);
     let m = compare(&out, &r, w, 4);
     let min = out
@@ -136,13 +253,8 @@ fn judged(
     let bad = rel.and_then(|b| {
         (m.rel_rmse > b).then(|| format!("rel RMSE {:.3e} > {b:.1e} vs f64 kernel", m.rel_rmse))
     });
-    Ok(CaseOutcome::judge(
-        m.nan_count,
-        m.inf_count,
-        max_abs,
-        f64::from(F16_MAX),
-        bad,
-    ))
+    let o = CaseOutcome::judge(m.nan_count, m.inf_count, max_abs, f64::from(F16_MAX), bad);
+    Ok((o, out))
 }
 
 fn rejected(glow: Glow, what: &str) -> Result<CaseOutcome> {
@@ -205,9 +317,13 @@ pub fn stability_cases() -> Vec<StabilityCase> {
             effect: "glow",
             name: "all_black_stays_black",
             run: |ctx| {
-                let (out, _) =
-                    render_glow(ctx, Glow::NATURAL, &image(40, 30, black), None, 40, 30, F16)?;
-                let nonzero = out.iter().filter(|p| p[..3] != [0.0; 3]).count();
+                let mut nonzero = 0;
+                for &rw in paths(ctx, F16) {
+                    let img = image(40, 30, black);
+                    let (out, _) =
+                        render_glow_in_place(ctx, Glow::NATURAL, &img, None, 40, 30, F16, rw)?;
+                    nonzero += out.iter().filter(|p| p[..3] != [0.0; 3]).count();
+                }
                 Ok(CaseOutcome::judge(
                     0,
                     0,
@@ -358,20 +474,15 @@ pub fn stability_cases() -> Vec<StabilityCase> {
             run: |ctx| {
                 let (w, h) = (128, 72);
                 let scene = bench_scene(w, h);
-                let (out, _) = render_glow(ctx, Glow::NATURAL, &scene, None, w, h, F16)?;
-                let m = compare(
-                    &out,
-                    &glow_reference(&scene, None, w, h, &Glow::NATURAL),
-                    w,
-                    3,
-                );
-                Ok(CaseOutcome::judge(
-                    m.nan_count,
-                    m.inf_count,
-                    m.max_value,
-                    f64::from(F16_MAX),
-                    None,
-                ))
+                let r = glow_reference(&scene, None, w, h, &Glow::NATURAL);
+                let (mut nan, mut inf, mut max) = (0, 0, 0.0f64);
+                for &rw in paths(ctx, F16) {
+                    let (out, _) =
+                        render_glow_in_place(ctx, Glow::NATURAL, &scene, None, w, h, F16, rw)?;
+                    let m = compare(&out, &r, w, 3);
+                    (nan, inf, max) = (nan + m.nan_count, inf + m.inf_count, max.max(m.max_value));
+                }
+                Ok(CaseOutcome::judge(nan, inf, max, f64::from(F16_MAX), None))
             },
         },
         StabilityCase {
