@@ -103,9 +103,15 @@ fn main() -> sfumato::Result<()> {
         ),
         None => eprintln!("overhead: no clock warmer on this adapter"),
     }
-    let mut warm = |on: bool, enc: &mut wgpu::CommandEncoder| -> sfumato::Result<()> {
+    // the warmer load before a frame, with its pre-roll before the first frame of a series
+    let mut warm = |on: bool, first: bool, enc: &mut wgpu::CommandEncoder| -> sfumato::Result<()> {
         match (&mut warmer, on) {
-            (Some(wm), true) => wm.encode(&ctx.device, enc, &target),
+            (Some(wm), true) => {
+                if first {
+                    wm.encode_preroll(&ctx.device, enc, &target)?;
+                }
+                wm.encode(&ctx.device, enc, &target)
+            }
             _ => Ok(()),
         }
     };
@@ -126,7 +132,7 @@ fn main() -> sfumato::Result<()> {
         for i in 0..WARMUP + FRAMES {
             timer.set_recording(i >= WARMUP);
             let mut enc = ctx.device.create_command_encoder(&Default::default());
-            warm(hot, &mut enc)?;
+            warm(hot, i == 0, &mut enc)?;
             {
                 let t = target
                     .targets()?
@@ -180,6 +186,7 @@ fn main() -> sfumato::Result<()> {
     // 2. glow default and fog integrated: per-pass timing on/off, clock warmer on/off (the scene
     // is uploaded before every frame)
     let scene = bench_scene(w, h);
+    let pristine = Offscreen::new(&ctx.device, w, h, wgpu::TextureFormat::Rgba16Float, false);
     let mut frame = SyntheticFrame::street(w, h, DVec3::ZERO, Projection::Standard);
     frame.view.time = 0.0;
     write_depth(&ctx, &mut composer, &target, &frame.depth)?;
@@ -204,14 +211,20 @@ fn main() -> sfumato::Result<()> {
             } else {
                 &frame.color
             };
-            target.upload(&ctx.queue, input);
+            // the input lives in `pristine`; each frame restores it with a GPU copy (no CPU
+            // upload that would idle the GPU between frames)
+            pristine.upload(&ctx.queue, input);
             let view: View = frame.view;
             let mut timer = GpuTimer::new(&ctx.device)?;
             for i in 0..WARMUP + FRAMES {
                 timer.set_recording(i >= WARMUP);
-                target.upload(&ctx.queue, input);
                 let mut enc = ctx.device.create_command_encoder(&Default::default());
-                warm(hot, &mut enc)?;
+                enc.copy_texture_to_texture(
+                    pristine.color.as_image_copy(),
+                    target.color.as_image_copy(),
+                    pristine.color.size(),
+                );
+                warm(hot, i == 0, &mut enc)?;
                 {
                     let t: FrameTargets<'_> = target
                         .targets()?

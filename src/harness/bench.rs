@@ -141,6 +141,9 @@ pub fn time_copy_floor(ctx: &HeadlessContext, cfg: &BenchConfig) -> Result<(Timi
         let mut enc = ctx.device.create_command_encoder(&Default::default());
         if let Some(w) = &mut warmer {
             // `a` is read by the copy: the load is ordered before it through `a`
+            if i == 0 {
+                w.encode_preroll(&ctx.device, &mut enc, &a)?;
+            }
             w.encode(&ctx.device, &mut enc, &a)?;
         }
         {

@@ -199,7 +199,8 @@ impl FrameTimer {
         })
     }
 
-    /// Records the [`crate::harness::ClockWarmer`] load into `encoder`, ordered before this
+    /// Records the [`crate::harness::ClockWarmer`] load (on the first call also its pre-roll)
+    /// into `encoder`, ordered before this
     /// frame's passes on `target` (call once per iteration, in the frame's own encoder just
     /// before the timed work, so the GPU goes from the load straight into the timed passes as it
     /// would from the rest of a game's frame). Does nothing on CPU adapters and on targets that
@@ -213,10 +214,14 @@ impl FrameTimer {
         encoder: &mut wgpu::CommandEncoder,
         target: &crate::harness::Offscreen,
     ) -> Result<()> {
-        if self.warmer.is_none() {
+        let first = self.warmer.is_none();
+        if first {
             self.warmer = Some(crate::harness::warm::ClockWarmer::new(ctx)?);
         }
         if let Some(Some(w)) = &mut self.warmer {
+            if first {
+                w.encode_preroll(&ctx.device, encoder, target)?;
+            }
             w.encode(&ctx.device, encoder, target)?;
         }
         Ok(())

@@ -35,6 +35,8 @@ pub struct ClockWarmer {
 impl ClockWarmer {
     /// Target length of the load per frame (ms).
     pub const TARGET_MS: f64 = 1.0;
+    /// Length of the pre-roll before a timed series (ms, see [`ClockWarmer::encode_preroll`]).
+    pub const PREROLL_MS: f64 = 300.0;
 
     /// Creates the warmer, or `None` on CPU adapters. Calibrates the load once per process
     /// (a few wall-clock-timed dispatches).
@@ -147,6 +149,24 @@ impl ClockWarmer {
             }
             n *= 2;
         }
+    }
+
+    /// Records [`ClockWarmer::PREROLL_MS`] of load (many single loads): the clock governor
+    /// needs sustained load for tens of milliseconds before it raises the clock, and a series
+    /// starts after CPU work (references, readbacks) that left the GPU idle.
+    ///
+    /// # Errors
+    /// As [`ClockWarmer::encode`].
+    pub fn encode_preroll(
+        &mut self,
+        device: &wgpu::Device,
+        encoder: &mut wgpu::CommandEncoder,
+        target: &Offscreen,
+    ) -> Result<()> {
+        for _ in 0..(Self::PREROLL_MS / Self::TARGET_MS).ceil() as u32 {
+            self.encode(device, encoder, target)?;
+        }
+        Ok(())
     }
 
     /// Records one load ordered against `target`'s color (no-op when the target is not

@@ -103,23 +103,28 @@ fn write_color(ctx: &HeadlessContext, target: &Offscreen, bytes: &[u8]) {
     );
 }
 
-/// Times `glow` on the default path (the color is its own glow source): the scene is uploaded
-/// before every frame (outside the timing scopes), then the node's passes are timed.
+/// Times `glow` on the default path (the color is its own glow source): the scene is copied
+/// from `scene` on the GPU before every frame (outside the timing scopes, no CPU upload that
+/// would leave the GPU idle), then the node's passes are timed.
 fn time_glow(
     ctx: &HeadlessContext,
     composer: &mut ShaderComposer,
     glow: Glow,
     target: &Offscreen,
-    scene: &[u8],
+    scene: &Offscreen,
     cfg: &BenchConfig,
 ) -> Result<BTreeMap<String, TimingStats>> {
     let mut nodes: Vec<Box<dyn EffectNode>> = vec![Box::new(GlowNode::new(glow)?)];
     let mut timer = FrameTimer::new(&ctx.device, cfg.warmup, cfg.frames)?;
     let view = View::default();
     for i in 0..timer.total() {
-        // restore the scene (the upload runs before this frame's commands)
-        write_color(ctx, target, scene);
         let mut enc = ctx.device.create_command_encoder(&Default::default());
+        // restore the scene, then the clock warmer (ordered after the copy through the target)
+        enc.copy_texture_to_texture(
+            scene.color.as_image_copy(),
+            target.color.as_image_copy(),
+            scene.color.size(),
+        );
         timer.keep_warm(ctx, &mut enc, target)?;
         {
             let targets = timer.attach(i, target.targets()?);
@@ -296,7 +301,7 @@ pub fn bench_glow(
                 Arc::new(composite(&black_px, &term, &glow))
             })
             .clone();
-        let timing = time_glow(ctx, &mut composer, glow, &target, &scene_bytes, cfg)?;
+        let timing = time_glow(ctx, &mut composer, glow, &target, &source, cfg)?;
         let output = glow_only(ctx, &mut composer, glow, &black, &black_bytes, &source)?;
         emit(BenchCase {
             effect: "glow",
