@@ -8,11 +8,13 @@ use bevy_ecs::world::World;
 use glam::{DVec3, Vec3};
 use sfumato::context::HeadlessContext;
 use sfumato::effects::fog::reference::{self, FrameInput};
-use sfumato::effects::fog::stability::{render_case, run_case, with_tier, FogCase};
-use sfumato::effects::fog::synthetic::{
-    render, street_lights, write_depth, Projection, SyntheticFrame,
+use sfumato::effects::fog::stability::{
+    disagreement, render_case, render_case_path, run_case, with_half, with_tier, FogCase,
 };
-use sfumato::effects::fog::{Attenuation, Fog, FogLight, FogNode, FogTier};
+use sfumato::effects::fog::synthetic::{
+    render, render_path, street_lights, write_depth, Projection, SyntheticFrame,
+};
+use sfumato::effects::fog::{Attenuation, Fog, FogLight, FogNode, FogTier, MarchResolution};
 use sfumato::harness::stability::CaseStatus;
 use sfumato::harness::{compare, ErrorMetrics, Offscreen};
 use sfumato::noise::{NoiseSource, NoiseVolume, NoiseVolumeDesc};
@@ -74,7 +76,7 @@ fn classic_matches_f64() {
         println!("classic {lights} lights: {m:?}");
         // f32 vs f64 of the same formula from the same f32 depth: the f32 reconstruction of
         // far positions (δz/z ≈ z/near·δdepth ≈ 1e-4 at 100 units) dominates. Measured:
-        // rel RMSE 4e-7 / 3.8e-6, max 1.4e-5 (1 / 4 lights).
+        // rel RMSE 3e-7 / 3.7e-6, max 1.0e-5 (1 / 4 lights).
         assert!(m.rel_rmse < 2e-5, "{lights} lights: {m:?}");
         assert!(m.max_abs < 1e-4, "{lights} lights: {m:?}");
     }
@@ -89,7 +91,7 @@ fn integrated_matches_f64_closed_form() {
         assert_fog_visible(&case, &r);
         let m = metrics(&out, &r);
         println!("integrated {lights} lights: {m:?}");
-        // As Classic (measured rel RMSE 1.3e-6 / 5.0e-6, max 1.8e-5 for 1 / 4 lights).
+        // As Classic (measured rel RMSE 1.1e-6 / 6.5e-6, max 3.1e-5 for 1 / 4 lights).
         assert!(m.rel_rmse < 2e-5, "{lights} lights: {m:?}");
         assert!(m.max_abs < 1e-4, "{lights} lights: {m:?}");
     }
@@ -121,7 +123,7 @@ fn marched_alu_matches_f64_march() {
         assert_fog_visible(&case, &r);
         let m = metrics(&out, &r);
         println!("marched ALU {steps} steps vs f64 {steps} steps: {m:?}");
-        // f32 noise at f32 positions (measured 7.6e-5 at 8 steps).
+        // f32 noise at f32 positions (measured 8.7e-5 at 8 steps).
         assert!(m.rel_rmse < 5e-4, "{m:?}");
     }
     // Against the 4096-step f64 march (on a 16×12 frame: the f64 march is the cost): the
@@ -244,6 +246,7 @@ fn scene_frame(
     scene: &mut Scene,
     frame: &SyntheticFrame,
     format: wgpu::TextureFormat,
+    in_place: bool,
 ) -> sfumato::Result<Vec<[f32; 4]>> {
     let target = Offscreen::new(&ctx.device, frame.width, frame.height, format, true);
     target.upload(&ctx.queue, &frame.color);
@@ -255,7 +258,7 @@ fn scene_frame(
         &ctx.queue,
         &frame.view,
         &mut enc,
-        &target.targets()?,
+        &target.targets()?.with_color_read_write(in_place),
     )?;
     ctx.queue.submit([enc.finish()]);
     let out = target.read(ctx)?;
@@ -263,48 +266,96 @@ fn scene_frame(
     Ok(out)
 }
 
+/// The in-place path must really run in these tests: lavapipe binds Rgba16Float and
+/// Rgba32Float `read_write`, and `Offscreen::targets` says so.
+fn assert_in_place_supported(ctx: &HeadlessContext) {
+    for format in [
+        wgpu::TextureFormat::Rgba16Float,
+        wgpu::TextureFormat::Rgba32Float,
+    ] {
+        assert!(
+            ctx.color_read_write(format),
+            "{format:?}: this device cannot bind the color read_write"
+        );
+        let t = Offscreen::new(&ctx.device, 4, 4, format, true);
+        assert!(t.read_write && t.targets().unwrap().color_read_write());
+    }
+}
+
 #[test]
 fn only_marched_creates_and_binds_the_noise_volume() {
     let ctx = ctx();
+    assert_in_place_supported(&ctx);
     let frame = SyntheticFrame::street(W, H, DVec3::ZERO, Projection::Standard);
     let lights = street_lights(4, DVec3::ZERO);
-    for (fog, wants) in [
-        (Fog::CLASSIC, false),
-        (Fog::INTEGRATED, false),
-        (
-            Fog {
-                noise_source: NoiseSource::Alu,
-                ..Fog::MARCHED
-            },
-            false,
-        ),
-        (Fog::MARCHED, true),
-    ] {
-        let mut world = World::new();
-        world.spawn(fog);
-        for l in &lights {
-            world.spawn(*l);
+    for in_place in [true, false] {
+        for (fog, wants) in [
+            (Fog::CLASSIC, false),
+            (Fog::INTEGRATED, false),
+            (
+                Fog {
+                    noise_source: NoiseSource::Alu,
+                    ..Fog::MARCHED
+                },
+                false,
+            ),
+            (Fog::MARCHED, true),
+            (
+                Fog {
+                    march_resolution: MarchResolution::Full,
+                    ..Fog::MARCHED
+                },
+                true,
+            ),
+        ] {
+            let what = format!(
+                "{:?} {:?} in place {in_place}",
+                fog.tier, fog.march_resolution
+            );
+            let mut world = World::new();
+            world.spawn(fog);
+            for l in &lights {
+                world.spawn(*l);
+            }
+            let mut scene = Scene::build(&mut world, &ctx.device, &ctx.queue).unwrap();
+            assert_eq!(scene.nodes().len(), 1);
+            assert_eq!(scene.noise_volume().is_some(), wants, "{what}");
+            let out = scene_frame(
+                &ctx,
+                &mut scene,
+                &frame,
+                wgpu::TextureFormat::Rgba16Float,
+                in_place,
+            )
+            .unwrap();
+            assert_eq!(out.len(), (W * H) as usize);
+            let s = scene.stats();
+            assert_eq!(s.noise_volume, wants);
+            assert_eq!(scene.nodes()[0].stats().noise_volume, wants);
+            let half =
+                fog.tier == FogTier::Marched && fog.march_resolution == MarchResolution::Half;
+            // the pass writing the color (+ the half-resolution march) (+ the compute copy)
+            let passes = u32::from(half) + 1 + u32::from(!in_place);
+            assert_eq!(s.pipelines, passes as usize, "{what}");
+            assert_eq!(s.passes_per_frame, passes, "{what}");
+            let has_volume_slot = scene.nodes()[0]
+                .inputs()
+                .contains(&sfumato::Slot::NoiseVolume);
+            assert_eq!(has_volume_slot, wants);
+            // view uniform + fog uniform (80) + 4-light buffer (48 bytes a light)
+            // (+ Rgba16Float scratch on the copy path) (+ the half-resolution textures,
+            // Rgba16Float + R32Float at ceil(W/2) x ceil(H/2)) (+ the volume)
+            let view_bytes = std::mem::size_of::<sfumato::view::ViewUniform>() as u64;
+            let scratch = if in_place { 0 } else { u64::from(W * H) * 8 };
+            let half_bytes = if half {
+                u64::from(W.div_ceil(2) * H.div_ceil(2)) * 12
+            } else {
+                0
+            };
+            let node_bytes = view_bytes + 80 + 4 * 48 + scratch + half_bytes;
+            let vol = scene.noise_volume().map_or(0, |v| v.bytes());
+            assert_eq!(s.gpu_bytes, node_bytes + vol, "{what}");
         }
-        let mut scene = Scene::build(&mut world, &ctx.device, &ctx.queue).unwrap();
-        assert_eq!(scene.nodes().len(), 1);
-        assert_eq!(scene.noise_volume().is_some(), wants, "{:?}", fog.tier);
-        let out = scene_frame(&ctx, &mut scene, &frame, wgpu::TextureFormat::Rgba16Float).unwrap();
-        assert_eq!(out.len(), (W * H) as usize);
-        let s = scene.stats();
-        assert_eq!(s.noise_volume, wants);
-        assert_eq!(scene.nodes()[0].stats().noise_volume, wants);
-        // the tier's pipeline and the compute copy's
-        assert_eq!(s.pipelines, 2);
-        assert_eq!(s.passes_per_frame, 2);
-        let has_volume_slot = scene.nodes()[0]
-            .inputs()
-            .contains(&sfumato::Slot::NoiseVolume);
-        assert_eq!(has_volume_slot, wants);
-        // scratch (Rgba16Float) + view uniform + fog uniform + 4-light buffer (+ the volume)
-        let view_bytes = std::mem::size_of::<sfumato::view::ViewUniform>() as u64;
-        let node_bytes = u64::from(W * H) * 8 + view_bytes + 64 + 4 * 32;
-        let vol = scene.noise_volume().map_or(0, |v| v.bytes());
-        assert_eq!(s.gpu_bytes, node_bytes + vol, "{:?}", fog.tier);
     }
     // no fog in the world: nothing at all
     let mut world = World::new();
@@ -450,61 +501,114 @@ fn invalid_parameters_are_typed_errors_before_gpu_work() {
 #[test]
 fn pipeline_cache_and_allocations_stable() {
     let ctx = ctx();
-    let mut c = ShaderComposer::new().unwrap();
+    assert_in_place_supported(&ctx);
     let frame = SyntheticFrame::street(16, 12, DVec3::ZERO, Projection::Standard);
     let lights = street_lights(4, DVec3::ZERO);
-    let mut node = FogNode::new(Fog::INTEGRATED, &lights, None).unwrap();
     let f16 = wgpu::TextureFormat::Rgba16Float;
     let f32_ = wgpu::TextureFormat::Rgba32Float;
-    let target = Offscreen::new(&ctx.device, 16, 12, f16, true);
-    target.upload(&ctx.queue, &frame.color);
-    write_depth(&ctx, &mut c, &target, &frame.depth).unwrap();
-    let mut bytes = Vec::new();
-    for _ in 0..3 {
-        let mut enc = ctx.device.create_command_encoder(&Default::default());
-        let targets = target.targets().unwrap();
-        let mut cx = sfumato::node::PrepareContext {
-            device: &ctx.device,
-            queue: &ctx.queue,
-            composer: &mut c,
-            view: &frame.view,
+    for in_place in [true, false] {
+        let mut c = ShaderComposer::new().unwrap();
+        let mut node = FogNode::new(Fog::INTEGRATED, &lights, None).unwrap();
+        let target = Offscreen::new(&ctx.device, 16, 12, f16, true);
+        target.upload(&ctx.queue, &frame.color);
+        write_depth(&ctx, &mut c, &target, &frame.depth).unwrap();
+        let mut bytes = Vec::new();
+        for _ in 0..3 {
+            let mut enc = ctx.device.create_command_encoder(&Default::default());
+            let targets = target.targets().unwrap().with_color_read_write(in_place);
+            let mut cx = sfumato::node::PrepareContext {
+                device: &ctx.device,
+                queue: &ctx.queue,
+                composer: &mut c,
+                view: &frame.view,
+            };
+            node.prepare(&mut cx, &targets).unwrap();
+            node.encode(&mut enc, &targets).unwrap();
+            ctx.queue.submit([enc.finish()]);
+            bytes.push(node.stats().gpu_bytes);
+        }
+        ctx.check_errors().unwrap();
+        let copy = usize::from(!in_place);
+        assert_eq!(
+            node.stats().pipelines,
+            1 + copy,
+            "the tier (+ the compute copy)"
+        );
+        assert_eq!(node.bind_group_builds(), 1, "bind groups built once");
+        assert!(bytes.windows(2).all(|w| w[0] == w[1]), "{bytes:?}");
+        let mut render = |node: &mut FogNode, format| {
+            render_path(&ctx, &mut c, node, &frame, format, in_place).unwrap()
         };
-        node.prepare(&mut cx, &targets).unwrap();
-        node.encode(&mut enc, &targets).unwrap();
-        ctx.queue.submit([enc.finish()]);
-        bytes.push(node.stats().gpu_bytes);
+        render(&mut node, f32_);
+        render(&mut node, f16);
+        assert_eq!(
+            node.stats().pipelines,
+            2 * (1 + copy),
+            "tier (+ copy), one per format"
+        );
+        node.set_params(Fog::CLASSIC).unwrap();
+        render(&mut node, f16);
+        node.set_params(Fog::INTEGRATED).unwrap();
+        render(&mut node, f16);
+        assert_eq!(node.stats().pipelines, 3 + 2 * copy, "one more per tier");
+        // the light buffer grows to a power of two and is reused
+        node.set_lights(&street_lights(5, DVec3::ZERO)).unwrap();
+        render(&mut node, f16);
+        let b8 = node.stats().gpu_bytes;
+        node.set_lights(&street_lights(7, DVec3::ZERO)).unwrap();
+        render(&mut node, f16);
+        assert_eq!(node.stats().gpu_bytes, b8);
+        // half-resolution Marched: march + composite; the half textures come and go with it
+        let marched = |march_resolution| Fog {
+            noise_source: NoiseSource::Alu,
+            march_resolution,
+            ..Fog::MARCHED
+        };
+        let before = node.stats().pipelines;
+        node.set_params(marched(MarchResolution::Half)).unwrap();
+        render(&mut node, f16);
+        assert_eq!(node.stats().pipelines, before + 2);
+        assert_eq!(node.stats().passes_per_frame, 2 + u32::from(!in_place));
+        let half_bytes = 8u64 * 6 * 12;
+        assert_eq!(node.stats().gpu_bytes, b8 + half_bytes);
+        node.set_params(marched(MarchResolution::Full)).unwrap();
+        render(&mut node, f16);
+        assert_eq!(node.stats().pipelines, before + 3);
+        assert_eq!(node.stats().gpu_bytes, b8);
     }
+    // switching paths on one node: the scratch copy exists only on the copy path
+    let mut c = ShaderComposer::new().unwrap();
+    let mut node = FogNode::new(Fog::INTEGRATED, &lights, None).unwrap();
+    render_path(&ctx, &mut c, &mut node, &frame, f16, true).unwrap();
+    let in_place_bytes = node.stats().gpu_bytes;
+    assert_eq!(node.stats().passes_per_frame, 1);
+    render_path(&ctx, &mut c, &mut node, &frame, f16, false).unwrap();
+    assert_eq!(node.stats().gpu_bytes, in_place_bytes + 16 * 12 * 8);
+    assert_eq!(node.stats().passes_per_frame, 2);
+    render_path(&ctx, &mut c, &mut node, &frame, f16, true).unwrap();
+    assert_eq!(node.stats().gpu_bytes, in_place_bytes);
+    assert_eq!(node.stats().passes_per_frame, 1);
     ctx.check_errors().unwrap();
-    assert_eq!(node.stats().pipelines, 2, "the tier and the compute copy");
-    assert!(bytes.windows(2).all(|w| w[0] == w[1]), "{bytes:?}");
-    render(&ctx, &mut c, &mut node, &frame, f32_).unwrap();
-    render(&ctx, &mut c, &mut node, &frame, f16).unwrap();
-    assert_eq!(node.stats().pipelines, 4, "tier + copy, one per format");
-    node.set_params(Fog::CLASSIC).unwrap();
-    render(&ctx, &mut c, &mut node, &frame, f16).unwrap();
-    node.set_params(Fog::INTEGRATED).unwrap();
-    render(&ctx, &mut c, &mut node, &frame, f16).unwrap();
-    assert_eq!(node.stats().pipelines, 5, "one more per tier");
-    // the light buffer grows to a power of two and is reused
-    node.set_lights(&street_lights(5, DVec3::ZERO)).unwrap();
-    render(&ctx, &mut c, &mut node, &frame, f16).unwrap();
-    let b8 = node.stats().gpu_bytes;
-    node.set_lights(&street_lights(7, DVec3::ZERO)).unwrap();
-    render(&ctx, &mut c, &mut node, &frame, f16).unwrap();
-    assert_eq!(node.stats().gpu_bytes, b8);
 }
 
 #[test]
 fn zero_lights_is_the_sanitized_input_and_256_lights_match() {
     let ctx = ctx();
-    for tier in [FogTier::Classic, FogTier::Integrated, FogTier::Marched] {
-        let mut case = street_case(tier, 0);
+    let half = with_half(street_case(FogTier::Marched, 0));
+    for case in [
+        street_case(FogTier::Classic, 0),
+        street_case(FogTier::Integrated, 0),
+        street_case(FogTier::Marched, 0),
+        half,
+    ] {
+        let mut case = case;
+        let what = format!("{:?} {:?}", case.fog.tier, case.fog.march_resolution);
         case.frame.color[3] = [f32::NAN, 1.0, 2.0, 1.0];
         let out = render_case(&ctx, &case).unwrap();
         for (o, i) in out.iter().zip(&case.frame.color) {
             let s = reference::sanitize(*i);
             for c in 0..4 {
-                assert_eq!(f64::from(o[c]), s[c], "{tier:?}");
+                assert_eq!(f64::from(o[c]), s[c], "{what}");
             }
         }
     }
@@ -649,4 +753,312 @@ fn multisampled_depth_matches_single_sample() {
         .filter(|(o, i)| (o[0] - i[0]).abs() > 1e-3)
         .count();
     assert!(moved > (W * H / 4) as usize, "only {moved} pixels changed");
+}
+
+/// The in-place path (color bound `read_write`, no copy) and the copy path give the same bits
+/// for every tier and both formats, and agree with the f64 reference.
+#[test]
+fn in_place_and_copy_paths_give_the_same_pixels() {
+    let ctx = ctx();
+    assert_in_place_supported(&ctx);
+    let street = |tier| street_case(tier, 4);
+    let cases = [
+        ("classic", street(FogTier::Classic), 2e-5),
+        ("integrated", street(FogTier::Integrated), 2e-5),
+        ("marched full", street(FogTier::Marched), 5e-4),
+        (
+            "marched half",
+            with_half(street_case(FogTier::Marched, 4)),
+            1e-3,
+        ),
+        (
+            "marched half, 1 light",
+            with_half(street_case(FogTier::Marched, 1)),
+            1e-3,
+        ),
+        (
+            "marched half, 9 lights",
+            with_half(street_case(FogTier::Marched, 9)),
+            1e-3,
+        ),
+    ];
+    for (name, case, bound) in cases {
+        for format in [
+            wgpu::TextureFormat::Rgba16Float,
+            wgpu::TextureFormat::Rgba32Float,
+        ] {
+            let mut outs = Vec::new();
+            for in_place in [true, false] {
+                let mut c = ShaderComposer::new().unwrap();
+                let mut node = FogNode::new(case.fog, &case.lights, None).unwrap();
+                outs.push(
+                    render_path(&ctx, &mut c, &mut node, &case.frame, format, in_place).unwrap(),
+                );
+                assert_eq!(
+                    node.stats().passes_per_frame,
+                    u32::from(!in_place)
+                        + if name.starts_with("marched half") {
+                            2
+                        } else {
+                            1
+                        },
+                    "{name}"
+                );
+            }
+            let same = outs[0]
+                .iter()
+                .zip(&outs[1])
+                .all(|(a, b)| (0..4).all(|c| a[c].to_bits() == b[c].to_bits()));
+            assert!(same, "{name} {format:?}: in-place and copy paths differ");
+        }
+        // both paths against the f64 reference of the same algorithm (Rgba32Float)
+        let r = reference::image(&case.frame.input(), &case.fog, &case.lights, case.fog.steps);
+        assert_fog_visible(&case, &r);
+        for in_place in [true, false] {
+            let out = render_case_path(&ctx, &case, in_place).unwrap();
+            let m = metrics(&out, &r);
+            println!("{name}, in place {in_place}: {m:?}");
+            assert!(m.rel_rmse < bound, "{name} in place {in_place}: {m:?}");
+        }
+    }
+}
+
+/// Hosts such as Bevy alternate two main textures: the node keeps the bind groups of both, on
+/// both color paths and at half resolution (which binds two passes), and every frame is right.
+#[test]
+fn bind_cache_keeps_two_alternating_targets_on_both_paths() {
+    let ctx = ctx();
+    let frame = SyntheticFrame::street(16, 12, DVec3::ZERO, Projection::Standard);
+    let lights = street_lights(4, DVec3::ZERO);
+    let f16 = wgpu::TextureFormat::Rgba16Float;
+    let half = Fog {
+        noise_source: NoiseSource::Alu,
+        ..Fog::MARCHED
+    };
+    assert_eq!(half.march_resolution, MarchResolution::Half);
+    for fog in [Fog::INTEGRATED, half] {
+        for in_place in [true, false] {
+            let mut c = ShaderComposer::new().unwrap();
+            let targets: Vec<Offscreen> = (0..2)
+                .map(|_| {
+                    let t = Offscreen::new(&ctx.device, 16, 12, f16, true);
+                    t.write_depth(&ctx, &mut c, &frame.depth).unwrap();
+                    t
+                })
+                .collect();
+            let mut node = FogNode::new(fog, &lights, None).unwrap();
+            let mut first: Vec<Vec<[f32; 4]>> = Vec::new();
+            for i in 0..6 {
+                let t = &targets[i % 2];
+                // the node fogs the color in place: restore the scene first
+                t.upload(&ctx.queue, &frame.color);
+                let tg = t.targets().unwrap().with_color_read_write(in_place);
+                let mut enc = ctx.device.create_command_encoder(&Default::default());
+                let mut cx = sfumato::node::PrepareContext {
+                    device: &ctx.device,
+                    queue: &ctx.queue,
+                    composer: &mut c,
+                    view: &frame.view,
+                };
+                node.prepare(&mut cx, &tg).unwrap();
+                node.encode(&mut enc, &tg).unwrap();
+                ctx.queue.submit([enc.finish()]);
+                let out = t.read(&ctx).unwrap();
+                if i < 2 {
+                    first.push(out);
+                } else {
+                    assert_eq!(
+                        out,
+                        first[i % 2],
+                        "{:?} in place {in_place} frame {i}",
+                        fog.tier
+                    );
+                }
+            }
+            ctx.check_errors().unwrap();
+            assert_eq!(first[0], first[1]);
+            assert_eq!(
+                node.bind_group_builds(),
+                2,
+                "{:?} in place {in_place}: one build per target",
+                fog.tier
+            );
+        }
+    }
+}
+
+/// A smooth scene (looking down at the ground, two lights close to it): the half-resolution
+/// march against the full-resolution f64 march with the same steps (so only the upsampling
+/// differs), and against the f64 model of the half-resolution algorithm itself.
+#[test]
+fn half_resolution_matches_f64_on_a_smooth_scene() {
+    let ctx = ctx();
+    let lights = vec![
+        FogLight::STREET_LIGHT.at(Vec3::new(-2.0, 1.5, 24.0)),
+        FogLight::LAVA.at(Vec3::new(2.5, 0.5, 21.0)),
+    ];
+    let mut errs = Vec::new();
+    for (w, h) in [(96, 64), (192, 128)] {
+        let view = SyntheticFrame::camera(
+            Vec3::new(0.0, 6.0, 30.0),
+            Vec3::new(0.0, 0.0, 26.0),
+            w,
+            h,
+            Projection::Standard,
+        );
+        let frame = SyntheticFrame::cast(view, w, h, DVec3::ZERO, Projection::Standard);
+        assert!(frame.depth.iter().all(|&d| d < 1.0), "ground only, no sky");
+        let mut case = with_half(FogCase {
+            fog: Fog::INTEGRATED,
+            lights: lights.clone(),
+            frame,
+        });
+        case.fog.steps = 32;
+        let full = Fog {
+            march_resolution: MarchResolution::Full,
+            ..case.fog
+        };
+        let r_full = reference::image(&case.frame.input(), &full, &case.lights, 32);
+        assert_fog_visible(&case, &r_full);
+        let (out, r_half) = run_case(&ctx, &case).unwrap();
+        let m = metrics(&out, &r_full);
+        let m_model = metrics(&out, &r_half);
+        println!("smooth {w}x{h}: half vs f64 full {m:?}; vs f64 half model {m_model:?}");
+        // f16 storage of S and T (half an ulp: 4.9e-4) on top of the f32 march
+        assert!(m_model.rel_rmse < 5e-4, "{m_model:?}");
+        assert!(
+            disagreement(&out, &r_half, 1e-5, 2e-3).is_none(),
+            "{:?}",
+            disagreement(&out, &r_half, 1e-5, 2e-3)
+        );
+        errs.push(m);
+    }
+    // measured rel RMSE 4.1e-3 / 1.6e-3, max abs 1.9e-2 / 9.6e-3 (96x64 / 192x128; the max at
+    // the top border, where the ground's distance changes fastest): the upsampling error halves
+    // (at least) with each doubling of the resolution
+    assert!(
+        errs[0].rel_rmse < 6e-3 && errs[0].max_abs < 0.03,
+        "{errs:?}"
+    );
+    assert!(errs[1].rel_rmse < 0.6 * errs[0].rel_rmse, "{errs:?}");
+}
+
+/// A depth edge: the small box in front of the street with a bright light right behind it, so
+/// rays passing the box collect far more mist than rays ending on it. Near pixels next to far
+/// ones (and far next to near) must not take their neighbour's in-scattering: the leak
+/// `|out − ref| / |ref(neighbour) − ref|` is small, and far below a depth-unaware bilinear
+/// upsample of the same half-resolution samples.
+#[test]
+fn half_resolution_does_not_bleed_across_depth_edges() {
+    let ctx = ctx();
+    let (w, h) = (128u32, 96u32);
+    let mut case = with_half(FogCase {
+        fog: Fog::INTEGRATED,
+        lights: vec![
+            FogLight {
+                position: Vec3::new(1.0, 0.8, -10.0),
+                color: Vec3::splat(2.0),
+                attenuation: Attenuation::MIST,
+            },
+            FogLight::STREET_LIGHT.at(Vec3::new(-4.5, 4.0, -4.0)),
+        ],
+        frame: SyntheticFrame::street(w, h, DVec3::ZERO, Projection::Standard),
+    });
+    case.fog.steps = 32;
+    let full = Fog {
+        march_resolution: MarchResolution::Full,
+        ..case.fog
+    };
+    let input = case.frame.input();
+    let r = reference::image(&input, &full, &case.lights, 32);
+    let out = render_case(&ctx, &case).unwrap();
+    let r_model = reference::image(&input, &case.fog, &case.lights, 32);
+    let m_model = metrics(&out, &r_model);
+    assert!(
+        m_model.rel_rmse < 5e-4,
+        "GPU vs the f64 half-resolution model: {m_model:?}"
+    );
+    // the depth-unaware upsample of the same samples, for comparison
+    let samples = reference::half_samples(&input, &case.fog, &case.lights, 32);
+    let half = reference::half_size(w, h);
+    let inv = reference::rel_from_clip(&case.frame.view);
+    let len: Vec<f64> = (0..h)
+        .flat_map(|y| (0..w).map(move |x| (x, y)))
+        .map(|(x, y)| reference::pixel_end(&input, &inv, x, y, &case.fog).length())
+        .collect();
+    let naive: Vec<[f64; 4]> = (0..h)
+        .flat_map(|y| (0..w).map(move |x| (x, y)))
+        .map(|(x, y)| {
+            let f = reference::sanitize(case.frame.color[(y * w + x) as usize]);
+            let mut v = [0.0; 4];
+            for ((hx, hy), b) in reference::upsample_taps(x, y, half) {
+                let s = &samples[(hy * half.0 + hx) as usize];
+                let t = [s.inscatter.x, s.inscatter.y, s.inscatter.z, s.transmittance];
+                for c in 0..4 {
+                    v[c] += b * t[c];
+                }
+            }
+            [
+                f[0] * v[3] + v[0],
+                f[1] * v[3] + v[1],
+                f[2] * v[3] + v[2],
+                f[3],
+            ]
+        })
+        .collect();
+    // every pair of 4-neighbours across a depth edge (segment lengths differing by more than
+    // half the shorter) with a strong in-scattering contrast (> 0.1 in some channel): the
+    // leak |out − ref|/contrast and its part towards the neighbour's value (bleeding)
+    let leak = |img: &dyn Fn(usize, usize) -> f64| {
+        let (mut n, mut sum, mut max, mut toward) = (0usize, 0.0f64, 0.0f64, 0.0f64);
+        for y in 0..h as i64 {
+            for x in 0..w as i64 {
+                let i = (y * w as i64 + x) as usize;
+                for (dx, dy) in [(1, 0), (-1, 0), (0, 1), (0, -1)] {
+                    let (qx, qy) = (x + dx, y + dy);
+                    if qx < 0 || qy < 0 || qx >= w as i64 || qy >= h as i64 {
+                        continue;
+                    }
+                    let j = (qy * w as i64 + qx) as usize;
+                    let depth_edge = (len[j] - len[i]).abs() > 0.5 * len[i].min(len[j]);
+                    // the channel of the largest contrast
+                    let c = (0..3)
+                        .max_by(|&a, &b| {
+                            (r[j][a] - r[i][a])
+                                .abs()
+                                .total_cmp(&(r[j][b] - r[i][b]).abs())
+                        })
+                        .unwrap_or(0);
+                    let contrast = r[j][c] - r[i][c];
+                    if depth_edge && contrast.abs() > 0.1 {
+                        let e = img(i, c) - r[i][c];
+                        n += 1;
+                        sum += e.abs() / contrast.abs();
+                        max = max.max(e.abs() / contrast.abs());
+                        toward += (e / contrast).max(0.0);
+                    }
+                }
+            }
+        }
+        let k = n.max(1) as f64;
+        (n, sum / k, max, toward / k)
+    };
+    let ours = leak(&|i, c| f64::from(out[i][c]));
+    let plain = leak(&|i, c| naive[i][c]);
+    let m = metrics(&out, &r);
+    println!(
+        "edge scene vs f64 full: {m:?}; leak (pairs, mean, max, mean towards the neighbour): \
+         depth-aware {ours:?}, bilinear {plain:?}"
+    );
+    // measured: depth-aware mean 0.077, max 0.33, towards 0.038; bilinear 0.32, 0.79, 0.31
+    assert!(ours.0 > 30, "too few edge pairs: {ours:?}");
+    assert!(
+        ours.1 < 0.12 && ours.1 < 0.4 * plain.1,
+        "{ours:?} vs {plain:?}"
+    );
+    assert!(
+        ours.3 < 0.06 && ours.3 < 0.2 * plain.3,
+        "{ours:?} vs {plain:?}"
+    );
+    assert!(ours.2 < 0.45, "{ours:?}");
 }

@@ -1,15 +1,24 @@
-// Volumetric fog: one compute pass over the host's HDR color (read from a node-owned copy) and
-// depth, writing the host color. Tier defs: TIER_CLASSIC, TIER_INTEGRATED, TIER_MARCHED (exactly
-// one). Marched noise: NOISE_VOLUME (the shared volume) or ALU noise. Output format def:
-// OUT_RGBA32F (default rgba16float). Formulas: src/effects/fog/mod.rs; the f64 reference is
-// src/effects/fog/reference.rs.
-#import sfumato::view::{View, world_from_uv_depth}
+// Volumetric fog over the host's HDR color and depth, writing the host color. One module, three
+// kinds of pass (exactly one of the pass defs, or none):
+//   (none)          the tier's full-resolution pass: out = fog_color(f, segment); tier defs
+//                   TIER_CLASSIC, TIER_INTEGRATED, TIER_MARCHED (exactly one);
+//   PASS_MARCH_HALF Marched at half resolution, pass A: one ray per 2x2 block (through its
+//                   centre, to the depth of its farthest / nearest pixel in a checkerboard
+//                   over the blocks), in-scattering rgb + transmittance to
+//                   `half_out` (rgba16float) and the ray's segment length to `half_len_out`;
+//   PASS_COMPOSITE  pass B: depth-aware (joint bilateral) upsample of pass A's samples and the
+//                   composite out = f T + S at full resolution.
+// Color defs: COLOR_RW (the host color is bound read_write: the pass loads its own pixel and
+// stores the result in place; else it reads a node-owned copy), OUT_RGBA32F (default
+// rgba16float). DEPTH_MS: multisampled depth (sample 0). Marched: NOISE_VOLUME (the shared
+// volume, else ALU noise), LIGHT_SLOTS = n (1..8 lights kept in registers; absent: the lights
+// are read from the storage buffer every step), SINGLE_LIGHT (with LIGHT_SLOTS = 1).
+// Formulas: src/effects/fog/mod.rs; the f64 reference is src/effects/fog/reference.rs.
+#import sfumato::view::View
 #import sfumato::math::{is_finite_f32, is_nan_f32, F16_MAX}
 #ifdef TIER_MARCHED
 #import sfumato::noise::pcg_hash
-#ifdef NOISE_VOLUME
-#import sfumato::noise::sample_noise_volume
-#else
+#ifndef NOISE_VOLUME
 #import sfumato::noise::noise_fbm
 #endif
 #endif
@@ -38,7 +47,19 @@ struct FogParams {
     jitter: u32,
     /// Frame index modulo 2^24 (jitter seed).
     frame: u32,
+    /// Size of the half-resolution march (ceil(size / 2); Half only).
+    half_size: vec2<u32>,
+    /// Relative segment-length tolerance of the upsample (UPSAMPLE_DEPTH_TOLERANCE).
+    depth_tolerance: f32,
+    /// FLAG_* bits.
+    flags: u32,
 }
+
+/// Depth-buffer values grow with distance (standard depth; reverse-Z: clear).
+const FLAG_DEPTH_GROWS: u32 = 1u;
+/// Noise coordinates may exceed the range the sampler's repeat addressing keeps exact: wrap them
+/// to [0, 1) every step.
+const FLAG_WRAP_NOISE: u32 = 2u;
 
 /// Must be kept in sync with `LightGpu` in src/effects/fog/node.rs.
 struct FogLight {
@@ -50,60 +71,113 @@ struct FogLight {
     color: vec3<f32>,
     /// Quadratic attenuation q.
     q: f32,
+    /// sqrt(q), computed on the CPU.
+    sqrt_q: f32,
 }
 
 /// A camera-relative view: world_from_clip maps clip space to positions relative to the camera.
 @group(0) @binding(0) var<uniform> view: View;
 @group(0) @binding(1) var<uniform> fog: FogParams;
+#ifndef PASS_COMPOSITE
 @group(0) @binding(2) var<storage, read> lights: array<FogLight>;
-@group(0) @binding(3) var scene_color: texture_2d<f32>;
+#endif
 #ifdef DEPTH_MS
 // multisampled depth (a host rendering with MSAA): sample 0 of each pixel is read
 @group(0) @binding(4) var scene_depth: texture_depth_multisampled_2d;
 #else
 @group(0) @binding(4) var scene_depth: texture_depth_2d;
 #endif
+#ifndef PASS_MARCH_HALF
+#ifdef COLOR_RW
+#ifdef OUT_RGBA32F
+@group(0) @binding(5) var out_color: texture_storage_2d<rgba32float, read_write>;
+#else
+@group(0) @binding(5) var out_color: texture_storage_2d<rgba16float, read_write>;
+#endif
+#else
+@group(0) @binding(3) var scene_color: texture_2d<f32>;
 #ifdef OUT_RGBA32F
 @group(0) @binding(5) var out_color: texture_storage_2d<rgba32float, write>;
 #else
 @group(0) @binding(5) var out_color: texture_storage_2d<rgba16float, write>;
 #endif
+#endif
+#endif
 #ifdef NOISE_VOLUME
 @group(0) @binding(6) var noise_volume: texture_3d<f32>;
 @group(0) @binding(7) var noise_sampler: sampler;
 #endif
+#ifdef PASS_MARCH_HALF
+@group(0) @binding(8) var half_out: texture_storage_2d<rgba16float, write>;
+@group(0) @binding(9) var half_len_out: texture_storage_2d<r32float, write>;
+#endif
+#ifdef PASS_COMPOSITE
+@group(0) @binding(8) var half_in: texture_2d<f32>;
+@group(0) @binding(9) var half_len_in: texture_2d<f32>;
+#endif
+
+const HALF_PI: f32 = 1.5707963267948966;
+const PI: f32 = 3.141592653589793;
+const LOG2E: f32 = 1.4426950408889634;
+const LN2: f32 = 0.6931471805599453;
+/// ln(2)^2 / 2, ln(2)^3 / 6, ln(2)^4 / 24.
+const LN2_2: f32 = 0.2402265069591007;
+const LN2_3: f32 = 0.05550410866482158;
+const LN2_4: f32 = 0.009618129107628477;
 
 /// NaN -> 0, then clamp to [0, F16_MAX] (+Inf -> F16_MAX, -Inf -> 0).
 fn sanitize(x: f32) -> f32 {
     return clamp(select(x, 0.0, is_nan_f32(x)), 0.0, F16_MAX);
 }
 
-/// (1 - exp(-t)) / t, 1 at t = 0; t >= 0.
-fn phi(t: f32) -> f32 {
-    if (t < 1e-3) {
-        return 1.0 - t * (0.5 - t * (1.0 / 6.0));
-    }
-    return (1.0 - exp(-t)) / t;
+fn sanitize4(v: vec4<f32>) -> vec4<f32> {
+    return vec4<f32>(sanitize(v.x), sanitize(v.y), sanitize(v.z), sanitize(v.w));
 }
 
-/// atan(z) / z, 1 at z = 0.
-fn atanc(z: f32) -> f32 {
-    if (abs(z) < 1e-3) {
-        return 1.0 - z * z * (1.0 / 3.0);
-    }
-    return atan(z) / z;
+/// 1 - 2^-t2 given e = 2^-t2, t2 >= 0 (t2 = t log2(e): 1 - e^-t): the 4-term series of
+/// 1 - e^-t (coefficients scaled by powers of ln 2) below t = 0.05, where 1 - e would cancel
+/// (relative error < 1e-7 there), 1 - e above.
+fn one_minus_exp2(t2: f32, e: f32) -> f32 {
+    let series = t2 * (LN2 - t2 * (LN2_2 - t2 * (LN2_3 - t2 * LN2_4)));
+    return select(1.0 - e, series, t2 < 0.05 * LOG2E);
 }
 
-/// End point of the pixel's segment, relative to the camera. Non-finite reconstructions
+#ifndef PASS_MARCH_HALF
+/// The host color at `id`, sanitized.
+fn load_color(id: vec2<u32>) -> vec4<f32> {
+#ifdef COLOR_RW
+    return sanitize4(textureLoad(out_color, vec2<i32>(id)));
+#else
+    return sanitize4(textureLoad(scene_color, vec2<i32>(id), 0));
+#endif
+}
+#endif
+
+fn load_depth(id: vec2<u32>) -> f32 {
+    return textureLoad(scene_depth, vec2<i32>(id), 0);
+}
+
+/// End point of the segment through the target point `pos` (pixel units: a pixel's centre is
+/// id + 0.5) with depth-buffer value `depth`, relative to the camera. Non-finite reconstructions
 /// (reverse-Z infinite sky), points behind the camera and points beyond max_distance become the
-/// point at max_distance along the view direction through depth 0.5.
-fn segment_end(uv: vec2<f32>, depth: f32) -> vec3<f32> {
-    let p = world_from_uv_depth(view, uv, depth);
-    let q = world_from_uv_depth(view, uv, 0.5);
-    let dir = q * inverseSqrt(dot(q, q));
+/// point at max_distance along the view direction through depth 0.5. (The reconstruction at
+/// depth 0.5 is the one at `depth` plus column 2 of world_from_clip times 0.5 - depth: one
+/// matrix product per ray.)
+fn segment_end_at(pos: vec2<f32>, depth: f32) -> vec3<f32> {
+    let uv = pos / vec2<f32>(fog.size);
+    let ndc = vec4<f32>(uv.x * 2.0 - 1.0, 1.0 - uv.y * 2.0, depth, 1.0);
+    let h = view.world_from_clip * ndc;
+    let hd = h + view.world_from_clip[2] * (0.5 - depth);
+    let p = h.xyz / h.w;
+    let dir = hd.xyz * (inverseSqrt(dot(hd.xyz, hd.xyz)) * sign(hd.w));
     let len = length(p);
     let sky = !is_finite_f32(len) || !(len <= fog.max_distance) || dot(p, dir) < 0.0;
     return select(p, dir * fog.max_distance, sky);
+}
+
+/// The segment end of pixel `id`.
+fn segment_end(id: vec2<u32>, depth: f32) -> vec3<f32> {
+    return segment_end_at(vec2<f32>(id) + vec2<f32>(0.5), depth);
 }
 
 #ifdef TIER_CLASSIC
@@ -111,14 +185,12 @@ fn segment_end(uv: vec2<f32>, depth: f32) -> vec3<f32> {
 /// (t clamped to [0, 1]); out = f max(0, 1 - sum a) + m sum l a.
 fn fog_color(f: vec3<f32>, end: vec3<f32>, id: vec2<u32>) -> vec3<f32> {
     let len2 = dot(end, end);
+    let inv_len2 = select(0.0, 1.0 / len2, len2 > 0.0);
     var sum_a = 0.0;
     var sum_la = vec3<f32>(0.0);
     for (var i = 0u; i < fog.light_count; i++) {
         let l = lights[i];
-        var t = 0.0;
-        if (len2 > 0.0) {
-            t = clamp(dot(l.position, end) / len2, 0.0, 1.0);
-        }
+        let t = clamp(dot(l.position, end) * inv_len2, 0.0, 1.0);
         let r = l.position - end * t;
         let a = 1.0 / (l.c + l.q * dot(r, r));
         sum_a += a;
@@ -129,102 +201,303 @@ fn fog_color(f: vec3<f32>, end: vec3<f32>, id: vec2<u32>) -> vec3<f32> {
 #endif
 
 #ifdef TIER_INTEGRATED
-/// W = A * integral_0^L dx / (A + q (x - x0)^2) = (atan(k(L - x0)) - atan(-k x0)) / k with
-/// k = sqrt(q / A): the atan difference taken as atan((a - b)/(1 + ab)) when a, b share a sign
-/// (no cancellation; a - b = kL exactly), as a sum otherwise; never divides by k.
-fn effective_length(len: f32, x0: f32, k: f32) -> f32 {
-    let a = k * (len - x0);
-    let b = -k * x0;
-    if (a * b >= 0.0) {
-        let den = 1.0 + a * b;
-        return (len / den) * atanc(k * len / den);
+/// atan(r) / r on [0, 1] as a polynomial in r^2 (Chebyshev fit, relative error 1.2e-7).
+fn atanc_poly(r2: f32) -> f32 {
+    var p = -0.00455979211255908;
+    p = p * r2 + 0.023780519142746925;
+    p = p * r2 - 0.05882975459098816;
+    p = p * r2 + 0.09868865460157394;
+    p = p * r2 - 0.14003290235996246;
+    p = p * r2 + 0.19966961443424225;
+    p = p * r2 - 0.3333181142807007;
+    return p * r2 + 0.9999998807907104;
+}
+
+/// atan2(y, x) / y for y >= 0 and (x, y) != (0, 0); 1/x as y -> 0 with x > 0. One reciprocal;
+/// a second one only where x < 0 and y <= |x| (there y >= 2, see fog_color).
+fn atan2_over_y(y: f32, x: f32) -> f32 {
+    let ax = abs(x);
+    let big = max(ax, y);
+    let inv = 1.0 / big;
+    let r = min(ax, y) * inv;
+    let p = atanc_poly(r * r);
+    if (y <= ax) {
+        if (x > 0.0) {
+            // atan(y/x) / y = p / x
+            return p * inv;
+        }
+        return (PI - r * p) / y;
     }
-    return (len - x0) * atanc(a) + x0 * atanc(b);
+    // y > |x|: atan2 = pi/2 -+ atan(|x|/y)
+    return (HALF_PI + select(-r * p, r * p, (x < 0.0))) * inv;
 }
 
 /// tau_i = sigma * W_i / A_i, tau = sum tau_i, E = sum l_i tau_i;
-/// out = f exp(-tau) + m E (1 - exp(-tau)) / tau.
+/// out = f exp(-tau) + m E (1 - exp(-tau)) / tau. W = A * integral_0^L dx / (A + q (x - x0)^2)
+/// = (atan(k(L - x0)) - atan(-k x0)) / k with k = sqrt(q / A). The atan difference of a >= b is
+/// atan2(a - b, 1 + ab) = atan2(kL, 1 + ab) exactly (one atan, a - b = kL without
+/// cancellation, whatever the signs of a and b), so
+/// W = L atan2(y, x) / y with y = kL, x = 1 - (k x0)(k (L - x0)); never divides by k. (x <= 0
+/// needs ab <= -1 with a >= 0 >= b, hence y = a - b >= 2.)
 fn fog_color(f: vec3<f32>, end: vec3<f32>, id: vec2<u32>) -> vec3<f32> {
     let len = length(end);
     var tau = 0.0;
     var e = vec3<f32>(0.0);
     if (len > 0.0) {
-        let dir = end / len;
+        let dir = end * (1.0 / len);
+        let sl = fog.density * len;
         for (var i = 0u; i < fog.light_count; i++) {
             let l = lights[i];
             let x0 = dot(l.position, dir);
             let r = l.position - dir * x0;
             let area = l.c + l.q * dot(r, r);
-            let k = sqrt(l.q / area);
-            let t = fog.density * effective_length(len, x0, k) / area;
+            let ra = inverseSqrt(area);
+            let k = l.sqrt_q * ra;
+            let kx = k * x0;
+            let y = k * len;
+            let x = 1.0 - kx * (y - kx);
+            let t = sl * (ra * ra) * atan2_over_y(y, x);
             tau += t;
             e += l.color * t;
         }
     }
-    return f * exp(-tau) + fog.mist_color * e * phi(tau);
+    let ex = exp2(-LOG2E * tau);
+    // (1 - e^-tau) / tau, 1 at tau = 0 (the series below 0.05)
+    let phi_series = 1.0 - tau * (0.5 - tau * (1.0 / 6.0 - tau * (1.0 / 24.0)));
+    let phi = select((1.0 - ex) / tau, phi_series, tau < 0.05);
+    return f * ex + fog.mist_color * e * phi;
 }
 #endif
 
 #ifdef TIER_MARCHED
-/// D = 2 saturate(0.5 + contrast (n - 0.5)), n = noise channel r at camera-relative p.
-fn density_at(p: vec3<f32>) -> f32 {
-    let u = fog.noise_origin + p * fog.noise_scale;
-#ifdef NOISE_VOLUME
-    let n = sample_noise_volume(noise_volume, noise_sampler, u, 0.0).r;
-#else
-    let n = clamp(0.5 + 0.5 * noise_fbm(u, 0u), 0.0, 1.0);
-#endif
-    return 2.0 * clamp(0.5 + fog.contrast * (n - 0.5), 0.0, 1.0);
+/// In-scattering (mist color included) and transmittance of one ray.
+struct March {
+    s: vec3<f32>,
+    tr: f32,
 }
 
-/// Per step of length delta: k = sigma D sum rho_i, in-scattering T sigma D delta phi(k delta)
-/// m sum l_i rho_i, T *= exp(-k delta); out = f T + in-scattering.
-fn fog_color(f: vec3<f32>, end: vec3<f32>, id: vec2<u32>) -> vec3<f32> {
+/// Noise value n in [0, 1] at tile coordinates u (channel r).
+fn noise_at(u: vec3<f32>) -> f32 {
+#ifdef NOISE_VOLUME
+    var v = u;
+    if ((fog.flags & FLAG_WRAP_NOISE) != 0u) {
+        v = v - floor(v);
+    }
+    return textureSampleLevel(noise_volume, noise_sampler, v, 0.0).r;
+#else
+    return clamp(0.5 + 0.5 * noise_fbm(u, 0u), 0.0, 1.0);
+#endif
+}
+
+/// The march of the segment camera -> `end` with the jitter of pixel `id`. Sample j sits at
+/// s_j = (j + xi) delta along the ray; per step with D = 2 saturate(0.5 + contrast (n - 0.5))
+/// = clamp(2 contrast n + 1 - contrast, 0, 2), rho = sum rho_i, rho_i = 1 / (c_i + q_i r_i^2),
+/// optical depth o = sigma D delta rho: in-scattering += T (1 - e^-o) / rho * m sum l_i rho_i
+/// (= T sigma D delta phi(o) m sum l_i rho_i), T *= e^-o, with e^-o = exp2(-o log2 e) and
+/// sigma delta log2(e) folded into the density constants (one exp2 per step, no division
+/// by o). With LIGHT_SLOTS the per-light terms
+/// are precomputed per ray: r_i^2 = (s - x0_i)^2 + h_i^2, so c + q r^2 = A_i + t_i(j)^2 with
+/// A_i = c + q h_i^2 and t_i(j) = sqrt(q) (s_j - x0_i) linear in j (one FMA), and each light
+/// accumulates its own scalar sum of T (1 - e^-o) rho_i / rho (colors applied once per ray).
+fn march(end: vec3<f32>, id: vec2<u32>) -> March {
+    var out = March(vec3<f32>(0.0), 1.0);
     let n = max(fog.steps, 1u);
-    let inv_n = 1.0 / f32(n);
-    let delta = length(end) * inv_n;
+    let nf = f32(n);
+    let inv_n = 1.0 / nf;
+    let len = length(end);
+    let delta = len * inv_n;
+    if (!(delta > 0.0) || fog.light_count == 0u) {
+        return out;
+    }
     var xi = 0.5;
     if (fog.jitter != 0u) {
         let h = pcg_hash(id.x + pcg_hash(id.y + pcg_hash(fog.frame)));
         xi = f32(h >> 8u) * (1.0 / 16777216.0);
     }
+    // noise tile coordinates of sample j: u0 + j du
+    let du = end * (fog.noise_scale * inv_n);
+    let u0 = fog.noise_origin + du * xi;
+    // optical depth of a step in log2 units, o2 = o log2(e) = D2 rho, with
+    // D2 = clamp(n (2 contrast k) + (1 - contrast) k, 0, 2k), k = sigma delta log2(e)
+    let k2 = fog.density * delta * LOG2E;
+    let da = 2.0 * fog.contrast * k2;
+    let db = (1.0 - fog.contrast) * k2;
+    let dmax = 2.0 * k2;
     var tr = 1.0;
-    var s = vec3<f32>(0.0);
-    if (delta > 0.0) {
-        for (var j = 0u; j < n; j++) {
-            let p = end * ((f32(j) + xi) * inv_n);
-            let d = density_at(p);
-            var rho = 0.0;
-            var lrho = vec3<f32>(0.0);
-            for (var i = 0u; i < fog.light_count; i++) {
-                let l = lights[i];
-                let r = l.position - p;
-                let w = 1.0 / (l.c + l.q * dot(r, r));
-                rho += w;
-                lrho += l.color * w;
-            }
-            let sd = fog.density * d * delta;
-            let opt = sd * rho;
-            s += lrho * (tr * sd * phi(opt));
-            tr *= exp(-opt);
-        }
+#ifdef LIGHT_SLOTS
+    let dir = end * (1.0 / len);
+    let s0 = xi * delta;
+    var la: array<f32, #{LIGHT_SLOTS}>;
+    var lt: array<f32, #{LIGHT_SLOTS}>;
+    var lk: array<f32, #{LIGHT_SLOTS}>;
+    var acc: array<f32, #{LIGHT_SLOTS}>;
+    for (var i = 0u; i < #{LIGHT_SLOTS}u; i++) {
+        let l = lights[i];
+        let x0 = dot(l.position, dir);
+        let r = l.position - dir * x0;
+        la[i] = l.c + l.q * dot(r, r);
+        lt[i] = l.sqrt_q * (s0 - x0);
+        lk[i] = l.sqrt_q * delta;
+        acc[i] = 0.0;
     }
-    return f * tr + fog.mist_color * s;
+#else
+    var s = vec3<f32>(0.0);
+#endif
+    var jf = 0.0;
+    var nz = noise_at(u0);
+    for (var j = 0u; j < n; j++) {
+        // the next step's noise is fetched before this step's arithmetic (latency hiding)
+        var nz_next = 0.0;
+        if (j + 1u < n) {
+            nz_next = noise_at(u0 + du * (jf + 1.0));
+        }
+        let d2 = clamp(nz * da + db, 0.0, dmax);
+#ifdef LIGHT_SLOTS
+        var w: array<f32, #{LIGHT_SLOTS}>;
+        var rho = 0.0;
+        for (var i = 0u; i < #{LIGHT_SLOTS}u; i++) {
+            let t = lt[i] + lk[i] * jf;
+            w[i] = 1.0 / (t * t + la[i]);
+            rho += w[i];
+        }
+        let o2 = d2 * rho;
+        let e = exp2(-o2);
+#ifdef SINGLE_LIGHT
+        acc[0] += tr * one_minus_exp2(o2, e);
+#else
+        let g = tr * one_minus_exp2(o2, e) / rho;
+        for (var i = 0u; i < #{LIGHT_SLOTS}u; i++) {
+            acc[i] += g * w[i];
+        }
+#endif
+#else
+        let p = end * ((jf + xi) * inv_n);
+        var rho = 0.0;
+        var lrho = vec3<f32>(0.0);
+        for (var i = 0u; i < fog.light_count; i++) {
+            let l = lights[i];
+            let r = l.position - p;
+            let w = 1.0 / (l.c + l.q * dot(r, r));
+            rho += w;
+            lrho += l.color * w;
+        }
+        let o2 = d2 * rho;
+        let e = exp2(-o2);
+        s += lrho * (tr * one_minus_exp2(o2, e) / max(rho, 1e-30));
+#endif
+        tr *= e;
+        nz = nz_next;
+        jf += 1.0;
+    }
+#ifdef LIGHT_SLOTS
+    var s = vec3<f32>(0.0);
+    for (var i = 0u; i < #{LIGHT_SLOTS}u; i++) {
+        s += lights[i].color * acc[i];
+    }
+#endif
+    out.s = fog.mist_color * s;
+    out.tr = tr;
+    return out;
+}
+
+fn fog_color(f: vec3<f32>, end: vec3<f32>, id: vec2<u32>) -> vec3<f32> {
+    let m = march(end, id);
+    return f * m.tr + m.s;
 }
 #endif
 
+#ifdef PASS_MARCH_HALF
+/// Pass A: one ray per 2x2 block of the target, through the block's centre (full-resolution
+/// coordinates 2b + 1, where the upsample's bilinear weights place it) to the depth of one of
+/// its pixels: even blocks ((bx + by) even) take their farthest pixel's depth, odd blocks their
+/// nearest (by the depth-buffer value: exact and the same in the f64 reference; ties keep the
+/// first in the order (0,0), (1,0), (0,1), (1,1)). The jitter is that pixel's.
+@compute @workgroup_size(8, 8, 1)
+fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    if (gid.x >= fog.half_size.x || gid.y >= fog.half_size.y) {
+        return;
+    }
+    let base = gid.xy * 2u;
+    let far = ((gid.x + gid.y) & 1u) == 0u;
+    let grows = (fog.flags & FLAG_DEPTH_GROWS) != 0u;
+    var best = base;
+    var best_depth = load_depth(base);
+    for (var k = 1u; k < 4u; k++) {
+        let c = base + vec2<u32>(k & 1u, k >> 1u);
+        if (c.x < fog.size.x && c.y < fog.size.y) {
+            let d = load_depth(c);
+            // farther: larger depth with standard depth, smaller with reverse-Z
+            let farther = select((d < best_depth), (d > best_depth), grows);
+            let nearer = select((d > best_depth), (d < best_depth), grows);
+            if (select(nearer, farther, far)) {
+                best = c;
+                best_depth = d;
+            }
+        }
+    }
+    let end = segment_end_at(vec2<f32>(base) + vec2<f32>(1.0), best_depth);
+    let m = march(end, best);
+    let v = vec4<f32>(sanitize(m.s.x), sanitize(m.s.y), sanitize(m.s.z), clamp(select(m.tr, 0.0, is_nan_f32(m.tr)), 0.0, 1.0));
+    textureStore(half_out, vec2<i32>(gid.xy), v);
+    textureStore(half_len_out, vec2<i32>(gid.xy), vec4<f32>(length(end), 0.0, 0.0, 0.0));
+}
+#else
+#ifdef PASS_COMPOSITE
+/// Pass B: the 4 half-resolution samples nearest to the pixel (block centres at full-resolution
+/// coordinates 2b + 1), each weighted bilinearly times max(0, 1 - |L_i - L| / (tol L)); the
+/// nearest-length sample when every weight vanishes. out = f T + S.
 @compute @workgroup_size(8, 8, 1)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (gid.x >= fog.size.x || gid.y >= fog.size.y) {
         return;
     }
     let id = gid.xy;
-    let raw = textureLoad(scene_color, vec2<i32>(id), 0);
-    let f = vec4<f32>(sanitize(raw.x), sanitize(raw.y), sanitize(raw.z), sanitize(raw.w));
-    let depth = textureLoad(scene_depth, vec2<i32>(id), 0);
-    let uv = (vec2<f32>(id) + vec2<f32>(0.5)) / vec2<f32>(fog.size);
-    let end = segment_end(uv, depth);
-    let c = fog_color(f.xyz, end, id);
-    let out = vec4<f32>(sanitize(c.x), sanitize(c.y), sanitize(c.z), f.w);
-    textureStore(out_color, vec2<i32>(id), out);
+    let f = load_color(id);
+    let end = segment_end(id, load_depth(id));
+    let lp = length(end);
+    // half-resolution coordinates of the pixel centre: (x + 0.5) / 2 - 0.5
+    let hc = vec2<f32>(id) * 0.5 - vec2<f32>(0.25);
+    let fl = floor(hc);
+    let fr = hc - fl;
+    let i0 = vec2<i32>(fl);
+    let hmax = vec2<i32>(fog.half_size) - vec2<i32>(1);
+    let x0 = clamp(i0.x, 0, hmax.x);
+    let x1 = clamp(i0.x + 1, 0, hmax.x);
+    let y0 = clamp(i0.y, 0, hmax.y);
+    let y1 = clamp(i0.y + 1, 0, hmax.y);
+    var coords = array<vec2<i32>, 4>(vec2<i32>(x0, y0), vec2<i32>(x1, y0), vec2<i32>(x0, y1), vec2<i32>(x1, y1));
+    var bil = array<f32, 4>((1.0 - fr.x) * (1.0 - fr.y), fr.x * (1.0 - fr.y), (1.0 - fr.x) * fr.y, fr.x * fr.y);
+    let inv_tol = 1.0 / (fog.depth_tolerance * lp + 1e-30);
+    var acc = vec4<f32>(0.0);
+    var wsum = 0.0;
+    var nearest = vec4<f32>(0.0);
+    var nearest_dl = 3.4e38;
+    for (var k = 0u; k < 4u; k++) {
+        let v = textureLoad(half_in, coords[k], 0);
+        let dl = abs(textureLoad(half_len_in, coords[k], 0).r - lp);
+        let w = bil[k] * max(1.0 - dl * inv_tol, 0.0);
+        acc += v * w;
+        wsum += w;
+        if (dl < nearest_dl) {
+            nearest = v;
+            nearest_dl = dl;
+        }
+    }
+    let st = select(nearest, acc / wsum, wsum > 0.0);
+    let c = f.xyz * st.w + st.xyz;
+    textureStore(out_color, vec2<i32>(id), vec4<f32>(sanitize(c.x), sanitize(c.y), sanitize(c.z), f.w));
 }
+#else
+@compute @workgroup_size(8, 8, 1)
+fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    if (gid.x >= fog.size.x || gid.y >= fog.size.y) {
+        return;
+    }
+    let id = gid.xy;
+    let f = load_color(id);
+    let end = segment_end(id, load_depth(id));
+    let c = fog_color(f.xyz, end, id);
+    textureStore(out_color, vec2<i32>(id), vec4<f32>(sanitize(c.x), sanitize(c.y), sanitize(c.z), f.w));
+}
+#endif
+#endif

@@ -10,16 +10,26 @@
 //!   the f64 closed-form integral (Integrated) on the CPU, so the Classic rows show how far the
 //!   seed's approximation is from the integral.
 //! - `marched_steps_l1`, `marched_steps_l4`, `marched_steps_l64` = 8 / 16 / 32 / 64 / 128
-//!   (128³ RGBA8 volume, jitter on): judged against a brute-force GPU march of the same medium
-//!   with ALU noise, [`REFERENCE_STEPS`] steps, no jitter.
+//!   ([`Fog::MARCHED`]: 128³ RGBA8 volume, jitter on, half resolution): judged against a
+//!   brute-force GPU march of the same medium at full resolution with ALU noise,
+//!   [`REFERENCE_STEPS`] steps, no jitter.
 //! - `marched_reference_l<n>` = [`REFERENCE_STEPS`]/2: the brute force at half its steps against
 //!   itself — its convergence (must be below the errors of the rows it judges); timed over 3
 //!   frames only.
 //! - `marched_volume_size` = 32 / 64 / 128 / 256 (32 steps, 4 lights) and `marched_noise_alu`
 //!   = 32 (ALU noise, the exact function, 32 steps, 4 lights).
+//! - `marched_resolution_l1`, `marched_resolution_l4` = full / half (32 steps, 128³ volume,
+//!   jitter on, 1 / 4 lights): [`MarchResolution::Full`] against [`MarchResolution::Half`],
+//!   both judged against the full-resolution brute force, so the rows show what the
+//!   half-resolution march and its depth-aware upsample cost in error and save in time.
+//! - `integrated_copy` = 4: Integrated with 4 lights on the copy path (the host color not
+//!   `read_write`: a compute copy into the node's scratch texture first), against the same
+//!   reference as `integrated_lights` = 4.
 //!
-//! `floor_bytes` = read color + read depth + write color (8 + 4 + 8 bytes per pixel); the row
-//! time is scope `fog` (the scratch copy `fog/copy` plus the pass `fog/<tier>`).
+//! Every other row runs where the target declares its color `read_write` when the device
+//! allows it (in place, no copy). `floor_bytes` = read color + read depth + write color
+//! (8 + 4 + 8 bytes per pixel); the row time is scope `fog`: the pass `fog/<tier>`, or
+//! `fog/march_half` + `fog/composite` at half resolution, plus `fog/copy` on the copy path.
 
 use std::collections::BTreeMap;
 use std::sync::Arc;
@@ -28,7 +38,7 @@ use glam::DVec3;
 
 use super::node::FogNode;
 use super::reference;
-use super::settings::{Fog, FogLight, FogTier};
+use super::settings::{Fog, FogLight, FogTier, MarchResolution};
 use super::synthetic::{street_lights, write_depth, Projection, SyntheticFrame};
 use crate::context::HeadlessContext;
 use crate::error::Result;
@@ -60,13 +70,15 @@ struct Bench<'a> {
 }
 
 impl Bench<'_> {
-    /// Runs `node` for warmup + frames (copying the scene in before each) and reads the result.
+    /// Runs `node` for warmup + frames (copying the scene in before each) and reads the result;
+    /// `in_place`: the targets declare the color `read_write` where the device allows it.
     fn time(
         &mut self,
         node: &mut FogNode,
         warmup: u32,
         frames: u32,
         f32_target: bool,
+        in_place: bool,
     ) -> Result<Timed> {
         let ctx = self.ctx;
         let (src, target) = if f32_target {
@@ -87,7 +99,8 @@ impl Bench<'_> {
             ctx.queue.submit([restore.finish()]);
             let mut enc = ctx.device.create_command_encoder(&Default::default());
             {
-                let targets = timer.attach(i, target.targets()?);
+                let rw = in_place && target.read_write;
+                let targets = timer.attach(i, target.targets()?.with_color_read_write(rw));
                 check_inputs(node.label(), node.inputs(), &targets)?;
                 let mut cx = PrepareContext {
                     device: &ctx.device,
@@ -127,7 +140,8 @@ impl Bench<'_> {
         } else {
             (self.cfg.warmup, self.cfg.frames)
         };
-        let (output, timing) = self.time(&mut node, warmup, frames, false)?;
+        let in_place = !knob.ends_with("_copy");
+        let (output, timing) = self.time(&mut node, warmup, frames, false, in_place)?;
         emit(BenchCase {
             effect: "fog",
             knob,
@@ -231,6 +245,18 @@ pub fn run(
                 &r,
             )?;
         }
+        if n == 4 {
+            b.row(
+                emit,
+                Fog::INTEGRATED,
+                &lights,
+                None,
+                "integrated_copy".into(),
+                n.to_string(),
+                false,
+                &r,
+            )?;
+        }
     }
 
     // Marched against the brute-force GPU march (ALU noise, no jitter).
@@ -239,12 +265,13 @@ pub fn run(
         noise_source: NoiseSource::Alu,
         jitter: false,
         steps: ref_steps,
+        march_resolution: MarchResolution::Full,
         ..Fog::MARCHED
     };
     for &n in light_counts {
         let lights = street_lights(n, DVec3::ZERO);
         let mut node = FogNode::new(brute, &lights, None)?;
-        let (r, _) = b.time(&mut node, 0, 1, true)?;
+        let (r, _) = b.time(&mut node, 0, 1, true, true)?;
         let r = Arc::new(r.iter().map(|p| p.map(f64::from)).collect::<Vec<_>>());
         let half = Fog {
             steps: ref_steps / 2,
@@ -275,6 +302,24 @@ pub fn run(
                 n == 4 && s == 32,
                 &r,
             )?;
+        }
+        if n <= 4 {
+            for res in [MarchResolution::Full, MarchResolution::Half] {
+                let fog = Fog {
+                    march_resolution: res,
+                    ..Fog::MARCHED
+                };
+                b.row(
+                    emit,
+                    fog,
+                    &lights,
+                    Some(vol128.clone()),
+                    format!("marched_resolution_l{n}"),
+                    res.name().into(),
+                    n == 4 && res == Fog::MARCHED.march_resolution,
+                    &r,
+                )?;
+            }
         }
         if n == 4 {
             let sizes: &[u32] = if cfg.quick {

@@ -48,11 +48,23 @@
 //! `[0, 65504]`; alpha passes through (sanitized). No light is cut early: every light is
 //! evaluated at every pixel, exactly as the f64 reference ([`reference`]) does.
 //!
+//! # Resolution of the march
+//! Marched marches one ray per pixel ([`MarchResolution::Full`]) or, by default, one ray per
+//! 2×2 block ([`MarchResolution::Half`]): the block's ray runs through its centre to the depth
+//! of its farthest or nearest pixel (a checkerboard over the blocks), and a full-resolution pass
+//! upsamples `T` and the in-scattering `S` with bilinear weights times a segment-length
+//! similarity `max(0, 1 − |L_i − L|/(tol·L))` ([`UPSAMPLE_DEPTH_TOLERANCE`]; the nearest-length
+//! sample where all weights vanish), then composites `out = f·T + S`. The f64 model of that
+//! algorithm is [`reference::image_half`].
+//!
 //! # Resources
 //! Classic and Integrated never create or bind the noise volume (the shader defs strip that
 //! path); only Marched with [`crate::noise::NoiseSource::Volume`] asks the scene for one
-//! ([`Fog::volume`], default 128³ RGBA8). The node owns a scratch copy of the color (one
-//! texture-to-texture copy per frame, timed as `fog/copy`), two uniforms and the light buffer.
+//! ([`Fog::volume`], default 128³ RGBA8). The node owns two uniforms and the light buffer,
+//! at half resolution two ⌈w/2⌉×⌈h/2⌉ textures (Rgba16Float `S, T` and R32Float `L`), and —
+//! only where the host color cannot be bound `read_write`
+//! ([`crate::node::FrameTargets::color_read_write`]) — a scratch copy of the color (one compute
+//! copy per frame, timed as `fog/copy`).
 
 pub mod bench;
 pub mod node;
@@ -67,8 +79,8 @@ use bevy_ecs::world::World;
 
 pub use node::FogNode;
 pub use settings::{
-    validate_lights, Attenuation, Fog, FogLight, FogTier, ATTENUATION_MAX, COLOR_MAX, C_MIN,
-    MAX_LIGHTS, MAX_STEPS, POSITION_MAX,
+    validate_lights, Attenuation, Fog, FogLight, FogTier, MarchResolution, ATTENUATION_MAX,
+    COLOR_MAX, C_MIN, MAX_LIGHTS, MAX_STEPS, POSITION_MAX, UPSAMPLE_DEPTH_TOLERANCE,
 };
 
 use crate::context::HeadlessContext;

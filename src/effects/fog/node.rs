@@ -1,11 +1,15 @@
-//! The fog node: uploads, pipelines keyed by tier/format/noise source, and the recorded work
-//! (one copy of the host color into a node-owned scratch texture, then one compute pass).
+//! The fog node: uploads, pipelines keyed by tier/format/noise source/light slots/in-place, and
+//! the recorded work: one compute pass over the host color (Classic, Integrated, Marched at full
+//! resolution) or two (Marched at half resolution: the march, then the upsample + composite),
+//! preceded by a copy of the host color into a node-owned scratch texture only where the host
+//! color cannot be bound `read_write` ([`FrameTargets::color_read_write`]).
 
 use std::sync::Arc;
 
 use glam::DVec4;
 
-use super::settings::{validate_lights, Fog, FogLight, FogTier};
+use super::settings::{validate_lights, Fog, FogLight, FogTier, MarchResolution};
+use super::UPSAMPLE_DEPTH_TOLERANCE;
 use crate::error::{Error, Result};
 use crate::fullscreen::workgroups_2d;
 use crate::node::{
@@ -19,6 +23,23 @@ use crate::view::{wrap_time, View, ViewUniform};
 const LABEL: &str = "fog";
 const SHADER_PATH: &str = "wgsl/fog/fog.wgsl";
 const SHADER: &str = include_str!("../../../wgsl/fog/fog.wgsl");
+
+/// Most lights Marched keeps in registers (one pipeline variant per count `1..=8`); more are
+/// read from the storage buffer every step.
+pub const MAX_LIGHT_SLOTS: usize = 8;
+
+/// Format of the half-resolution march texture (in-scattering rgb + transmittance).
+pub const HALF_MARCH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+/// Format of the half-resolution segment-length texture.
+pub const HALF_LENGTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
+
+/// `FogParams.flags`: depth-buffer values grow with distance.
+const FLAG_DEPTH_GROWS: u32 = 1;
+/// `FogParams.flags`: wrap noise coordinates to \[0, 1) every step.
+const FLAG_WRAP_NOISE: u32 = 2;
+/// Largest noise coordinate (tiles) the sampler's repeat addressing is trusted with unwrapped:
+/// f32 then keeps 2⁻¹⁵ tile, under 1/128 texel of a 256³ volume.
+const NOISE_UNWRAPPED_MAX: f32 = 256.0;
 
 /// GPU layout of the fog parameters. Must be kept in sync with `struct FogParams` in
 /// `wgsl/fog/fog.wgsl` (a test compares `size_of` with the size naga reports).
@@ -36,6 +57,9 @@ pub(crate) struct FogUniform {
     contrast: f32,
     jitter: u32,
     frame: u32,
+    half_size: [u32; 2],
+    depth_tolerance: f32,
+    flags: u32,
 }
 
 /// GPU layout of one light. Must be kept in sync with `struct FogLight` in `wgsl/fog/fog.wgsl`.
@@ -46,6 +70,31 @@ pub(crate) struct LightGpu {
     c: f32,
     color: [f32; 3],
     q: f32,
+    sqrt_q: f32,
+    pad: [f32; 3],
+}
+
+/// What a pipeline of this node records.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum PassKind {
+    /// The tier at full resolution, writing the color.
+    Full,
+    /// Marched at half resolution, pass A: writes the half-resolution textures.
+    MarchHalf,
+    /// Pass B: upsample + composite, writing the color.
+    Composite,
+}
+
+impl PassKind {
+    fn of(key: &PipelineKey) -> Self {
+        if key.defs.contains_key("PASS_MARCH_HALF") {
+            PassKind::MarchHalf
+        } else if key.defs.contains_key("PASS_COMPOSITE") {
+            PassKind::Composite
+        } else {
+            PassKind::Full
+        }
+    }
 }
 
 struct FogPipeline {
@@ -53,34 +102,107 @@ struct FogPipeline {
     pipeline: wgpu::ComputePipeline,
 }
 
-struct Scratch {
+/// A node-owned texture.
+struct Owned {
     texture: wgpu::Texture,
     view: wgpu::TextureView,
     bytes: u64,
+}
+
+impl Owned {
+    fn new(
+        device: &wgpu::Device,
+        label: &str,
+        size: wgpu::Extent3d,
+        format: wgpu::TextureFormat,
+        usage: wgpu::TextureUsages,
+    ) -> Self {
+        let texture = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some(label),
+            size,
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format,
+            usage,
+            view_formats: &[],
+        });
+        let view = texture.create_view(&Default::default());
+        let bpp = crate::readback::texel_bytes(format).unwrap_or(16);
+        let bytes = u64::from(size.width) * u64::from(size.height) * u64::from(bpp);
+        Self {
+            texture,
+            view,
+            bytes,
+        }
+    }
+
+    fn matches(&self, size: wgpu::Extent3d, format: wgpu::TextureFormat) -> bool {
+        self.texture.size() == size && self.texture.format() == format
+    }
+}
+
+/// The half-resolution march's textures (Marched with [`MarchResolution::Half`]).
+struct HalfTextures {
+    march: Owned,
+    length: Owned,
 }
 
 struct BindCache {
     color: wgpu::TextureView,
     depth: wgpu::TextureView,
     key: PipelineKey,
+    march_key: Option<PipelineKey>,
     generation: u64,
+    /// The pass that writes the color (the tier's, or the composite).
     group: wgpu::BindGroup,
+    /// The half-resolution march (pass A), with [`MarchResolution::Half`].
+    march_group: Option<wgpu::BindGroup>,
+}
+
+/// What the last `prepare` set up for `encode`.
+struct Plan {
+    /// The pass writing the color.
+    main: PipelineKey,
+    /// The half-resolution march, if any.
+    march: Option<PipelineKey>,
+    /// The color is read and written in place (no copy).
+    in_place: bool,
+    width: u32,
+    height: u32,
+    half: [u32; 2],
 }
 
 /// The volumetric fog node (see the module docs of [`crate::effects::fog`] for the formulas).
 ///
 /// Reads [`Slot::HdrColor`] and [`Slot::Depth`] (+ [`Slot::NoiseVolume`] for Marched with the
 /// volume), writes [`Slot::HdrColor`] in place. The color target must be `Rgba16Float` or
-/// `Rgba32Float` with `STORAGE_BINDING | COPY_SRC`; depth is a `Depth32Float` view.
+/// `Rgba32Float` with `STORAGE_BINDING` (and `TEXTURE_BINDING` on the copy path, which samples
+/// it); depth is a `Depth32Float` view (single- or multisampled: sample 0 is read).
 ///
-/// Per frame it records a copy of the color into a node-owned scratch texture (a compute pass
-/// cannot sample and storage-write one texture; the copy costs about one read + one write of the
-/// color, as a compute pass [`crate::fullscreen::CopyPass`]: a transfer copy of a storage image
-/// measured 0.30 ms at 1080p on an H100, the compute copy reaches the floor) and one compute pass (`fog/<tier>`). The scratch texture
-/// is (re)allocated only when the target size or format changes and is counted in
-/// [`NodeStats::gpu_bytes`]. With 0 lights the pass still runs: it sanitizes the color (NaN → 0,
-/// clamp to `[0, 65504]`) and, for Marched, nothing else changes either (the mist only exists
-/// where lights are), so the output equals the sanitized input.
+/// Per frame it records:
+/// - where [`FrameTargets::color_read_write`] is true: no copy. The pass binds the host color
+///   as a `read_write` storage texture, loads its own pixel and stores the result (one read +
+///   one write of the color: the bandwidth floor);
+/// - otherwise first a compute copy of the color into a node-owned scratch texture (a compute
+///   pass cannot sample and storage-write one texture without `read_write`; the copy costs one
+///   more read + write of the color, as a compute pass [`crate::fullscreen::CopyPass`]: a
+///   transfer copy of a storage image measured 0.30 ms at 1080p on an H100, the compute copy
+///   reaches the floor). The scratch texture is (re)allocated only when the target size or
+///   format changes, dropped when the targets turn `read_write`, and counted in
+///   [`NodeStats::gpu_bytes`];
+/// - then one compute pass `fog/<tier>`, or for Marched with [`MarchResolution::Half`] two:
+///   `fog/march_half` (one ray per 2×2 block into two node-owned ⌈w/2⌉×⌈h/2⌉ textures,
+///   [`HALF_MARCH_FORMAT`] and [`HALF_LENGTH_FORMAT`], 12 bytes per block) and
+///   `fog/composite` (the depth-aware upsample and `out = f·T + S`).
+///
+/// Both color paths give the same pixels. With 0 lights the pass still runs: it sanitizes the
+/// color (NaN → 0, clamp to `[0, 65504]`) and, for Marched, nothing else changes either (the
+/// mist only exists where lights are), so the output equals the sanitized input.
+///
+/// Pipelines: one per tier × color format × depth sample count × in-place or copy; Marched adds
+/// a variant per light count `1..=`[`MAX_LIGHT_SLOTS`] (the lights' per-ray terms live in
+/// registers; more lights share one variant that reads them every step), built on first use.
 pub struct FogNode {
     params: Fog,
     lights: Vec<FogLight>,
@@ -90,13 +212,15 @@ pub struct FogNode {
     fog_buffer: Option<wgpu::Buffer>,
     light_buffer: Option<wgpu::Buffer>,
     light_staging: Vec<LightGpu>,
-    scratch: Option<Scratch>,
+    scratch: Option<Owned>,
+    half: Option<HalfTextures>,
     copy: crate::fullscreen::CopyPass,
     generation: u64,
     /// Bind groups of the last two color/depth view pairs (hosts such as Bevy alternate two
     /// main textures), most recent last.
     bind: Vec<BindCache>,
-    key: Option<PipelineKey>,
+    bind_builds: u64,
+    plan: Option<Plan>,
 }
 
 impl FogNode {
@@ -127,10 +251,12 @@ impl FogNode {
             light_buffer: None,
             light_staging: Vec::new(),
             scratch: None,
+            half: None,
             copy: crate::fullscreen::CopyPass::new(),
             generation: 0,
             bind: Vec::new(),
-            key: None,
+            bind_builds: 0,
+            plan: None,
         })
     }
 
@@ -174,16 +300,51 @@ impl FogNode {
         Ok(())
     }
 
+    /// How many times `prepare` has built bind groups (diagnostics, starts at 0): it stays
+    /// constant while a host alternates between two target view pairs (the node keeps the bind
+    /// groups of the last two) and grows by one per new view pair, size or settings change.
+    pub fn bind_group_builds(&self) -> u64 {
+        self.bind_builds
+    }
+
     fn reads_volume(&self) -> bool {
         self.params.volume_request().is_some()
     }
 
-    fn pipeline_key(&self, format: wgpu::TextureFormat, depth_samples: u32) -> Result<PipelineKey> {
-        let mut defs = ShaderDefs::new();
+    /// Whether this frame's Marched march runs at half resolution.
+    fn half_res(&self) -> bool {
+        self.params.tier == FogTier::Marched
+            && self.params.march_resolution == MarchResolution::Half
+    }
+
+    /// Defs of a march (Marched full-resolution pass or pass A): noise source and light slots.
+    fn march_defs(&self, defs: &mut ShaderDefs) {
+        defs.insert("TIER_MARCHED", ShaderDef::Bool(true));
+        if self.params.noise_source == NoiseSource::Volume {
+            defs.insert("NOISE_VOLUME", ShaderDef::Bool(true));
+        }
+        let n = self.lights.len();
+        if (1..=MAX_LIGHT_SLOTS).contains(&n) {
+            defs.insert("LIGHT_SLOTS", ShaderDef::UInt(n as u32));
+            if n == 1 {
+                defs.insert("SINGLE_LIGHT", ShaderDef::Bool(true));
+            }
+        }
+    }
+
+    /// The key of the pass writing the color and, at half resolution, of the march (pass A).
+    fn pipeline_keys(
+        &self,
+        format: wgpu::TextureFormat,
+        depth_samples: u32,
+        in_place: bool,
+    ) -> Result<(PipelineKey, Option<PipelineKey>)> {
+        let mut base = ShaderDefs::new();
         if depth_samples > 1 {
             // multisampled depth (e.g. a Bevy camera with MSAA): sample 0 is read
-            defs.insert("DEPTH_MS", ShaderDef::Bool(true));
+            base.insert("DEPTH_MS", ShaderDef::Bool(true));
         }
+        let mut defs = base.clone();
         match format {
             wgpu::TextureFormat::Rgba32Float => {
                 defs.insert("OUT_RGBA32F", ShaderDef::Bool(true));
@@ -194,24 +355,44 @@ impl FogNode {
                     node: LABEL,
                     format,
                     reason: "fog writes from compute: Rgba16Float or Rgba32Float with \
-                             STORAGE_BINDING | COPY_SRC",
+                             STORAGE_BINDING (+ TEXTURE_BINDING without read_write)",
                 })
             }
         }
-        let tier = match self.params.tier {
-            FogTier::Classic => "TIER_CLASSIC",
-            FogTier::Integrated => "TIER_INTEGRATED",
-            FogTier::Marched => "TIER_MARCHED",
-        };
-        defs.insert(tier, ShaderDef::Bool(true));
-        if self.params.tier == FogTier::Marched && self.params.noise_source == NoiseSource::Volume {
-            defs.insert("NOISE_VOLUME", ShaderDef::Bool(true));
+        if in_place {
+            defs.insert("COLOR_RW", ShaderDef::Bool(true));
         }
-        Ok(PipelineKey {
-            format,
-            samples: depth_samples.max(1),
-            defs,
-        })
+        let samples = depth_samples.max(1);
+        let march = if self.half_res() {
+            defs.insert("PASS_COMPOSITE", ShaderDef::Bool(true));
+            let mut m = base;
+            m.insert("PASS_MARCH_HALF", ShaderDef::Bool(true));
+            self.march_defs(&mut m);
+            Some(PipelineKey {
+                format: HALF_MARCH_FORMAT,
+                samples,
+                defs: m,
+            })
+        } else {
+            match self.params.tier {
+                FogTier::Classic => {
+                    defs.insert("TIER_CLASSIC", ShaderDef::Bool(true));
+                }
+                FogTier::Integrated => {
+                    defs.insert("TIER_INTEGRATED", ShaderDef::Bool(true));
+                }
+                FogTier::Marched => self.march_defs(&mut defs),
+            }
+            None
+        };
+        Ok((
+            PipelineKey {
+                format,
+                samples,
+                defs,
+            },
+            march,
+        ))
     }
 }
 
@@ -229,6 +410,18 @@ fn relative_view_uniform(view: &View) -> ViewUniform {
     u.world_from_clip = f(clip.inverse());
     u.camera_position = [0.0, 0.0, 0.0, 1.0];
     u
+}
+
+/// Whether depth-buffer values grow with distance for `view`'s projection (standard depth:
+/// true; reverse-Z: false), from the depths of two view-space points on the axis.
+pub fn depth_grows_with_distance(view: &View) -> bool {
+    let p = view.clip_from_view.as_dmat4();
+    let depth = |z: f64| {
+        let c = p * DVec4::new(0.0, 0.0, z, 1.0);
+        c.z / c.w
+    };
+    // NaN (a degenerate projection) counts as growing
+    depth(-2.0).partial_cmp(&depth(-1.0)) != Some(std::cmp::Ordering::Less)
 }
 
 /// Noise tile coordinates of the camera, `camera·scale + offset + phase(scroll)`, wrapped to
@@ -257,8 +450,10 @@ fn create_pipeline(
     device: &wgpu::Device,
     module: &wgpu::ShaderModule,
     key: &PipelineKey,
-    with_volume: bool,
 ) -> FogPipeline {
+    let kind = PassKind::of(key);
+    let in_place = key.defs.contains_key("COLOR_RW");
+    let with_volume = key.defs.contains_key("NOISE_VOLUME");
     let cs = wgpu::ShaderStages::COMPUTE;
     let uniform = |binding| wgpu::BindGroupLayoutEntry {
         binding,
@@ -270,10 +465,29 @@ fn create_pipeline(
         },
         count: None,
     };
-    let mut entries = vec![
-        uniform(0),
-        uniform(1),
-        wgpu::BindGroupLayoutEntry {
+    let texture = |binding| wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: cs,
+        ty: wgpu::BindingType::Texture {
+            sample_type: wgpu::TextureSampleType::Float { filterable: false },
+            view_dimension: wgpu::TextureViewDimension::D2,
+            multisampled: false,
+        },
+        count: None,
+    };
+    let storage = |binding, access, format| wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: cs,
+        ty: wgpu::BindingType::StorageTexture {
+            access,
+            format,
+            view_dimension: wgpu::TextureViewDimension::D2,
+        },
+        count: None,
+    };
+    let mut entries = vec![uniform(0), uniform(1)];
+    if kind != PassKind::Composite {
+        entries.push(wgpu::BindGroupLayoutEntry {
             binding: 2,
             visibility: cs,
             ty: wgpu::BindingType::Buffer {
@@ -282,38 +496,29 @@ fn create_pipeline(
                 min_binding_size: None,
             },
             count: None,
+        });
+    }
+    if kind != PassKind::MarchHalf && !in_place {
+        entries.push(texture(3));
+    }
+    entries.push(wgpu::BindGroupLayoutEntry {
+        binding: 4,
+        visibility: cs,
+        ty: wgpu::BindingType::Texture {
+            sample_type: wgpu::TextureSampleType::Depth,
+            view_dimension: wgpu::TextureViewDimension::D2,
+            multisampled: key.samples > 1,
         },
-        wgpu::BindGroupLayoutEntry {
-            binding: 3,
-            visibility: cs,
-            ty: wgpu::BindingType::Texture {
-                sample_type: wgpu::TextureSampleType::Float { filterable: false },
-                view_dimension: wgpu::TextureViewDimension::D2,
-                multisampled: false,
-            },
-            count: None,
-        },
-        wgpu::BindGroupLayoutEntry {
-            binding: 4,
-            visibility: cs,
-            ty: wgpu::BindingType::Texture {
-                sample_type: wgpu::TextureSampleType::Depth,
-                view_dimension: wgpu::TextureViewDimension::D2,
-                multisampled: key.samples > 1,
-            },
-            count: None,
-        },
-        wgpu::BindGroupLayoutEntry {
-            binding: 5,
-            visibility: cs,
-            ty: wgpu::BindingType::StorageTexture {
-                access: wgpu::StorageTextureAccess::WriteOnly,
-                format: key.format,
-                view_dimension: wgpu::TextureViewDimension::D2,
-            },
-            count: None,
-        },
-    ];
+        count: None,
+    });
+    if kind != PassKind::MarchHalf {
+        let access = if in_place {
+            wgpu::StorageTextureAccess::ReadWrite
+        } else {
+            wgpu::StorageTextureAccess::WriteOnly
+        };
+        entries.push(storage(5, access, key.format));
+    }
     if with_volume {
         entries.push(wgpu::BindGroupLayoutEntry {
             binding: 6,
@@ -331,6 +536,18 @@ fn create_pipeline(
             ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
             count: None,
         });
+    }
+    match kind {
+        PassKind::MarchHalf => {
+            let w = wgpu::StorageTextureAccess::WriteOnly;
+            entries.push(storage(8, w, HALF_MARCH_FORMAT));
+            entries.push(storage(9, w, HALF_LENGTH_FORMAT));
+        }
+        PassKind::Composite => {
+            entries.push(texture(8));
+            entries.push(texture(9));
+        }
+        PassKind::Full => {}
     }
     let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
         label: Some("sfumato fog"),
@@ -350,6 +567,74 @@ fn create_pipeline(
         cache: None,
     });
     FogPipeline { layout, pipeline }
+}
+
+/// The resources a bind group of this node may use.
+struct BindResources<'a> {
+    view: &'a wgpu::Buffer,
+    fog: &'a wgpu::Buffer,
+    lights: &'a wgpu::Buffer,
+    /// The scratch copy of the color (copy path).
+    scratch: Option<&'a wgpu::TextureView>,
+    depth: &'a wgpu::TextureView,
+    color: &'a wgpu::TextureView,
+    volume: Option<&'a NoiseVolume>,
+    half: Option<&'a HalfTextures>,
+}
+
+fn create_bind_group(
+    device: &wgpu::Device,
+    pipe: &FogPipeline,
+    key: &PipelineKey,
+    r: &BindResources<'_>,
+) -> Result<wgpu::BindGroup> {
+    let kind = PassKind::of(key);
+    let in_place = key.defs.contains_key("COLOR_RW");
+    let view = |binding, v| wgpu::BindGroupEntry {
+        binding,
+        resource: wgpu::BindingResource::TextureView(v),
+    };
+    let mut entries = vec![
+        wgpu::BindGroupEntry {
+            binding: 0,
+            resource: r.view.as_entire_binding(),
+        },
+        wgpu::BindGroupEntry {
+            binding: 1,
+            resource: r.fog.as_entire_binding(),
+        },
+    ];
+    if kind != PassKind::Composite {
+        entries.push(wgpu::BindGroupEntry {
+            binding: 2,
+            resource: r.lights.as_entire_binding(),
+        });
+    }
+    if kind != PassKind::MarchHalf && !in_place {
+        entries.push(view(3, r.scratch.ok_or_else(|| missing(Slot::HdrColor))?));
+    }
+    entries.push(view(4, r.depth));
+    if kind != PassKind::MarchHalf {
+        entries.push(view(5, r.color));
+    }
+    if key.defs.contains_key("NOISE_VOLUME") {
+        let vol = r.volume.ok_or_else(|| missing(Slot::NoiseVolume))?;
+        entries.push(view(6, vol.view()));
+        entries.push(wgpu::BindGroupEntry {
+            binding: 7,
+            resource: wgpu::BindingResource::Sampler(vol.sampler()),
+        });
+    }
+    if kind != PassKind::Full {
+        let half = r.half.ok_or_else(|| missing(Slot::HdrColor))?;
+        entries.push(view(8, &half.march.view));
+        entries.push(view(9, &half.length.view));
+    }
+    Ok(device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("sfumato fog"),
+        layout: &pipe.layout,
+        entries: &entries,
+    }))
 }
 
 const INPUTS: &[Slot] = &[Slot::HdrColor, Slot::Depth];
@@ -379,19 +664,22 @@ impl EffectNode for FogNode {
 
     fn prepare(&mut self, cx: &mut PrepareContext<'_>, targets: &FrameTargets<'_>) -> Result<()> {
         let format = targets.color_format();
+        let in_place = targets.color_read_write();
         if !storage_format_ok(format) {
             // typed error before any GPU work
-            self.pipeline_key(format, 1)?;
+            self.pipeline_keys(format, 1, in_place)?;
         }
         let depth = targets.depth().ok_or_else(|| missing(Slot::Depth))?;
-        let key = self.pipeline_key(format, depth.texture().sample_count())?;
+        let (key, march_key) =
+            self.pipeline_keys(format, depth.texture().sample_count(), in_place)?;
         let device = cx.device;
-        let with_volume = self.reads_volume();
-        let composer = &mut *cx.composer;
-        self.pipelines.get_or_try_insert(key.clone(), |k| {
-            let module = composer.create_module(device, SHADER_PATH, SHADER, &k.defs)?;
-            Ok(create_pipeline(device, &module, k, with_volume))
-        })?;
+        for k in std::iter::once(&key).chain(march_key.as_ref()) {
+            let composer = &mut *cx.composer;
+            self.pipelines.get_or_try_insert(k.clone(), |k| {
+                let module = composer.create_module(device, SHADER_PATH, SHADER, &k.defs)?;
+                Ok(create_pipeline(device, &module, k))
+            })?;
+        }
 
         // uniforms
         let view_u = relative_view_uniform(cx.view);
@@ -405,19 +693,32 @@ impl EffectNode for FogNode {
         });
         cx.queue
             .write_buffer(view_buffer, 0, bytemuck::bytes_of(&view_u));
+        let (width, height) = (targets.width(), targets.height());
+        let half = [width.div_ceil(2), height.div_ceil(2)];
         let p = &self.params;
+        let mut flags = 0;
+        if depth_grows_with_distance(cx.view) {
+            flags |= FLAG_DEPTH_GROWS;
+        }
+        // validated finite, so a plain comparison
+        if 1.0 + p.max_distance * p.noise_scale > NOISE_UNWRAPPED_MAX {
+            flags |= FLAG_WRAP_NOISE;
+        }
         let fog_u = FogUniform {
             mist_color: p.mist_color.to_array(),
             density: p.density,
             noise_origin: noise_origin(cx.view, p),
             noise_scale: p.noise_scale,
-            size: [targets.width(), targets.height()],
+            size: [width, height],
             light_count: self.lights.len() as u32,
             steps: p.steps,
             max_distance: p.max_distance,
             contrast: p.contrast,
             jitter: u32::from(p.jitter),
             frame: (cx.view.frame % (1 << 24)) as u32,
+            half_size: half,
+            depth_tolerance: UPSAMPLE_DEPTH_TOLERANCE,
+            flags,
         };
         let fog_buffer = self.fog_buffer.get_or_insert_with(|| {
             device.create_buffer(&wgpu::BufferDescriptor {
@@ -439,6 +740,8 @@ impl EffectNode for FogNode {
                 c: l.attenuation.c,
                 color: l.color.to_array(),
                 q: l.attenuation.q,
+                sqrt_q: l.attenuation.q.sqrt(),
+                pad: [0.0; 3],
             }));
         let needed = self.lights.len().max(1).next_power_of_two() as u64
             * std::mem::size_of::<LightGpu>() as u64;
@@ -460,40 +763,73 @@ impl EffectNode for FogNode {
                 .write_buffer(light_buffer, 0, bytemuck::cast_slice(&self.light_staging));
         }
 
-        // scratch copy of the color
+        // scratch copy of the color: only where it cannot be read and written in place
         let size = wgpu::Extent3d {
-            width: targets.width(),
-            height: targets.height(),
+            width,
+            height,
             depth_or_array_layers: 1,
         };
-        let scratch_ok = self
-            .scratch
-            .as_ref()
-            .is_some_and(|s| s.texture.size() == size && s.texture.format() == format);
-        if !scratch_ok {
-            let texture = device.create_texture(&wgpu::TextureDescriptor {
-                label: Some("sfumato fog scratch"),
-                size,
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format,
-                usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::STORAGE_BINDING,
-                view_formats: &[],
-            });
-            let view = texture.create_view(&Default::default());
-            let bpp = crate::readback::texel_bytes(format).unwrap_or(16);
-            let bytes = u64::from(size.width) * u64::from(size.height) * u64::from(bpp);
-            self.scratch = Some(Scratch {
-                texture,
-                view,
-                bytes,
-            });
-            self.generation += 1;
+        if in_place {
+            if self.scratch.take().is_some() {
+                // the copy pass's bind groups hold the scratch view: release them too
+                self.copy = crate::fullscreen::CopyPass::new();
+                self.generation += 1;
+            }
+        } else {
+            if !self
+                .scratch
+                .as_ref()
+                .is_some_and(|s| s.matches(size, format))
+            {
+                self.scratch = Some(Owned::new(
+                    device,
+                    "sfumato fog scratch",
+                    size,
+                    format,
+                    wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::STORAGE_BINDING,
+                ));
+                self.generation += 1;
+            }
+            if let Some(scratch) = &self.scratch {
+                self.copy
+                    .prepare(device, cx.composer, targets.color(), &scratch.view, format)?;
+            }
         }
-        if let Some(scratch) = &self.scratch {
-            self.copy
-                .prepare(device, cx.composer, targets.color(), &scratch.view, format)?;
+
+        // half-resolution march textures
+        if march_key.is_some() {
+            let hsize = wgpu::Extent3d {
+                width: half[0],
+                height: half[1],
+                depth_or_array_layers: 1,
+            };
+            if !self
+                .half
+                .as_ref()
+                .is_some_and(|h| h.march.matches(hsize, HALF_MARCH_FORMAT))
+            {
+                let usage =
+                    wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::STORAGE_BINDING;
+                self.half = Some(HalfTextures {
+                    march: Owned::new(
+                        device,
+                        "sfumato fog half march",
+                        hsize,
+                        HALF_MARCH_FORMAT,
+                        usage,
+                    ),
+                    length: Owned::new(
+                        device,
+                        "sfumato fog half length",
+                        hsize,
+                        HALF_LENGTH_FORMAT,
+                        usage,
+                    ),
+                });
+                self.generation += 1;
+            }
+        } else if self.half.take().is_some() {
+            self.generation += 1;
         }
 
         let generation = self.generation;
@@ -501,6 +837,7 @@ impl EffectNode for FogNode {
             b.color == *targets.color()
                 && b.depth == *depth
                 && b.key == key
+                && b.march_key == march_key
                 && b.generation == generation
         });
         if let Some(i) = hit {
@@ -508,59 +845,32 @@ impl EffectNode for FogNode {
             let b = self.bind.remove(i);
             self.bind.push(b);
         } else {
+            let res = BindResources {
+                view: view_buffer,
+                fog: fog_buffer,
+                lights: light_buffer,
+                scratch: self.scratch.as_ref().map(|s| &s.view),
+                depth,
+                color: targets.color(),
+                volume: self.volume.as_deref(),
+                half: self.half.as_ref(),
+            };
             let pipe = self
                 .pipelines
                 .get(&key)
                 .ok_or_else(|| missing(Slot::HdrColor))?;
-            let scratch = self
-                .scratch
-                .as_ref()
-                .ok_or_else(|| missing(Slot::HdrColor))?;
-            let mut entries = vec![
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: view_buffer.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: fog_buffer.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: light_buffer.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 3,
-                    resource: wgpu::BindingResource::TextureView(&scratch.view),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 4,
-                    resource: wgpu::BindingResource::TextureView(depth),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 5,
-                    resource: wgpu::BindingResource::TextureView(targets.color()),
-                },
-            ];
-            if with_volume {
-                let vol = self
-                    .volume
-                    .as_ref()
-                    .ok_or_else(|| missing(Slot::NoiseVolume))?;
-                entries.push(wgpu::BindGroupEntry {
-                    binding: 6,
-                    resource: wgpu::BindingResource::TextureView(vol.view()),
-                });
-                entries.push(wgpu::BindGroupEntry {
-                    binding: 7,
-                    resource: wgpu::BindingResource::Sampler(vol.sampler()),
-                });
-            }
-            let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("sfumato fog"),
-                layout: &pipe.layout,
-                entries: &entries,
-            });
+            let group = create_bind_group(device, pipe, &key, &res)?;
+            let march_group = match &march_key {
+                Some(mk) => {
+                    let pipe = self
+                        .pipelines
+                        .get(mk)
+                        .ok_or_else(|| missing(Slot::HdrColor))?;
+                    Some(create_bind_group(device, pipe, mk, &res)?)
+                }
+                None => None,
+            };
+            self.bind_builds += 1;
             self.bind.retain(|b| b.generation == generation);
             if self.bind.len() >= 2 {
                 self.bind.remove(0);
@@ -569,11 +879,20 @@ impl EffectNode for FogNode {
                 color: targets.color().clone(),
                 depth: depth.clone(),
                 key: key.clone(),
+                march_key: march_key.clone(),
                 generation,
                 group,
+                march_group,
             });
         }
-        self.key = Some(key);
+        self.plan = Some(Plan {
+            main: key,
+            march: march_key,
+            in_place,
+            width,
+            height,
+            half,
+        });
         Ok(())
     }
 
@@ -582,39 +901,67 @@ impl EffectNode for FogNode {
         encoder: &mut wgpu::CommandEncoder,
         targets: &FrameTargets<'_>,
     ) -> Result<()> {
-        let key = self.key.as_ref().ok_or_else(|| missing(Slot::HdrColor))?;
-        let pipe = self
-            .pipelines
-            .get(key)
-            .ok_or_else(|| missing(Slot::HdrColor))?;
+        let plan = self.plan.as_ref().ok_or_else(|| missing(Slot::HdrColor))?;
         let depth = targets.depth().ok_or_else(|| missing(Slot::Depth))?;
         let bind = match self.bind.last() {
             Some(b)
                 if b.color == *targets.color()
                     && b.depth == *depth
-                    && b.key == *key
+                    && b.key == plan.main
+                    && b.march_key == plan.march
                     && b.generation == self.generation =>
             {
-                &b.group
+                b
             }
             _ => return Err(missing(Slot::HdrColor)),
         };
-        let scratch = self
-            .scratch
-            .as_ref()
-            .ok_or_else(|| missing(Slot::HdrColor))?;
         let color_texture = targets.color().texture();
-        if color_texture.size() != scratch.texture.size()
-            || color_texture.format() != scratch.texture.format()
+        let (width, height) = (targets.width(), targets.height());
+        if plan.in_place != targets.color_read_write()
+            || (plan.width, plan.height) != (width, height)
+            || color_texture.format() != plan.main.format
         {
             return Err(missing(Slot::HdrColor));
         }
-        self.copy
-            .encode(encoder, targets, "copy", targets.width(), targets.height());
-        let [x, y, z] = workgroups_2d(targets.width(), targets.height());
-        compute_pass(encoder, targets, self.params.tier.name(), |pass| {
-            pass.set_pipeline(&pipe.pipeline);
-            pass.set_bind_group(0, bind, &[]);
+        if !plan.in_place {
+            let scratch = self
+                .scratch
+                .as_ref()
+                .ok_or_else(|| missing(Slot::HdrColor))?;
+            if color_texture.size() != scratch.texture.size() {
+                return Err(missing(Slot::HdrColor));
+            }
+            self.copy.encode(encoder, targets, "copy", width, height);
+        }
+        let main = self
+            .pipelines
+            .get(&plan.main)
+            .ok_or_else(|| missing(Slot::HdrColor))?;
+        if let Some(mk) = &plan.march {
+            let march = self
+                .pipelines
+                .get(mk)
+                .ok_or_else(|| missing(Slot::HdrColor))?;
+            let march_group = bind
+                .march_group
+                .as_ref()
+                .ok_or_else(|| missing(Slot::HdrColor))?;
+            let [x, y, z] = workgroups_2d(plan.half[0], plan.half[1]);
+            compute_pass(encoder, targets, "march_half", |pass| {
+                pass.set_pipeline(&march.pipeline);
+                pass.set_bind_group(0, march_group, &[]);
+                pass.dispatch_workgroups(x, y, z);
+            });
+        }
+        let label = if plan.march.is_some() {
+            "composite"
+        } else {
+            self.params.tier.name()
+        };
+        let [x, y, z] = workgroups_2d(width, height);
+        compute_pass(encoder, targets, label, |pass| {
+            pass.set_pipeline(&main.pipeline);
+            pass.set_bind_group(0, &bind.group, &[]);
             pass.dispatch_workgroups(x, y, z);
         });
         Ok(())
@@ -622,13 +969,21 @@ impl EffectNode for FogNode {
 
     fn stats(&self) -> NodeStats {
         let buf = |b: &Option<wgpu::Buffer>| b.as_ref().map_or(0, |b| b.size());
+        let (in_place, half) = match &self.plan {
+            Some(p) => (p.in_place, p.march.is_some()),
+            None => (false, self.half_res()),
+        };
         NodeStats {
             pipelines: self.pipelines.len() + self.copy.pipelines(),
             gpu_bytes: buf(&self.view_buffer)
                 + buf(&self.fog_buffer)
                 + buf(&self.light_buffer)
-                + self.scratch.as_ref().map_or(0, |s| s.bytes),
-            passes_per_frame: 2,
+                + self.scratch.as_ref().map_or(0, |s| s.bytes)
+                + self
+                    .half
+                    .as_ref()
+                    .map_or(0, |h| h.march.bytes + h.length.bytes),
+            passes_per_frame: u32::from(!in_place) + if half { 2 } else { 1 },
             noise_volume: self.volume.is_some() && self.reads_volume(),
         }
     }
@@ -672,12 +1027,50 @@ mod tests {
         let mut c = crate::shader::ShaderComposer::new().unwrap();
         for defs in [
             &["TIER_CLASSIC"][..],
+            &["TIER_CLASSIC", "COLOR_RW"],
             &["TIER_INTEGRATED", "OUT_RGBA32F"],
+            &["TIER_INTEGRATED", "OUT_RGBA32F", "COLOR_RW", "DEPTH_MS"],
             &["TIER_MARCHED"],
             &["TIER_MARCHED", "NOISE_VOLUME"],
+            &["TIER_MARCHED", "PASS_MARCH_HALF"],
+            &[
+                "TIER_MARCHED",
+                "PASS_MARCH_HALF",
+                "NOISE_VOLUME",
+                "DEPTH_MS",
+            ],
+            &["PASS_COMPOSITE"],
+            &["PASS_COMPOSITE", "COLOR_RW", "OUT_RGBA32F"],
         ] {
-            let d: ShaderDefs = defs.iter().map(|k| (*k, ShaderDef::Bool(true))).collect();
+            let mut d: ShaderDefs = defs.iter().map(|k| (*k, ShaderDef::Bool(true))).collect();
             c.compose(SHADER_PATH, SHADER, &d).unwrap();
+            if defs[0] == "TIER_MARCHED" {
+                for n in [1u32, 3, 8] {
+                    d.insert("LIGHT_SLOTS", ShaderDef::UInt(n));
+                    if n == 1 {
+                        d.insert("SINGLE_LIGHT", ShaderDef::Bool(true));
+                    } else {
+                        d.remove("SINGLE_LIGHT");
+                    }
+                    c.compose(SHADER_PATH, SHADER, &d).unwrap();
+                }
+            }
         }
+    }
+
+    #[test]
+    fn depth_direction_of_the_projections() {
+        let mut v = View::look_at(
+            glam::Vec3::ZERO,
+            glam::Vec3::NEG_Z,
+            1.0,
+            [16, 16],
+            0.1,
+            100.0,
+        );
+        assert!(depth_grows_with_distance(&v));
+        v.clip_from_view =
+            glam::camera::rh::proj::directx::perspective_infinite_reverse(1.0, 1.0, 0.1);
+        assert!(!depth_grows_with_distance(&v));
     }
 }

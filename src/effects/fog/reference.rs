@@ -5,7 +5,7 @@
 
 use glam::{DMat4, DVec3, DVec4};
 
-use super::settings::{Fog, FogLight, FogTier};
+use super::settings::{Fog, FogLight, FogTier, MarchResolution, UPSAMPLE_DEPTH_TOLERANCE};
 use crate::noise::reference as noise;
 use crate::view::{wrap_time, View};
 
@@ -220,6 +220,20 @@ pub fn marched(
     steps: u32,
     xi: f64,
 ) -> [f64; 4] {
+    let (tr, s) = march_terms(end, lights, fog, origin, steps, xi);
+    finish(f, tr, s)
+}
+
+/// The march of [`marched`] alone: transmittance `T` and in-scattering `S` (mist color
+/// included) of the segment camera → `end`.
+pub fn march_terms(
+    end: DVec3,
+    lights: &[LightF64],
+    fog: &Fog,
+    origin: DVec3,
+    steps: u32,
+    xi: f64,
+) -> (f64, DVec3) {
     let sigma = f64::from(fog.density);
     let scale = f64::from(fog.noise_scale);
     let contrast = f64::from(fog.contrast);
@@ -241,7 +255,7 @@ pub fn marched(
             tr *= (-opt).exp();
         }
     }
-    finish(f, tr, fog.mist_color.as_dvec3() * s)
+    (tr, fog.mist_color.as_dvec3() * s)
 }
 
 /// A host frame for the reference: camera, per-pixel color and depth, row-major.
@@ -260,30 +274,24 @@ pub struct FrameInput<'a> {
 }
 
 /// The whole reference image for `fog` (its tier; Marched with `march_steps` f64 steps, ξ from
-/// `fog.jitter`), on all cores.
+/// `fog.jitter`, at `fog.march_resolution`: [`MarchResolution::Half`] is [`image_half`]), on
+/// all cores.
 pub fn image(
     frame: &FrameInput<'_>,
     fog: &Fog,
     lights: &[FogLight],
     march_steps: u32,
 ) -> Vec<[f64; 4]> {
+    if fog.tier == FogTier::Marched && fog.march_resolution == MarchResolution::Half {
+        return image_half(frame, fog, lights, march_steps);
+    }
     let inv = rel_from_clip(frame.view);
     let ls = lights_relative(frame.view, lights);
     let origin = noise_origin(frame.view, fog);
     let (w, h) = (frame.width, frame.height);
     crate::harness::bench::par_image(w, h, |x, y| {
         let i = (y * w + x) as usize;
-        // the shader computes uv in f32
-        let uv = [
-            f64::from((x as f32 + 0.5) / w as f32),
-            f64::from((y as f32 + 0.5) / h as f32),
-        ];
-        let end = segment_end(
-            &inv,
-            uv,
-            f64::from(frame.depth[i]),
-            f64::from(fog.max_distance),
-        );
+        let end = pixel_end(frame, &inv, x, y, fog);
         let f = sanitize(frame.color[i]);
         match fog.tier {
             FogTier::Classic => classic(f, end, &ls, fog),
@@ -293,6 +301,177 @@ pub fn image(
                 marched(f, end, &ls, fog, origin, march_steps, xi)
             }
         }
+    })
+}
+
+/// The segment end of pixel (x, y) of `frame` (uv computed in f32, as the shader does).
+pub fn pixel_end(frame: &FrameInput<'_>, inv: &DMat4, x: u32, y: u32, fog: &Fog) -> DVec3 {
+    let (w, h) = (frame.width, frame.height);
+    let uv = [
+        f64::from((x as f32 + 0.5) / w as f32),
+        f64::from((y as f32 + 0.5) / h as f32),
+    ];
+    let i = (y * w + x) as usize;
+    segment_end(
+        inv,
+        uv,
+        f64::from(frame.depth[i]),
+        f64::from(fog.max_distance),
+    )
+}
+
+/// Size of the half-resolution march of a `width × height` target: ⌈w/2⌉ × ⌈h/2⌉.
+pub fn half_size(width: u32, height: u32) -> (u32, u32) {
+    (width.div_ceil(2), height.div_ceil(2))
+}
+
+/// The pixel whose depth (and jitter) the ray of block (bx, by) takes: of the block's pixels
+/// inside the image, in the order (0,0), (1,0), (0,1), (1,1), the farthest (even `bx + by`) or
+/// the nearest (odd) by the depth-buffer value (`grows`: values grow with distance); ties keep
+/// the first.
+pub fn block_pixel(frame: &FrameInput<'_>, grows: bool, bx: u32, by: u32) -> (u32, u32) {
+    let far = (bx + by).is_multiple_of(2);
+    let depth = |x: u32, y: u32| frame.depth[(y * frame.width + x) as usize];
+    let mut best = (2 * bx, 2 * by);
+    let mut bd = depth(best.0, best.1);
+    for k in 1..4u32 {
+        let c = (2 * bx + (k & 1), 2 * by + (k >> 1));
+        if c.0 < frame.width && c.1 < frame.height {
+            let d = depth(c.0, c.1);
+            let farther = if grows { d > bd } else { d < bd };
+            let nearer = if grows { d < bd } else { d > bd };
+            if (far && farther) || (!far && nearer) {
+                best = c;
+                bd = d;
+            }
+        }
+    }
+    best
+}
+
+/// One half-resolution sample: in-scattering `S` (mist color included, clamped to
+/// `[0, F16_MAX]`), transmittance `T` (in \[0, 1\]) and the segment length of its ray.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HalfSample {
+    /// In-scattering `S`.
+    pub inscatter: DVec3,
+    /// Transmittance `T`.
+    pub transmittance: f64,
+    /// Segment length `L` of the block's ray.
+    pub length: f64,
+}
+
+/// The half-resolution march of [`MarchResolution::Half`]: one sample per 2×2 block, row-major
+/// over [`half_size`]: the ray through the block's centre (full-resolution coordinates
+/// `2b + 1`, uv in f32 as the shader computes it) to the depth of [`block_pixel`], with that
+/// pixel's jitter.
+pub fn half_samples(
+    frame: &FrameInput<'_>,
+    fog: &Fog,
+    lights: &[FogLight],
+    march_steps: u32,
+) -> Vec<HalfSample> {
+    let inv = rel_from_clip(frame.view);
+    let ls = lights_relative(frame.view, lights);
+    let origin = noise_origin(frame.view, fog);
+    let grows = super::node::depth_grows_with_distance(frame.view);
+    let (hw, hh) = half_size(frame.width, frame.height);
+    let block_end = |bx: u32, by: u32| {
+        let (x, y) = block_pixel(frame, grows, bx, by);
+        let uv = [
+            f64::from((2 * bx + 1) as f32 / frame.width as f32),
+            f64::from((2 * by + 1) as f32 / frame.height as f32),
+        ];
+        let depth = f64::from(frame.depth[(y * frame.width + x) as usize]);
+        (
+            (x, y),
+            segment_end(&inv, uv, depth, f64::from(fog.max_distance)),
+        )
+    };
+    let terms = crate::harness::bench::par_image(hw, hh, |bx, by| {
+        let ((x, y), end) = block_end(bx, by);
+        let xi = jitter_offset(x, y, frame.view.frame, fog.jitter);
+        let (tr, s) = march_terms(end, &ls, fog, origin, march_steps, xi);
+        let c = |v: f64| {
+            if v.is_nan() {
+                0.0
+            } else {
+                v.clamp(0.0, F16_MAX)
+            }
+        };
+        [c(s.x), c(s.y), c(s.z), tr.clamp(0.0, 1.0)]
+    });
+    terms
+        .iter()
+        .enumerate()
+        .map(|(i, t)| {
+            let (bx, by) = (i as u32 % hw, i as u32 / hw);
+            HalfSample {
+                inscatter: DVec3::new(t[0], t[1], t[2]),
+                transmittance: t[3],
+                length: block_end(bx, by).1.length(),
+            }
+        })
+        .collect()
+}
+
+/// The 4 half-resolution samples nearest to pixel (x, y) (block centres at full-resolution
+/// coordinates `2b + 1`, indices clamped to the half image) and their bilinear weights.
+pub fn upsample_taps(x: u32, y: u32, half: (u32, u32)) -> [((u32, u32), f64); 4] {
+    let hc = [f64::from(x) * 0.5 - 0.25, f64::from(y) * 0.5 - 0.25];
+    let fl = [hc[0].floor(), hc[1].floor()];
+    let fr = [hc[0] - fl[0], hc[1] - fl[1]];
+    let c = |v: f64, n: u32| (v.max(0.0) as u32).min(n - 1);
+    let (x0, x1) = (c(fl[0], half.0), c(fl[0] + 1.0, half.0));
+    let (y0, y1) = (c(fl[1], half.1), c(fl[1] + 1.0, half.1));
+    [
+        ((x0, y0), (1.0 - fr[0]) * (1.0 - fr[1])),
+        ((x1, y0), fr[0] * (1.0 - fr[1])),
+        ((x0, y1), (1.0 - fr[0]) * fr[1]),
+        ((x1, y1), fr[0] * fr[1]),
+    ]
+}
+
+/// Marched at [`MarchResolution::Half`]: [`half_samples`], then per pixel the depth-aware
+/// upsample — the 4 [`upsample_taps`] weighted bilinearly times
+/// `max(0, 1 − |L_i − L|/(tol·L))` ([`UPSAMPLE_DEPTH_TOLERANCE`]), normalized; the tap of the
+/// nearest length when every weight vanishes — and `out = f·T + S`.
+pub fn image_half(
+    frame: &FrameInput<'_>,
+    fog: &Fog,
+    lights: &[FogLight],
+    march_steps: u32,
+) -> Vec<[f64; 4]> {
+    let samples = half_samples(frame, fog, lights, march_steps);
+    let half = half_size(frame.width, frame.height);
+    let inv = rel_from_clip(frame.view);
+    let tol = f64::from(UPSAMPLE_DEPTH_TOLERANCE);
+    let w = frame.width;
+    crate::harness::bench::par_image(w, frame.height, |x, y| {
+        let f = sanitize(frame.color[(y * w + x) as usize]);
+        let lp = pixel_end(frame, &inv, x, y, fog).length();
+        let mut acc = [0.0f64; 4];
+        let mut wsum = 0.0;
+        let mut nearest = (f64::INFINITY, [0.0f64; 4]);
+        for ((hx, hy), b) in upsample_taps(x, y, half) {
+            let s = &samples[(hy * half.0 + hx) as usize];
+            let v = [s.inscatter.x, s.inscatter.y, s.inscatter.z, s.transmittance];
+            let dl = (s.length - lp).abs();
+            let wt = b * (1.0 - dl / (tol * lp + 1e-30)).max(0.0);
+            for c in 0..4 {
+                acc[c] += wt * v[c];
+            }
+            wsum += wt;
+            if dl < nearest.0 {
+                nearest = (dl, v);
+            }
+        }
+        let v = if wsum > 0.0 {
+            acc.map(|a| a / wsum)
+        } else {
+            nearest.1
+        };
+        finish(f, v[3], DVec3::new(v[0], v[1], v[2]))
     })
 }
 

@@ -48,6 +48,58 @@ impl FogTier {
     }
 }
 
+/// At which resolution [`FogTier::Marched`] marches its rays (the other tiers ignore it: their
+/// closed forms cost one evaluation per pixel either way).
+///
+/// Valid values: the two variants. Default [`MarchResolution::Half`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum MarchResolution {
+    /// One ray per pixel, composited in the same pass (the exact per-pixel march).
+    Full,
+    /// One ray per 2×2 pixel block (⌈w/2⌉ × ⌈h/2⌉ rays, a quarter of the cost of the march),
+    /// then a full-resolution depth-aware (joint bilateral) upsample that composites
+    /// `out = f·T + S`. Each block's ray runs through the block's centre (where the upsample's
+    /// bilinear weights place the sample) to the depth of one of its pixels, picked by a
+    /// checkerboard over the blocks: even blocks (`bx + by` even) take their farthest pixel,
+    /// odd blocks their nearest, so on both sides of a depth edge every full-resolution pixel
+    /// finds a sample of its own surface among its 4 nearest half-resolution samples (always
+    /// the farthest would lose thin foreground objects; always the nearest, thin gaps). The
+    /// upsample weighs those 4 samples bilinearly times `max(0, 1 − |L_i − L|/(tol·L))` (`L`
+    /// the pixel's segment length, `L_i` the sample's, `tol` =
+    /// [`UPSAMPLE_DEPTH_TOLERANCE`]); when every weight vanishes it takes the sample of the
+    /// nearest length. Its error against the full-resolution march is in the bench rows
+    /// `marched_resolution_l<n>`.
+    #[default]
+    Half,
+}
+
+impl MarchResolution {
+    /// Pixels per march ray along each axis: 1 (Full) or 2 (Half).
+    pub fn divisor(self) -> u32 {
+        match self {
+            MarchResolution::Full => 1,
+            MarchResolution::Half => 2,
+        }
+    }
+
+    /// Short lowercase name (`full`, `half`), used in bench rows and reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            MarchResolution::Full => "full",
+            MarchResolution::Half => "half",
+        }
+    }
+}
+
+/// Relative segment-length tolerance of the [`MarchResolution::Half`] upsample: a
+/// half-resolution sample whose segment length differs from the pixel's by `tol·L` or more gets
+/// weight 0 (the weight falls linearly from 1 at equal lengths). 0.2 was chosen from 0.05 …
+/// 0.5 on the synthetic street, a depth-edge scene and smooth ground (f64 models at 96×64 and
+/// 384×256): the smallest error on the depth edges at 384×256 and within 25 % of the best
+/// tolerance everywhere else; a plain bilinear upsample had 1.6× (96×64) to 4.6× (384×256)
+/// its error on the street.
+pub const UPSAMPLE_DEPTH_TOLERANCE: f32 = 0.2;
+
 /// The seed's attenuation `a = 1/(c + q·d²)` of one light volume.
 ///
 /// "A `c` of 1 would result in a lighting that completely takes over the scene for the line
@@ -221,6 +273,14 @@ pub struct Fog {
     /// (channel r, fBm in \[0, 1\]); `0` gives a homogeneous medium `D = 1`, identical to
     /// Integrated for one light. In \[0, 1000\]. Default 1.5.
     pub contrast: f32,
+    /// Resolution of the Marched tier's rays (ignored by Classic and Integrated): every variant
+    /// is valid. Default [`MarchResolution::Half`] (one ray per 2×2 block, depth-aware
+    /// upsample): a quarter of the rays, and on the synthetic street (480×270, 32 steps, jitter
+    /// on, against the full-resolution brute force) rel RMSE 0.042 / 0.036 against 0.066 /
+    /// 0.055 at full resolution for 1 / 4 lights (the upsample also averages the jitter noise),
+    /// FLIP 0.017 against 0.013 (softer detail at light coronas and depth edges). Use
+    /// [`MarchResolution::Full`] for the exact per-pixel march.
+    pub march_resolution: MarchResolution,
 }
 
 impl Fog {
@@ -241,13 +301,15 @@ impl Fog {
         noise_offset: Vec3::ZERO,
         noise_scroll: Vec3::new(0.01, 0.002, 0.005),
         contrast: 1.5,
+        march_resolution: MarchResolution::Half,
     };
     /// The seed's technique, exactly.
     pub const CLASSIC: Self = Self {
         tier: FogTier::Classic,
         ..Self::INTEGRATED
     };
-    /// The ray-marched heterogeneous mist, 32 steps, 128³ RGBA8 volume.
+    /// The ray-marched heterogeneous mist, 32 steps, 128³ RGBA8 volume, marched at half
+    /// resolution ([`MarchResolution::Half`]).
     pub const MARCHED: Self = Self {
         tier: FogTier::Marched,
         ..Self::INTEGRATED
@@ -336,6 +398,7 @@ impl Fog {
         if let Some(v) = self.volume_request() {
             v.validate()?;
         }
+        // march_resolution: every variant is valid
         Ok(())
     }
 }

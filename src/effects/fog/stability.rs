@@ -5,7 +5,14 @@
 //!
 //! Bounds: Classic is bounded by the output clamp 65504; Integrated and Marched are a convex
 //! blend of the scene and the lights' mist colors, so they are bounded by
-//! `max(max f, max m·l_i)` (+0.1 % for f32).
+//! `max(max f, max m·l_i)` (+0.1 % for f32). The half-resolution upsample is a convex
+//! combination of such samples, so the same bound holds for [`MarchResolution::Half`].
+//!
+//! Every GPU case renders twice, through the in-place path (the color bound `read_write`, where
+//! the device allows it) and through the copy path, and fails unless both give the same bits.
+//! The `marched_half_*` cases run [`MarchResolution::Half`] and are judged against the f64
+//! model of the same algorithm ([`reference::image_half`]); `marched_half_size_*` cover odd and
+//! degenerate target sizes (1×1, 1×N, N×1, 1919×1079).
 
 use std::sync::Arc;
 
@@ -13,8 +20,8 @@ use glam::{DVec3, Vec3};
 
 use super::node::FogNode;
 use super::reference::{self, F16_MAX};
-use super::settings::{Attenuation, Fog, FogLight, FogTier};
-use super::synthetic::{render, street_lights, Projection, SyntheticFrame};
+use super::settings::{Attenuation, Fog, FogLight, FogTier, MarchResolution};
+use super::synthetic::{render_path, street_lights, Projection, SyntheticFrame};
 use crate::context::HeadlessContext;
 use crate::error::Result;
 use crate::harness::metrics::scan;
@@ -81,11 +88,24 @@ pub fn bound(case: &FogCase) -> f64 {
     fmax.max(lmax) * 1.001 + 1e-6
 }
 
-/// Renders `case` on the GPU into `Rgba32Float` (creating the noise volume it asks for).
+/// Renders `case` on the GPU into `Rgba32Float` (creating the noise volume it asks for), in
+/// place where the device can bind the color `read_write`.
 ///
 /// # Errors
 /// Parameter, node and device errors.
 pub fn render_case(ctx: &HeadlessContext, case: &FogCase) -> Result<Vec<[f32; 4]>> {
+    render_case_path(ctx, case, true)
+}
+
+/// As [`render_case`], choosing the color path (`in_place` false: the copy path).
+///
+/// # Errors
+/// Parameter, node and device errors.
+pub fn render_case_path(
+    ctx: &HeadlessContext,
+    case: &FogCase,
+    in_place: bool,
+) -> Result<Vec<[f32; 4]>> {
     let mut composer = ShaderComposer::new()?;
     let vol = match case.fog.volume_request() {
         Some(d) => Some(Arc::new(NoiseVolume::new(
@@ -97,13 +117,30 @@ pub fn render_case(ctx: &HeadlessContext, case: &FogCase) -> Result<Vec<[f32; 4]
         None => None,
     };
     let mut node = FogNode::new(case.fog, &case.lights, vol)?;
-    render(
+    render_path(
         ctx,
         &mut composer,
         &mut node,
         &case.frame,
         wgpu::TextureFormat::Rgba32Float,
+        in_place,
     )
+}
+
+/// The first pixel where two renders differ in any bit, as a message.
+pub fn paths_differ(a: &[[f32; 4]], b: &[[f32; 4]]) -> Option<String> {
+    if a.len() != b.len() {
+        return Some(format!("{} vs {} pixels", a.len(), b.len()));
+    }
+    a.iter()
+        .zip(b)
+        .position(|(p, q)| (0..4).any(|c| p[c].to_bits() != q[c].to_bits()))
+        .map(|i| {
+            format!(
+                "in-place and copy paths differ at pixel {i}: {:?} vs {:?}",
+                a[i], b[i]
+            )
+        })
 }
 
 /// A GPU output and its f64 reference.
@@ -120,7 +157,7 @@ pub fn run_case(ctx: &HeadlessContext, case: &FogCase) -> Result<GpuAndReference
     Ok((out, r))
 }
 
-/// Runs `case` and judges it with tolerance `abs + rel·|ref|`.
+/// Runs `case` (both color paths) and judges it with tolerance `abs + rel·|ref|`.
 ///
 /// # Errors
 /// Node and device errors (a validation error is returned, not judged: see [`rejects`]).
@@ -131,10 +168,34 @@ pub fn judge_case(
     rel: f64,
 ) -> Result<CaseOutcome> {
     let (out, r) = run_case(ctx, case)?;
+    let copy = render_case_path(ctx, case, false)?;
     let all = scan(&out, 4);
     // the bound is on the color (alpha passes through, sanitized)
     let s = scan(&out, 3);
-    let mut d = disagreement(&out, &r, abs, rel);
+    let mut d = paths_differ(&out, &copy).or_else(|| disagreement(&out, &r, abs, rel));
+    if d.is_none() && all.min_value < 0.0 {
+        d = Some(format!("min {} below 0", all.min_value));
+    }
+    Ok(CaseOutcome::judge(
+        all.nan_count,
+        all.inf_count,
+        s.max_value,
+        bound(case),
+        d,
+    ))
+}
+
+/// Runs `case` (both color paths) and judges NaN/Inf, the bound and the agreement of the paths
+/// only (for frames too large for the f64 reference).
+///
+/// # Errors
+/// Node and device errors.
+pub fn judge_finite(ctx: &HeadlessContext, case: &FogCase) -> Result<CaseOutcome> {
+    let out = render_case(ctx, case)?;
+    let copy = render_case_path(ctx, case, false)?;
+    let all = scan(&out, 4);
+    let s = scan(&out, 3);
+    let mut d = paths_differ(&out, &copy);
     if d.is_none() && all.min_value < 0.0 {
         d = Some(format!("min {} below 0", all.min_value));
     }
@@ -164,15 +225,31 @@ fn street(n: usize) -> FogCase {
     }
 }
 
-/// `case` with tier `tier` (Marched: ALU noise, no jitter, [`CASE_STEPS`] steps).
+/// `case` with tier `tier` (Marched: ALU noise, no jitter, [`CASE_STEPS`] steps, full
+/// resolution).
 pub fn with_tier(mut case: FogCase, tier: FogTier) -> FogCase {
     case.fog.tier = tier;
     if tier == FogTier::Marched {
         case.fog.noise_source = NoiseSource::Alu;
         case.fog.jitter = false;
         case.fog.steps = CASE_STEPS;
+        case.fog.march_resolution = MarchResolution::Full;
     }
     case
+}
+
+/// `case` as Marched ([`with_tier`]) at [`MarchResolution::Half`].
+pub fn with_half(case: FogCase) -> FogCase {
+    let mut c = with_tier(case, FogTier::Marched);
+    c.fog.march_resolution = MarchResolution::Half;
+    c
+}
+
+/// The street at `width × height` with 4 lights, Marched at half resolution.
+fn half_sized(width: u32, height: u32) -> FogCase {
+    let mut c = street(4);
+    c.frame = SyntheticFrame::street(width, height, DVec3::ZERO, Projection::Standard);
+    with_half(c)
 }
 
 /// The light at the camera position.
@@ -270,9 +347,31 @@ fn stiff_extinction() -> FogCase {
     c
 }
 
+/// `build` at [`MarchResolution::Half`].
+fn half(mut c: FogCase) -> FogCase {
+    c.fog.march_resolution = MarchResolution::Half;
+    c
+}
+
 /// Agreement tolerance of the GPU (f32) against f64: relative 1e-3 plus 1e-5 absolute.
 const ABS: f64 = 1e-5;
 const REL: f64 = 1e-3;
+
+/// Agreement tolerance of the half-resolution cases against the f64 model of the same
+/// algorithm: relative 2e-3 plus 1e-5 absolute. The half-resolution samples are stored as f16
+/// (S and T each rounded by up to half an f16 ulp, 4.9e-4 relative) on top of the f32 march
+/// (measured up to 2.5e-4 relative on the street).
+const REL_HALF: f64 = 2e-3;
+
+macro_rules! gpu_case_half {
+    ($name:expr, $build:expr) => {
+        StabilityCase {
+            effect: "fog",
+            name: $name,
+            run: |ctx| judge_case(ctx, &$build, ABS, REL_HALF),
+        }
+    };
+}
 
 macro_rules! gpu_case {
     ($name:expr, $build:expr) => {
@@ -386,6 +485,54 @@ pub fn cases() -> Vec<StabilityCase> {
             c.fog.noise_scroll = Vec3::new(0.37, -0.11, 0.05);
             c
         }),
+        gpu_case_half!("marched_half_camera_at_light", half(camera_at_light(M))),
+        gpu_case_half!(
+            "marched_half_fragment_at_camera",
+            half(fragment_at_camera(M))
+        ),
+        gpu_case_half!(
+            "marched_half_light_behind_occluder",
+            half(light_behind_occluder(M))
+        ),
+        gpu_case_half!(
+            "marched_half_sky_far_plane",
+            half(sky(M, Projection::Standard))
+        ),
+        gpu_case_half!(
+            "marched_half_sky_reverse_infinite",
+            half(sky(M, Projection::ReverseInfinite))
+        ),
+        gpu_case_half!(
+            "marched_half_c_min_at_light",
+            half(attenuation(M, Attenuation { c: 1e-6, q: 1.0 }, true))
+        ),
+        gpu_case_half!(
+            "marched_half_q_zero",
+            half(attenuation(M, Attenuation { c: 2.0, q: 0.0 }, false))
+        ),
+        gpu_case_half!(
+            "marched_half_q_1e8",
+            half(attenuation(M, Attenuation { c: 2.0, q: 1e8 }, false))
+        ),
+        gpu_case_half!("marched_half_zero_lights", with_half(street(0))),
+        gpu_case_half!("marched_half_one_light", with_half(street(1))),
+        gpu_case_half!("marched_half_256_lights", with_half(street(256))),
+        gpu_case_half!("marched_half_huge_world_1e6", half(huge_world(M))),
+        gpu_case_half!("marched_half_nan_inf_input", half(nan_color(M))),
+        gpu_case_half!("marched_half_stiff_extinction", half(stiff_extinction())),
+        gpu_case_half!("marched_half_size_1x1", half_sized(1, 1)),
+        gpu_case_half!("marched_half_size_1x37", half_sized(1, 37)),
+        gpu_case_half!("marched_half_size_37x1", half_sized(37, 1)),
+        gpu_case_half!("marched_half_size_63x47", half_sized(63, 47)),
+        StabilityCase {
+            effect: "fog",
+            name: "marched_half_size_1919x1079",
+            run: |ctx| {
+                let mut c = half_sized(1919, 1079);
+                c.fog.steps = 4;
+                judge_finite(ctx, &c)
+            },
+        },
         StabilityCase {
             effect: "fog",
             name: "nan_density_rejected",

@@ -221,7 +221,8 @@ pub fn street_lights(n: usize, origin: DVec3) -> Vec<FogLight> {
 }
 
 /// Renders `node` once over `frame` into a fresh offscreen target of `format` (with depth) and
-/// reads the color back.
+/// reads the color back. The targets declare the color `read_write` where the device allows it
+/// ([`Offscreen::read_write`]), so the node works in place there.
 ///
 /// # Errors
 /// Node, readback and device validation errors.
@@ -232,10 +233,29 @@ pub fn render(
     frame: &SyntheticFrame,
     format: wgpu::TextureFormat,
 ) -> Result<Vec<[f32; 4]>> {
+    render_path(ctx, composer, node, frame, format, true)
+}
+
+/// As [`render`], choosing the color path: `in_place` true declares the color `read_write`
+/// where the device allows it (the node then reads and writes it in place), false never (the
+/// node copies the color first).
+///
+/// # Errors
+/// Node, readback and device validation errors.
+pub fn render_path(
+    ctx: &HeadlessContext,
+    composer: &mut ShaderComposer,
+    node: &mut FogNode,
+    frame: &SyntheticFrame,
+    format: wgpu::TextureFormat,
+    in_place: bool,
+) -> Result<Vec<[f32; 4]>> {
     let target = Offscreen::new(&ctx.device, frame.width, frame.height, format, true);
     target.upload(&ctx.queue, &frame.color);
     write_depth(ctx, composer, &target, &frame.depth)?;
-    let targets = target.targets()?;
+    let targets = target
+        .targets()?
+        .with_color_read_write(in_place && target.read_write);
     check_inputs(node.label(), node.inputs(), &targets)?;
     let mut enc = ctx.device.create_command_encoder(&Default::default());
     let mut cx = PrepareContext {
