@@ -54,7 +54,7 @@ use bevy_transform::TransformPlugin;
 use bevy_window::{ExitCondition, WindowPlugin};
 use glam::Vec3;
 use sfumato::bevy::{SfumatoPlugin, SfumatoStats};
-use sfumato::effects::fog::{Fog, FogLight, FogTier};
+use sfumato::effects::fog::{Fog, FogLight, FogTier, MarchResolution};
 use sfumato::effects::glow::Glow;
 
 const USAGE: &str = "\
@@ -293,10 +293,12 @@ impl Bench {
                 cam.insert(Bloom::NATURAL);
             }
             Setup::SfumatoFogMarched => {
+                // full resolution, like Bevy's VolumetricFog (sfumato's default marches at half)
                 cam.insert(Fog {
                     tier: FogTier::Marched,
                     steps: STEPS,
                     max_distance: 60.0,
+                    march_resolution: MarchResolution::Full,
                     ..Fog::MARCHED
                 });
             }
