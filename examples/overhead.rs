@@ -19,7 +19,7 @@ use sfumato::effects::fog::{Fog, FogNode};
 use sfumato::effects::glow::{bench_scene, Glow, GlowNode};
 use sfumato::harness::{ClockWarmer, GpuTimer, Offscreen, TimingStats};
 use sfumato::node::{compute_pass, run_nodes, EffectNode, FrameTargets, PrepareContext};
-use sfumato::shader::ShaderComposer;
+use sfumato::shader::{ShaderComposer, ShaderDef, ShaderDefs};
 use sfumato::View;
 
 const FRAMES: u32 = 60;
@@ -181,6 +181,67 @@ fn main() -> sfumato::Result<()> {
             &format!("{kind}_x{n}_perpass_{per_pass}_warm_{hot}"),
             &stats,
         );
+    }
+
+    // 1b. what bounds a full-screen pass: the same rgba16f copy with other workgroup shapes and
+    // pixels per invocation (8x8, 1 px is what the nodes use), and a transfer copy
+    let copy_dst = Offscreen::new(&ctx.device, w, h, wgpu::TextureFormat::Rgba16Float, false);
+    for (wx, wy, px) in [
+        (8u32, 8u32, 1u32),
+        (16, 16, 1),
+        (32, 8, 1),
+        (8, 8, 2),
+        (16, 16, 2),
+        (8, 8, 4),
+    ] {
+        let defs: ShaderDefs = [
+            ("WG_X", ShaderDef::UInt(wx)),
+            ("WG_Y", ShaderDef::UInt(wy)),
+            ("PX", ShaderDef::UInt(px)),
+        ]
+        .into_iter()
+        .collect();
+        let pipe = composer.compute_pipeline(
+            &ctx.device,
+            "wgsl/harness/copy_variants.wgsl",
+            include_str!("../wgsl/harness/copy_variants.wgsl"),
+            &defs,
+            "copy variant",
+        )?;
+        let bg = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: None,
+            layout: &pipe.get_bind_group_layout(0),
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::TextureView(&target.color_view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::TextureView(&copy_dst.color_view),
+                },
+            ],
+        });
+        let groups = [w.div_ceil(wx * px).max(1), h.div_ceil(wy * px).max(1)];
+        let mut timer = GpuTimer::new(&ctx.device)?;
+        for i in 0..WARMUP + FRAMES {
+            timer.set_recording(i >= WARMUP);
+            let mut enc = ctx.device.create_command_encoder(&Default::default());
+            warm(true, i == 0, &mut enc)?;
+            {
+                let t = copy_dst.targets()?.with_profiler(timer.profiler());
+                compute_pass(&mut enc, &t, "copy", |pass| {
+                    pass.set_pipeline(&pipe);
+                    pass.set_bind_group(0, &bg, &[]);
+                    pass.dispatch_workgroups(groups[0], groups[1], 1);
+                });
+            }
+            timer.resolve(&mut enc);
+            let index = ctx.queue.submit([enc.finish()]);
+            timer.end_frame_pipelined(&ctx.device, &ctx.queue, Some(index))?;
+        }
+        timer.flush(&ctx.device, &ctx.queue)?;
+        print(&format!("copy_wg{wx}x{wy}_px{px}"), &timer.stats());
     }
 
     // 2. glow default and fog integrated: per-pass timing on/off, clock warmer on/off (the scene
