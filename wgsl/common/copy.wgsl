@@ -8,7 +8,7 @@
 @group(0) @binding(1) var dst: texture_storage_2d<rgba16float, write>;
 #endif
 
-@compute @workgroup_size(8, 8, 1)
+@compute @workgroup_size(16, 16, 1)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let size = textureDimensions(src);
     if (id.x >= size.x || id.y >= size.y) {

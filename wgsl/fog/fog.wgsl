@@ -412,7 +412,7 @@ fn fog_color(f: vec3<f32>, end: vec3<f32>, id: vec2<u32>) -> vec3<f32> {
 /// its pixels: even blocks ((bx + by) even) take their farthest pixel's depth, odd blocks their
 /// nearest (by the depth-buffer value: exact and the same in the f64 reference; ties keep the
 /// first in the order (0,0), (1,0), (0,1), (1,1)). The jitter is that pixel's.
-@compute @workgroup_size(8, 8, 1)
+@compute @workgroup_size(16, 16, 1)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (gid.x >= fog.half_size.x || gid.y >= fog.half_size.y) {
         return;
@@ -446,7 +446,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
 /// Pass B: the 4 half-resolution samples nearest to the pixel (block centres at full-resolution
 /// coordinates 2b + 1), each weighted bilinearly times max(0, 1 - |L_i - L| / (tol L)); the
 /// nearest-length sample when every weight vanishes. out = f T + S.
-@compute @workgroup_size(8, 8, 1)
+@compute @workgroup_size(16, 16, 1)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (gid.x >= fog.size.x || gid.y >= fog.size.y) {
         return;
@@ -488,7 +488,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     textureStore(out_color, vec2<i32>(id), vec4<f32>(sanitize(c.x), sanitize(c.y), sanitize(c.z), f.w));
 }
 #else
-@compute @workgroup_size(8, 8, 1)
+@compute @workgroup_size(16, 16, 1)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (gid.x >= fog.size.x || gid.y >= fog.size.y) {
         return;

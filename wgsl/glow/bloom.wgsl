@@ -307,7 +307,7 @@ fn tap(c: vec2<f32>, dx: f32, dy: f32) -> vec3<f32> {
     return textureSampleLevel(src, samp, (c + vec2<f32>(dx, dy)) * params.inv_src, 0.0).rgb;
 }
 
-@compute @workgroup_size(8, 8, 1)
+@compute @workgroup_size(16, 16, 1)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     if (any(id.xy >= params.dst_size)) {
         return;
@@ -331,7 +331,7 @@ fn tap(p: vec2<f32>, dx: f32, dy: f32) -> vec3<f32> {
     return textureSampleLevel(src, samp, (p + vec2<f32>(dx, dy)) * params.inv_src, 0.0).rgb;
 }
 
-@compute @workgroup_size(8, 8, 1)
+@compute @workgroup_size(16, 16, 1)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     if (any(id.xy >= params.dst_size)) {
         return;

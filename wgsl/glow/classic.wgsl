@@ -40,7 +40,7 @@ fn sanitize4(v: vec4<f32>) -> vec4<f32> {
 @group(0) @binding(2) var copy_out: texture_storage_2d<rgba16float, write>;
 #endif
 
-@compute @workgroup_size(8, 8, 1)
+@compute @workgroup_size(16, 16, 1)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     if (any(id.xy >= params.size)) {
         return;
@@ -79,7 +79,7 @@ fn tap(pos: vec2<f32>) -> vec3<f32> {
     return max(v, vec3<f32>(0.0));
 }
 
-@compute @workgroup_size(8, 8, 1)
+@compute @workgroup_size(16, 16, 1)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     if (any(id.xy >= params.size)) {
         return;

@@ -40,7 +40,7 @@ fn noise_at(u: vec3<f32>) -> vec4<f32> {
 #endif
 }
 
-@compute @workgroup_size(8, 8, 1)
+@compute @workgroup_size(16, 16, 1)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     if (id.x >= probe.size.x || id.y >= probe.size.y) {
         return;
