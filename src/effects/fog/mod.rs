@@ -46,7 +46,7 @@
 //!
 //! All tiers read the color with NaN → 0 and clamp to `[0, 65504]`, and clamp the output to
 //! `[0, 65504]`; alpha passes through (sanitized). No light is cut early: every light is
-//! evaluated at every pixel, exactly as the f64 reference ([`reference`]) does.
+//! evaluated at every pixel, exactly as the f64 reference ([`reference`](mod@reference)) does.
 //!
 //! # Resolution of the march
 //! Marched marches one ray per pixel ([`MarchResolution::Full`]) or, by default, one ray per
@@ -144,7 +144,7 @@ pub fn stability_cases() -> Vec<StabilityCase> {
     stability::cases()
 }
 
-/// Error-against-time sweep of the fog effect (see [`bench`]).
+/// Error-against-time sweep of the fog effect (see [`bench`](mod@bench)).
 ///
 /// # Errors
 /// Node, profiler and device errors.
