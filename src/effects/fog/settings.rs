@@ -51,8 +51,10 @@ impl FogTier {
 /// At which resolution [`FogTier::Marched`] marches its rays (the other tiers ignore it: their
 /// closed forms cost one evaluation per pixel either way).
 ///
-/// Valid values: the two variants. Default [`MarchResolution::Half`].
+/// Valid values: the two variants. Default [`MarchResolution::Half`]. Non-exhaustive: coarser
+/// resolutions (e.g. quarter) may be added.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[non_exhaustive]
 pub enum MarchResolution {
     /// One ray per pixel, composited in the same pass (the exact per-pixel march).
     Full,
