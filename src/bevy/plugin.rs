@@ -419,9 +419,16 @@ fn encode_effect<E: SfumatoEffect>(
     }
     // In-place read-write of the main texture where the device allows it (Bevy requests
     // TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES by default): saves the nodes a full-screen copy.
-    let adapter: &wgpu::Adapter = &adapter;
-    let rw =
-        crate::node::color_read_write_supported(adapter, ctx.render_device().wgpu_device(), format);
+    let rw = match state.read_write {
+        Some((f, rw)) if f == format => rw,
+        _ => {
+            let adapter: &wgpu::Adapter = &adapter;
+            let device = ctx.render_device().wgpu_device();
+            let rw = crate::node::color_read_write_supported(adapter, device, format);
+            state.read_write = Some((format, rw));
+            rw
+        }
+    };
     targets = targets.with_color_read_write(rw);
 
     let world_from_view = extracted.world_from_view.to_matrix();

@@ -139,6 +139,9 @@ pub(crate) struct ViewState<E: SfumatoEffect> {
     /// A depth-only view of the view's depth texture, rebuilt only when the texture changes
     /// (Bevy creates new views of the same cached texture every frame).
     pub(crate) depth: Option<(wgpu::Texture, wgpu::TextureView)>,
+    /// Whether the main texture's format can be bound `read_write`, asked of the adapter once
+    /// per format.
+    pub(crate) read_write: Option<(wgpu::TextureFormat, bool)>,
     /// The standing error, logged once when it first appears.
     pub(crate) error: Option<String>,
 }
@@ -150,6 +153,7 @@ impl<E: SfumatoEffect> Default for ViewState<E> {
             settings: None,
             noise_generation: None,
             depth: None,
+            read_write: None,
             error: None,
         }
     }

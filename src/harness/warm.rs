@@ -25,7 +25,8 @@ const WORKGROUPS: u32 = 1024;
 
 /// ALU load in front of timed frames; see the module docs.
 pub struct ClockWarmer {
-    pipelines: [Option<wgpu::ComputePipeline>; 2],
+    /// Rgba16Float and Rgba32Float targets.
+    pipelines: [wgpu::ComputePipeline; 2],
     uniform: wgpu::Buffer,
     sink: wgpu::Buffer,
     bind: Option<(wgpu::TextureView, wgpu::BindGroup)>,
@@ -78,20 +79,14 @@ impl ClockWarmer {
             return Ok(None);
         }
         let mut composer = ShaderComposer::new()?;
-        let mut pipelines = [None, None];
-        for (i, f32_target) in [false, true].into_iter().enumerate() {
+        let mut pipeline = |f32_target: bool| {
             let mut defs = ShaderDefs::new();
             if f32_target {
                 defs.insert("OUT_RGBA32F", ShaderDef::Bool(true));
             }
-            pipelines[i] = Some(composer.compute_pipeline(
-                &ctx.device,
-                PATH,
-                SRC,
-                &defs,
-                "sfumato clock warmer",
-            )?);
-        }
+            composer.compute_pipeline(&ctx.device, PATH, SRC, &defs, "sfumato clock warmer")
+        };
+        let pipelines = [pipeline(false)?, pipeline(true)?];
         let uniform = ctx.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("sfumato clock warmer params"),
             size: 16,
@@ -184,9 +179,7 @@ impl ClockWarmer {
             return Ok(());
         }
         let f32_target = target.color.format() == wgpu::TextureFormat::Rgba32Float;
-        let Some(pipeline) = &self.pipelines[usize::from(f32_target)] else {
-            return Ok(());
-        };
+        let pipeline = &self.pipelines[usize::from(f32_target)];
         if !matches!(&self.bind, Some((v, _)) if *v == target.color_view) {
             let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("sfumato clock warmer"),

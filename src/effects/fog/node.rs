@@ -162,6 +162,8 @@ struct BindCache {
 
 /// What the last `prepare` set up for `encode`.
 struct Plan {
+    /// What the keys were built from (warm frames reuse them without rebuilding their defs).
+    inputs: KeyInputs,
     /// The pass writing the color.
     main: PipelineKey,
     /// The half-resolution march, if any.
@@ -171,6 +173,18 @@ struct Plan {
     width: u32,
     height: u32,
     half: [u32; 2],
+}
+
+/// Everything [`FogNode::pipeline_keys`] depends on.
+#[derive(Clone, Copy, PartialEq)]
+struct KeyInputs {
+    format: wgpu::TextureFormat,
+    depth_samples: u32,
+    in_place: bool,
+    tier: FogTier,
+    half_res: bool,
+    noise_source: NoiseSource,
+    light_count: usize,
 }
 
 /// The volumetric fog node (see the module docs of [`crate::effects::fog`] for the formulas).
@@ -670,10 +684,25 @@ impl EffectNode for FogNode {
             self.pipeline_keys(format, 1, in_place)?;
         }
         let depth = targets.depth().ok_or_else(|| missing(Slot::Depth))?;
-        let (key, march_key) =
-            self.pipeline_keys(format, depth.texture().sample_count(), in_place)?;
+        let inputs = KeyInputs {
+            format,
+            depth_samples: depth.texture().sample_count(),
+            in_place,
+            tier: self.params.tier,
+            half_res: self.half_res(),
+            noise_source: self.params.noise_source,
+            light_count: self.lights.len(),
+        };
+        // warm frames take the keys of the last plan (no defs rebuilt, nothing allocated)
+        let (key, march_key) = match self.plan.take() {
+            Some(plan) if plan.inputs == inputs => (plan.main, plan.march),
+            _ => self.pipeline_keys(format, inputs.depth_samples, in_place)?,
+        };
         let device = cx.device;
         for k in std::iter::once(&key).chain(march_key.as_ref()) {
+            if self.pipelines.get(k).is_some() {
+                continue;
+            }
             let composer = &mut *cx.composer;
             self.pipelines.get_or_try_insert(k.clone(), |k| {
                 let module = composer.create_module(device, SHADER_PATH, SHADER, &k.defs)?;
@@ -886,6 +915,7 @@ impl EffectNode for FogNode {
             });
         }
         self.plan = Some(Plan {
+            inputs,
             main: key,
             march: march_key,
             in_place,
