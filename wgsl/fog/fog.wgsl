@@ -8,11 +8,13 @@
 //                   `half_out` (rgba16float) and the ray's segment length to `half_len_out`;
 //   PASS_COMPOSITE  pass B: depth-aware (joint bilateral) upsample of pass A's samples and the
 //                   composite out = f T + S at full resolution.
+// QUAD (Classic, Integrated): the full-resolution pass shades a 2x2 quad per thread.
 // Color defs: COLOR_RW (the host color is bound read_write: the pass loads its own pixel and
 // stores the result in place; else it reads a node-owned copy), OUT_RGBA32F (default
 // rgba16float). DEPTH_MS: multisampled depth (sample 0). Marched: NOISE_VOLUME (the shared
-// volume, else ALU noise), LIGHT_SLOTS = n (1..8 lights kept in registers; absent: the lights
-// are read from the storage buffer every step), SINGLE_LIGHT (with LIGHT_SLOTS = 1).
+// volume, else ALU noise), SINGLE_LIGHT (with LIGHT_SLOTS = 1). Any tier: LIGHT_SLOTS = n (1..8
+// lights, read from the uniform's slots with a constant loop bound; Marched keeps their per-ray
+// terms in registers; absent: the lights are read from the storage buffer).
 // Formulas: src/effects/fog/mod.rs; the f64 reference is src/effects/fog/reference.rs.
 #import sfumato::view::View
 #import sfumato::math::{is_finite_f32, is_nan_f32, F16_MAX}
@@ -22,6 +24,20 @@
 #import sfumato::noise::noise_fbm
 #endif
 #endif
+
+/// Must be kept in sync with `LightGpu` in src/effects/fog/node.rs.
+struct FogLight {
+    /// Position relative to the camera (subtracted in f64 on the CPU).
+    position: vec3<f32>,
+    /// Constant attenuation c.
+    c: f32,
+    /// Color l_col.
+    color: vec3<f32>,
+    /// Quadratic attenuation q.
+    q: f32,
+    /// sqrt(q), computed on the CPU.
+    sqrt_q: f32,
+}
 
 /// Must be kept in sync with `FogUniform` in src/effects/fog/node.rs (a test compares sizes).
 struct FogParams {
@@ -53,6 +69,9 @@ struct FogParams {
     depth_tolerance: f32,
     /// FLAG_* bits.
     flags: u32,
+    /// The first min(light_count, 8) lights (the LIGHT_SLOTS variants read them from here:
+    /// with a constant loop bound they become uniform operands, no per-pixel loads).
+    slots: array<FogLight, 8>,
 }
 
 /// Depth-buffer values grow with distance (standard depth; reverse-Z: clear).
@@ -60,20 +79,6 @@ const FLAG_DEPTH_GROWS: u32 = 1u;
 /// Noise coordinates may exceed the range the sampler's repeat addressing keeps exact: wrap them
 /// to [0, 1) every step.
 const FLAG_WRAP_NOISE: u32 = 2u;
-
-/// Must be kept in sync with `LightGpu` in src/effects/fog/node.rs.
-struct FogLight {
-    /// Position relative to the camera (subtracted in f64 on the CPU).
-    position: vec3<f32>,
-    /// Constant attenuation c.
-    c: f32,
-    /// Color l_col.
-    color: vec3<f32>,
-    /// Quadratic attenuation q.
-    q: f32,
-    /// sqrt(q), computed on the CPU.
-    sqrt_q: f32,
-}
 
 /// A camera-relative view: world_from_clip maps clip space to positions relative to the camera.
 @group(0) @binding(0) var<uniform> view: View;
@@ -114,6 +119,26 @@ struct FogLight {
 #ifdef PASS_COMPOSITE
 @group(0) @binding(8) var half_in: texture_2d<f32>;
 @group(0) @binding(9) var half_len_in: texture_2d<f32>;
+#endif
+
+#ifndef PASS_COMPOSITE
+/// Number of lights the loops run over: the constant LIGHT_SLOTS, else fog.light_count.
+fn light_count() -> u32 {
+#ifdef LIGHT_SLOTS
+    return #{LIGHT_SLOTS}u;
+#else
+    return fog.light_count;
+#endif
+}
+
+/// Light i (i < light_count()): from the uniform's slots with LIGHT_SLOTS, else the buffer.
+fn light(i: u32) -> FogLight {
+#ifdef LIGHT_SLOTS
+    return fog.slots[i];
+#else
+    return lights[i];
+#endif
+}
 #endif
 
 const HALF_PI: f32 = 1.5707963267948966;
@@ -188,8 +213,8 @@ fn fog_color(f: vec3<f32>, end: vec3<f32>, id: vec2<u32>) -> vec3<f32> {
     let inv_len2 = select(0.0, 1.0 / len2, len2 > 0.0);
     var sum_a = 0.0;
     var sum_la = vec3<f32>(0.0);
-    for (var i = 0u; i < fog.light_count; i++) {
-        let l = lights[i];
+    for (var i = 0u; i < light_count(); i++) {
+        let l = light(i);
         let t = clamp(dot(l.position, end) * inv_len2, 0.0, 1.0);
         let r = l.position - end * t;
         let a = 1.0 / (l.c + l.q * dot(r, r));
@@ -246,8 +271,8 @@ fn fog_color(f: vec3<f32>, end: vec3<f32>, id: vec2<u32>) -> vec3<f32> {
     if (len > 0.0) {
         let dir = end * (1.0 / len);
         let sl = fog.density * len;
-        for (var i = 0u; i < fog.light_count; i++) {
-            let l = lights[i];
+        for (var i = 0u; i < light_count(); i++) {
+            let l = light(i);
             let x0 = dot(l.position, dir);
             let r = l.position - dir * x0;
             let area = l.c + l.q * dot(r, r);
@@ -332,7 +357,7 @@ fn march(end: vec3<f32>, id: vec2<u32>) -> March {
     var lk: array<f32, #{LIGHT_SLOTS}>;
     var acc: array<f32, #{LIGHT_SLOTS}>;
     for (var i = 0u; i < #{LIGHT_SLOTS}u; i++) {
-        let l = lights[i];
+        let l = light(i);
         let x0 = dot(l.position, dir);
         let r = l.position - dir * x0;
         la[i] = l.c + l.q * dot(r, r);
@@ -392,7 +417,7 @@ fn march(end: vec3<f32>, id: vec2<u32>) -> March {
 #ifdef LIGHT_SLOTS
     var s = vec3<f32>(0.0);
     for (var i = 0u; i < #{LIGHT_SLOTS}u; i++) {
-        s += lights[i].color * acc[i];
+        s += light(i).color * acc[i];
     }
 #endif
     out.s = fog.mist_color * s;
@@ -488,16 +513,61 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     textureStore(out_color, vec2<i32>(id), vec4<f32>(sanitize(c.x), sanitize(c.y), sanitize(c.z), f.w));
 }
 #else
+/// The fogged, sanitized color of pixel `id` with color `f` and depth-buffer value `depth`.
+fn shade(id: vec2<u32>, f: vec4<f32>, depth: f32) -> vec4<f32> {
+    let c = fog_color(f.xyz, segment_end(id, depth), id);
+    return vec4<f32>(sanitize(c.x), sanitize(c.y), sanitize(c.z), f.w);
+}
+
+#ifdef QUAD
+/// Classic and Integrated: one 2x2 quad per thread (a workgroup covers 32x32 pixels). All four
+/// colors and depths are loaded before any store (coordinates clamped into the target: the
+/// loads stay valid and independent of the stores), then the quad is shaded and stored.
+@compute @workgroup_size(16, 16, 1)
+fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let p0 = gid.xy * 2u;
+    if (p0.x >= fog.size.x || p0.y >= fog.size.y) {
+        return;
+    }
+    let last = fog.size - vec2<u32>(1u);
+    let p1 = min(p0 + vec2<u32>(1u, 0u), last);
+    let p2 = min(p0 + vec2<u32>(0u, 1u), last);
+    let p3 = min(p0 + vec2<u32>(1u, 1u), last);
+    let f0 = load_color(p0);
+    let f1 = load_color(p1);
+    let f2 = load_color(p2);
+    let f3 = load_color(p3);
+    let d0 = load_depth(p0);
+    let d1 = load_depth(p1);
+    let d2 = load_depth(p2);
+    let d3 = load_depth(p3);
+    let c0 = shade(p0, f0, d0);
+    let c1 = shade(p1, f1, d1);
+    let c2 = shade(p2, f2, d2);
+    let c3 = shade(p3, f3, d3);
+    // a clamped coordinate repeats p0's row or column: it is not stored
+    let x_in = p0.x + 1u < fog.size.x;
+    let y_in = p0.y + 1u < fog.size.y;
+    textureStore(out_color, vec2<i32>(p0), c0);
+    if (x_in) {
+        textureStore(out_color, vec2<i32>(p1), c1);
+    }
+    if (y_in) {
+        textureStore(out_color, vec2<i32>(p2), c2);
+    }
+    if (x_in && y_in) {
+        textureStore(out_color, vec2<i32>(p3), c3);
+    }
+}
+#else
 @compute @workgroup_size(16, 16, 1)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (gid.x >= fog.size.x || gid.y >= fog.size.y) {
         return;
     }
     let id = gid.xy;
-    let f = load_color(id);
-    let end = segment_end(id, load_depth(id));
-    let c = fog_color(f.xyz, end, id);
-    textureStore(out_color, vec2<i32>(id), vec4<f32>(sanitize(c.x), sanitize(c.y), sanitize(c.z), f.w));
+    textureStore(out_color, vec2<i32>(id), shade(id, load_color(id), load_depth(id)));
 }
+#endif
 #endif
 #endif

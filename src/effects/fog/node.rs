@@ -24,8 +24,9 @@ const LABEL: &str = "fog";
 const SHADER_PATH: &str = "wgsl/fog/fog.wgsl";
 const SHADER: &str = include_str!("../../../wgsl/fog/fog.wgsl");
 
-/// Most lights Marched keeps in registers (one pipeline variant per count `1..=8`); more are
-/// read from the storage buffer every step.
+/// Most lights a pipeline variant specializes for (one variant per count `1..=8`: the lights sit
+/// in the parameter uniform and the loops over them have a constant bound; Marched keeps their
+/// per-ray terms in registers). More lights share one variant that reads the storage buffer.
 pub const MAX_LIGHT_SLOTS: usize = 8;
 
 /// Format of the half-resolution march texture (in-scattering rgb + transmittance).
@@ -60,6 +61,9 @@ pub(crate) struct FogUniform {
     half_size: [u32; 2],
     depth_tolerance: f32,
     flags: u32,
+    /// The first `min(light_count, MAX_LIGHT_SLOTS)` lights (what the `LIGHT_SLOTS` variants
+    /// read: uniform operands instead of per-pixel buffer loads).
+    slots: [LightGpu; MAX_LIGHT_SLOTS],
 }
 
 /// GPU layout of one light. Must be kept in sync with `struct FogLight` in `wgsl/fog/fog.wgsl`.
@@ -214,9 +218,11 @@ struct KeyInputs {
 /// color (NaN → 0, clamp to `[0, 65504]`) and, for Marched, nothing else changes either (the
 /// mist only exists where lights are), so the output equals the sanitized input.
 ///
-/// Pipelines: one per tier × color format × depth sample count × in-place or copy; Marched adds
-/// a variant per light count `1..=`[`MAX_LIGHT_SLOTS`] (the lights' per-ray terms live in
-/// registers; more lights share one variant that reads them every step), built on first use.
+/// Pipelines: one per tier × color format × depth sample count × in-place or copy, and a
+/// variant per light count `1..=`[`MAX_LIGHT_SLOTS`] (the lights are read from the parameter
+/// uniform with a constant loop bound; Marched keeps their per-ray terms in registers; more
+/// lights share one variant that reads the storage buffer), built on first use. Classic and
+/// Integrated shade a 2×2 pixel quad per thread.
 pub struct FogNode {
     params: Fog,
     lights: Vec<FogLight>,
@@ -389,11 +395,18 @@ impl FogNode {
             })
         } else {
             match self.params.tier {
-                FogTier::Classic => {
-                    defs.insert("TIER_CLASSIC", ShaderDef::Bool(true));
-                }
-                FogTier::Integrated => {
-                    defs.insert("TIER_INTEGRATED", ShaderDef::Bool(true));
+                FogTier::Classic | FogTier::Integrated => {
+                    let tier = if self.params.tier == FogTier::Classic {
+                        "TIER_CLASSIC"
+                    } else {
+                        "TIER_INTEGRATED"
+                    };
+                    defs.insert(tier, ShaderDef::Bool(true));
+                    defs.insert("QUAD", ShaderDef::Bool(true));
+                    let n = self.lights.len();
+                    if (1..=MAX_LIGHT_SLOTS).contains(&n) {
+                        defs.insert("LIGHT_SLOTS", ShaderDef::UInt(n as u32));
+                    }
                 }
                 FogTier::Marched => self.march_defs(&mut defs),
             }
@@ -733,7 +746,19 @@ impl EffectNode for FogNode {
         if 1.0 + p.max_distance * p.noise_scale > NOISE_UNWRAPPED_MAX {
             flags |= FLAG_WRAP_NOISE;
         }
-        let fog_u = FogUniform {
+        // lights, relative to the camera in f64
+        let cam = cx.view.camera_position;
+        self.light_staging.clear();
+        self.light_staging
+            .extend(self.lights.iter().map(|l| LightGpu {
+                position: (l.position.as_dvec3() - cam).as_vec3().to_array(),
+                c: l.attenuation.c,
+                color: l.color.to_array(),
+                q: l.attenuation.q,
+                sqrt_q: l.attenuation.q.sqrt(),
+                pad: [0.0; 3],
+            }));
+        let mut fog_u = FogUniform {
             mist_color: p.mist_color.to_array(),
             density: p.density,
             noise_origin: noise_origin(cx.view, p),
@@ -748,7 +773,11 @@ impl EffectNode for FogNode {
             half_size: half,
             depth_tolerance: UPSAMPLE_DEPTH_TOLERANCE,
             flags,
+            slots: [LightGpu::default(); MAX_LIGHT_SLOTS],
         };
+        for (slot, l) in fog_u.slots.iter_mut().zip(&self.light_staging) {
+            *slot = *l;
+        }
         let fog_buffer = self.fog_buffer.get_or_insert_with(|| {
             device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("sfumato fog params"),
@@ -760,18 +789,6 @@ impl EffectNode for FogNode {
         cx.queue
             .write_buffer(fog_buffer, 0, bytemuck::bytes_of(&fog_u));
 
-        // lights, relative to the camera in f64
-        let cam = cx.view.camera_position;
-        self.light_staging.clear();
-        self.light_staging
-            .extend(self.lights.iter().map(|l| LightGpu {
-                position: (l.position.as_dvec3() - cam).as_vec3().to_array(),
-                c: l.attenuation.c,
-                color: l.color.to_array(),
-                q: l.attenuation.q,
-                sqrt_q: l.attenuation.q.sqrt(),
-                pad: [0.0; 3],
-            }));
         let needed = self.lights.len().max(1).next_power_of_two() as u64
             * std::mem::size_of::<LightGpu>() as u64;
         if self.light_buffer.as_ref().is_none_or(|b| b.size() < needed) {
@@ -988,7 +1005,12 @@ impl EffectNode for FogNode {
         } else {
             self.params.tier.name()
         };
-        let [x, y, z] = workgroups_2d(width, height);
+        // QUAD: one 2x2 quad per thread
+        let [x, y, z] = if plan.main.defs.contains_key("QUAD") {
+            workgroups_2d(width.div_ceil(2), height.div_ceil(2))
+        } else {
+            workgroups_2d(width, height)
+        };
         compute_pass(encoder, targets, label, |pass| {
             pass.set_pipeline(&main.pipeline);
             pass.set_bind_group(0, &bind.group, &[]);
@@ -1057,9 +1079,15 @@ mod tests {
         let mut c = crate::shader::ShaderComposer::new().unwrap();
         for defs in [
             &["TIER_CLASSIC"][..],
-            &["TIER_CLASSIC", "COLOR_RW"],
-            &["TIER_INTEGRATED", "OUT_RGBA32F"],
-            &["TIER_INTEGRATED", "OUT_RGBA32F", "COLOR_RW", "DEPTH_MS"],
+            &["TIER_CLASSIC", "COLOR_RW", "QUAD"],
+            &["TIER_INTEGRATED", "OUT_RGBA32F", "QUAD"],
+            &[
+                "TIER_INTEGRATED",
+                "OUT_RGBA32F",
+                "COLOR_RW",
+                "DEPTH_MS",
+                "QUAD",
+            ],
             &["TIER_MARCHED"],
             &["TIER_MARCHED", "NOISE_VOLUME"],
             &["TIER_MARCHED", "PASS_MARCH_HALF"],
@@ -1074,10 +1102,10 @@ mod tests {
         ] {
             let mut d: ShaderDefs = defs.iter().map(|k| (*k, ShaderDef::Bool(true))).collect();
             c.compose(SHADER_PATH, SHADER, &d).unwrap();
-            if defs[0] == "TIER_MARCHED" {
+            if defs[0] != "PASS_COMPOSITE" {
                 for n in [1u32, 3, 8] {
                     d.insert("LIGHT_SLOTS", ShaderDef::UInt(n));
-                    if n == 1 {
+                    if n == 1 && defs[0] == "TIER_MARCHED" {
                         d.insert("SINGLE_LIGHT", ShaderDef::Bool(true));
                     } else {
                         d.remove("SINGLE_LIGHT");

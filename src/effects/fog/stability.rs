@@ -12,7 +12,9 @@
 //! the device allows it) and through the copy path, and fails unless both give the same bits.
 //! The `marched_half_*` cases run [`MarchResolution::Half`] and are judged against the f64
 //! model of the same algorithm ([`reference::image_half`]); `marched_half_size_*` cover odd and
-//! degenerate target sizes (1×1, 1×N, N×1, 1919×1079).
+//! degenerate target sizes (1×1, 1×N, N×1, 1919×1079); `classic_size_*` and `integrated_size_*`
+//! the same for the 2×2-quad passes (with 4 lights from the uniform's slots and 9 from the
+//! storage buffer).
 
 use std::sync::Arc;
 
@@ -250,6 +252,14 @@ fn half_sized(width: u32, height: u32) -> FogCase {
     let mut c = street(4);
     c.frame = SyntheticFrame::street(width, height, DVec3::ZERO, Projection::Standard);
     with_half(c)
+}
+
+/// `tier` over a `width`×`height` street frame with `lights` lights (Classic and Integrated
+/// shade 2×2 quads: odd and 1-pixel sizes exercise the quads cut by the target edge).
+fn sized(tier: FogTier, width: u32, height: u32, lights: usize) -> FogCase {
+    let mut c = with_tier(street(lights), tier);
+    c.frame = SyntheticFrame::street(width, height, DVec3::ZERO, Projection::Standard);
+    c
 }
 
 /// The light at the camera position.
@@ -520,6 +530,16 @@ pub fn cases() -> Vec<StabilityCase> {
         gpu_case_half!("marched_half_huge_world_1e6", half(huge_world(M))),
         gpu_case_half!("marched_half_nan_inf_input", half(nan_color(M))),
         gpu_case_half!("marched_half_stiff_extinction", half(stiff_extinction())),
+        gpu_case!("classic_size_1x1", sized(C, 1, 1, 4)),
+        gpu_case!("classic_size_1x37", sized(C, 1, 37, 4)),
+        gpu_case!("classic_size_37x1", sized(C, 37, 1, 4)),
+        gpu_case!("classic_size_63x47", sized(C, 63, 47, 4)),
+        gpu_case!("integrated_size_1x1", sized(I, 1, 1, 4)),
+        gpu_case!("integrated_size_1x37", sized(I, 1, 37, 4)),
+        gpu_case!("integrated_size_37x1", sized(I, 37, 1, 4)),
+        gpu_case!("integrated_size_63x47", sized(I, 63, 47, 4)),
+        gpu_case!("classic_size_63x47_9_lights", sized(C, 63, 47, 9)),
+        gpu_case!("integrated_size_63x47_9_lights", sized(I, 63, 47, 9)),
         gpu_case_half!("marched_half_size_1x1", half_sized(1, 1)),
         gpu_case_half!("marched_half_size_1x37", half_sized(1, 37)),
         gpu_case_half!("marched_half_size_37x1", half_sized(37, 1)),
