@@ -3,6 +3,9 @@
 //! `case,scope,gpu_ms_median,gpu_ms_p90` (node-level scopes are encoder timestamps around
 //! the whole case; pass-level scopes are compute-pass timestamp writes).
 //!
+//! Last, Marched fog probes split a march's time between noise fetches and arithmetic
+//! (lights 1 and 4, jitter off, an R8 or 32³ volume, no fetch at all).
+//!
 //! Each case runs with and without the [`ClockWarmer`] load in front of every frame (`warm` /
 //! `cold`): a GPU that idles between frames drops its clock.
 //!
@@ -19,6 +22,7 @@ use sfumato::effects::fog::{Fog, FogNode};
 use sfumato::effects::glow::{bench_scene, Glow, GlowNode};
 use sfumato::harness::{ClockWarmer, GpuTimer, Offscreen, TimingStats};
 use sfumato::node::{compute_pass, run_nodes, EffectNode, FrameTargets, PrepareContext};
+use sfumato::noise::{NoiseFormat, NoiseVolume, NoiseVolumeDesc};
 use sfumato::shader::{ShaderComposer, ShaderDef, ShaderDefs};
 use sfumato::View;
 
@@ -306,6 +310,70 @@ fn main() -> sfumato::Result<()> {
             timer.flush(&ctx.device, &ctx.queue)?;
             print(&format!("{effect}_{name}"), &timer.stats());
         }
+    }
+
+    // 3. where a Marched march's time goes (32 steps, half resolution, in place, warm, node
+    // scope only): lights 1 and 4, jitter off, an R8 or 32³ volume, no noise fetch at all
+    pristine.upload(&ctx.queue, &frame.color);
+    let view: View = frame.view;
+    let probes: [(&str, usize, bool, NoiseVolumeDesc, &[&'static str]); 7] = {
+        let v = Fog::MARCHED.volume;
+        let r8 = NoiseVolumeDesc {
+            format: NoiseFormat::R8Unorm,
+            ..v
+        };
+        let small = NoiseVolumeDesc { size: 32, ..v };
+        [
+            ("march_l4", 4, true, v, &[]),
+            ("march_l4_nojitter", 4, false, v, &[]),
+            ("march_l4_r8", 4, true, r8, &[]),
+            ("march_l4_vol32", 4, true, small, &[]),
+            ("march_l4_flat", 4, true, v, &["PROBE_FLAT_NOISE"]),
+            ("march_l1", 1, true, v, &[]),
+            ("march_l1_flat", 1, true, v, &["PROBE_FLAT_NOISE"]),
+        ]
+    };
+    for (name, lights, jitter, desc, defs) in probes {
+        let fog = Fog {
+            jitter,
+            volume: desc,
+            ..Fog::MARCHED
+        };
+        let volume = std::sync::Arc::new(NoiseVolume::new(
+            &ctx.device,
+            &ctx.queue,
+            &mut composer,
+            desc,
+        )?);
+        let mut node = FogNode::new(fog, &street_lights(lights, DVec3::ZERO), Some(volume))?;
+        node.set_probe_defs(defs);
+        let mut nodes: Vec<Box<dyn EffectNode>> = vec![Box::new(node)];
+        let mut timer = GpuTimer::new(&ctx.device)?;
+        for i in 0..WARMUP + FRAMES {
+            timer.set_recording(i >= WARMUP);
+            let mut enc = ctx.device.create_command_encoder(&Default::default());
+            enc.copy_texture_to_texture(
+                pristine.color.as_image_copy(),
+                target.color.as_image_copy(),
+                pristine.color.size(),
+            );
+            warm(true, i == 0, &mut enc)?;
+            {
+                let t: FrameTargets<'_> = target.targets()?.with_profiler(timer.profiler());
+                let mut cx = PrepareContext {
+                    device: &ctx.device,
+                    queue: &ctx.queue,
+                    composer: &mut composer,
+                    view: &view,
+                };
+                run_nodes(&mut nodes, &mut cx, &mut enc, &t)?;
+            }
+            timer.resolve(&mut enc);
+            let index = ctx.queue.submit([enc.finish()]);
+            timer.end_frame_pipelined(&ctx.device, &ctx.queue, Some(index))?;
+        }
+        timer.flush(&ctx.device, &ctx.queue)?;
+        print(name, &timer.stats());
     }
     ctx.check_errors()
 }

@@ -334,10 +334,11 @@ fn only_marched_creates_and_binds_the_noise_volume() {
             assert_eq!(scene.nodes()[0].stats().noise_volume, wants);
             let half =
                 fog.tier == FogTier::Marched && fog.march_resolution == MarchResolution::Half;
-            // the pass writing the color (+ the half-resolution march) (+ the compute copy)
-            let passes = u32::from(half) + 1 + u32::from(!in_place);
-            assert_eq!(s.pipelines, passes as usize, "{what}");
-            assert_eq!(s.passes_per_frame, passes, "{what}");
+            // the pass writing the color (+ the half-resolution march, a dispatch of the same
+            // pass) (+ the compute copy)
+            let pipelines = usize::from(half) + 1 + usize::from(!in_place);
+            assert_eq!(s.pipelines, pipelines, "{what}");
+            assert_eq!(s.passes_per_frame, 1 + u32::from(!in_place), "{what}");
             let has_volume_slot = scene.nodes()[0]
                 .inputs()
                 .contains(&sfumato::Slot::NoiseVolume);
@@ -569,7 +570,8 @@ fn pipeline_cache_and_allocations_stable() {
         node.set_params(marched(MarchResolution::Half)).unwrap();
         render(&mut node, f16);
         assert_eq!(node.stats().pipelines, before + 2);
-        assert_eq!(node.stats().passes_per_frame, 2 + u32::from(!in_place));
+        // the march and the composite are two dispatches of one compute pass
+        assert_eq!(node.stats().passes_per_frame, 1 + u32::from(!in_place));
         let half_bytes = 8u64 * 6 * 12;
         assert_eq!(node.stats().gpu_bytes, b8 + half_bytes);
         node.set_params(marched(MarchResolution::Full)).unwrap();
@@ -797,12 +799,7 @@ fn in_place_and_copy_paths_give_the_same_pixels() {
                 );
                 assert_eq!(
                     node.stats().passes_per_frame,
-                    u32::from(!in_place)
-                        + if name.starts_with("marched half") {
-                            2
-                        } else {
-                            1
-                        },
+                    u32::from(!in_place) + 1,
                     "{name}"
                 );
             }

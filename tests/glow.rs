@@ -30,8 +30,8 @@ fn black(n: usize) -> Vec<[f32; 4]> {
 /// by a staging copy).
 fn bloom_passes(n: usize, rg11b10: bool) -> u32 {
     match (n, rg11b10) {
-        (1, _) => 2,
-        (_, false) => 3,
+        (_, false) => 1,
+        (1, true) => 2,
         (_, true) => 2 * n as u32 - 1,
     }
 }
@@ -943,10 +943,10 @@ fn node_frame(
     out
 }
 
-/// The default Bloom records `down1`, one `chain` pass holding down2..n and up(n−1)..up2 as
-/// dispatches, and the composite (which builds U_1 itself); Rg11b10 keeps one pass per level.
+/// The default Bloom records one compute pass `bloom` holding down1, down2..n, up(n−1)..up2 and
+/// the composite (which builds U_1 itself) as dispatches; Rg11b10 keeps one pass per level.
 #[test]
-fn bloom_records_down1_chain_composite() {
+fn bloom_records_one_pass_of_dispatches() {
     let ctx = ctx();
     let mut composer = ShaderComposer::new().unwrap();
     let (w, h) = (64, 40);
@@ -958,23 +958,20 @@ fn bloom_records_down1_chain_composite() {
         let mut t = Offscreen::new(&ctx.device, w, h, F16, false);
         t.read_write = rw && ctx.color_read_write(F16);
         for (g, want) in [
-            (
-                Glow::NATURAL,
-                p(&[("down1", 1), ("chain", 9), ("composite", 1)]),
-            ),
+            (Glow::NATURAL, p(&[("bloom", 11)])),
             (
                 Glow {
                     mips: 2,
                     ..Glow::NATURAL
                 },
-                p(&[("down1", 1), ("chain", 1), ("composite", 1)]),
+                p(&[("bloom", 3)]),
             ),
             (
                 Glow {
                     mips: 1,
                     ..Glow::NATURAL
                 },
-                p(&[("down1", 1), ("composite", 1)]),
+                p(&[("bloom", 2)]),
             ),
             (
                 Glow::NATURAL_RG11B10,
@@ -1119,11 +1116,10 @@ fn bloom_workgroup_storage_fits_webgpu_default() {
     }
 }
 
-/// Under a profiler with per-pass timing the default Bloom shows `glow/down1`, `glow/chain` and
-/// `glow/composite` (the chain's nine dispatches share one timestamp scope), and the frames
-/// still validate.
+/// Under a profiler with per-pass timing the default Bloom shows one scope `glow/bloom` (its
+/// eleven dispatches share one pass), and the frames still validate.
 #[test]
-fn pass_timing_scopes_are_down1_chain_composite() {
+fn pass_timing_scope_is_one_bloom_pass() {
     let ctx = ctx();
     if !ctx.has_timestamps() {
         eprintln!("skipped: no timestamp queries on this device");
@@ -1155,9 +1151,5 @@ fn pass_timing_scopes_are_down1_chain_composite() {
     ctx.check_errors().unwrap();
     let keys: Vec<&str> = stats.keys().map(String::as_str).collect();
     println!("{keys:?}");
-    assert_eq!(
-        keys,
-        ["glow", "glow/chain", "glow/composite", "glow/down1"],
-        "{keys:?}"
-    );
+    assert_eq!(keys, ["glow", "glow/bloom"], "{keys:?}");
 }

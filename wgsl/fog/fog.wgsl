@@ -303,6 +303,10 @@ struct March {
 
 /// Noise value n in [0, 1] at tile coordinates u (channel r).
 fn noise_at(u: vec3<f32>) -> f32 {
+#ifdef PROBE_FLAT_NOISE
+    // measurement probe (FogNode::set_probe_defs): no fetch
+    return 0.5 + 1e-30 * u.x;
+#endif
 #ifdef NOISE_VOLUME
     var v = u;
     if ((fog.flags & FLAG_WRAP_NOISE) != 0u) {

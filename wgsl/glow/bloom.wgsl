@@ -1,14 +1,16 @@
-// HDR bloom: one file, one pass per def (PASS_DOWN_FIRST, PASS_DOWN, PASS_UP, PASS_COMPOSITE).
+// HDR bloom: one file, one entry point per def (PASS_DOWN_FIRST, PASS_DOWN, PASS_UP,
+// PASS_COMPOSITE); the node records them as dispatches of one compute pass.
 //
 // The chain is an exact 2x pyramid with clamp-to-edge: texel X of level k covers texels 2X and
 // 2X+1 of level k-1 (clamped), so odd sizes need no special case.
-//   PASS_DOWN_FIRST  target (level 0) -> level 1, 16x16 outputs per workgroup. Tile of 36x36
-//                    texels in shared memory: each texel is loaded once, sanitized (non-finite
-//                    -> 0, clamp to [0, F16_MAX]) and prefiltered (THRESHOLD: soft knee) per
-//                    texel; without IN_PLACE the interior texels are also written to the node's
-//                    copy of the color (fused copy). The tile is then replaced by its 2x2 means
-//                    at the corners the taps use, and the 13-tap filter (CoD: 5 groups of 4
-//                    corner taps; KARIS: each group weighted by 1 / (1 + luma)) reads those.
+//   PASS_DOWN_FIRST  target (level 0) -> level 1, 32x8 outputs per workgroup. Each 2x2 mean
+//                    the 13 taps read is computed straight from the target (three
+//                    textureGathers; MANUAL_BILINEAR: four textureLoads), every texel
+//                    sanitized (non-finite -> 0, clamp to [0, F16_MAX]) and prefiltered
+//                    (THRESHOLD: soft knee) before the mean, and stored once in shared memory;
+//                    the 13-tap filter (CoD: 5 groups of 4 corner taps; KARIS: each group
+//                    weighted by 1 / (1 + luma)) reads those. Without IN_PLACE the workgroup
+//                    also writes its target texels to the node's copy of the color.
 //   PASS_DOWN        level k-1 -> level k: the same 13 taps, as bilinear samples at texel
 //                    corners (exact 2x2 means).
 //   PASS_UP          U_k = D_k + tent3x3(U_{k+1}) (bilinear samples of the coarser level), for
@@ -21,9 +23,9 @@
 //                    of two 4-tap 1D kernels). IN_PLACE: the color is bound read_write and
 //                    loaded at the pixel written; otherwise it is read from the copy.
 // FIRST_BOX (max_mip_dimension): level 1 is the target reduced by first_factor = f > 2 (a power
-// of two) instead of 2. PASS_DOWN_FIRST then fills its tile with means of (f/2)x(f/2) blocks
-// of the target (each texel sanitized and prefiltered before the mean, the fused copy written
-// while loading) and applies the same 13 taps / Karis groups to that tile: the f = 2 filter
+// of two) instead of 2. PASS_DOWN_FIRST then takes its means over f x f blocks of the target
+// (tile texels are (f/2)x(f/2) block means; each texel sanitized and prefiltered before the
+// mean) and applies the same 13 taps / Karis groups: the f = 2 filter
 // with every step scaled by f/2, so level-1 texel X covers target texels fX..fX+f-1.
 // PASS_COMPOSITE maps pixel x to level-1 coordinate (x + 0.5) / f (exact: ldexp).
 // Mip outputs: MIP_RG11B10 packs texels into a storage buffer (copied into the Rg11b10Ufloat
@@ -127,16 +129,26 @@ fn write_mip(p: vec2<u32>, v: vec3<f32>) {
 #endif
 #endif
 
-// 16x16 outputs per workgroup: a 36x36 tile (32 texels + 2 each side), one channel per array
-// (15.2 KiB, within WebGPU's 16 KiB of workgroup storage). After the tile is loaded, the same
-// storage holds the 2x2 means the 13 taps read: NA x NA "aligned" means (corners at odd tile
-// coordinates) from index 0, then NO x NO "odd" means (even coordinates) from index NA * NA.
-const TILE: u32 = 36u;
-const NA: u32 = 18u;
-const NO: u32 = 17u;
-var<workgroup> tile_r: array<f32, 1296>;
-var<workgroup> tile_g: array<f32, 1296>;
-var<workgroup> tile_b: array<f32, 1296>;
+// 32x8 outputs per workgroup (a warp reads one row of means: no bank conflicts). The 13 taps
+// read 2x2 means of the prefiltered level-0 texels ("tile texels", FIRST_BOX: hb x hb block
+// means) over a 68x20 tile (64x16 texels + 2 each side): NA_X x NA_Y "aligned" means (top-left
+// tile texel 2A) from index 0, then NO_X x NO_Y "odd" means (top-left 2B + 1) from NA. Each mean
+// is computed straight from the source (3 textureGathers of its 2x2 texels; MANUAL_BILINEAR:
+// textureLoads), sanitized and prefiltered per texel, and stored once: 7.5 KiB in all.
+const NA_X: u32 = 34u;
+const NA_Y: u32 = 10u;
+const NO_X: u32 = 33u;
+const NO_Y: u32 = 9u;
+const NA: u32 = 340u;
+const MEANS: u32 = 637u;
+var<workgroup> tile_r: array<f32, 637>;
+var<workgroup> tile_g: array<f32, 637>;
+var<workgroup> tile_b: array<f32, 637>;
+#ifndef MANUAL_BILINEAR
+#ifndef FIRST_BOX
+@group(0) @binding(5) var samp: sampler;
+#endif
+#endif
 
 fn tile_ld(i: u32) -> vec3<f32> {
     return vec3<f32>(tile_r[i], tile_g[i], tile_b[i]);
@@ -148,25 +160,62 @@ fn tile_st(i: u32, v: vec3<f32>) {
     tile_b[i] = v.z;
 }
 
-/// Mean `n` of the grids above (n < NA * NA + NO * NO): the 2x2 tile texels at coordinates
-/// corner - 1 and corner, for corner (2A + 1) (aligned) or (2B + 2) (odd).
-fn grid_mean(n: u32) -> vec3<f32> {
-    var i: u32;
-    if (n < NA * NA) {
-        i = 2u * (n / NA) * TILE + 2u * (n % NA);
-    } else {
-        let o = n - NA * NA;
-        i = (2u * (o / NO) + 1u) * TILE + 2u * (o % NO) + 1u;
+/// A source texel as the chain sees it: sanitized, then prefiltered.
+fn glow_texel(s: vec4<f32>) -> vec3<f32> {
+    var g = sanitize_glow(s);
+#ifdef THRESHOLD
+    g = prefilter(g);
+#endif
+    return g;
+}
+
+/// Mean of the 2x2 tile texels with top-left tile texel `t` (global tile coordinates; texels
+/// outside the target clamp to its edge).
+fn block_mean(t: vec2<i32>) -> vec3<f32> {
+    let size = vec2<i32>(params.src_size);
+#ifdef FIRST_BOX
+    // tile texels are means of hb x hb target blocks (hb = f / 2 = 2^sh): the mean of the
+    // 2hb x 2hb target texels from t * hb
+    let sh = i32(countTrailingZeros(params.first_factor)) - 1;
+    let n = 2 << u32(sh);
+    let b0 = t << vec2<u32>(u32(sh));
+    var acc = vec3<f32>(0.0);
+    for (var dy = 0; dy < n; dy++) {
+        for (var dx = 0; dx < n; dx++) {
+            let q = clamp(b0 + vec2<i32>(dx, dy), vec2<i32>(0), size - vec2<i32>(1));
+            acc += glow_texel(textureLoad(src, q, 0));
+        }
     }
-    return 0.25 * (tile_ld(i) + tile_ld(i + 1u) + tile_ld(i + TILE) + tile_ld(i + TILE + 1u));
+    return ldexp(acc, vec3<i32>(-2 * sh - 2));
+#else
+#ifdef MANUAL_BILINEAR
+    let hi = size - vec2<i32>(1);
+    let a = glow_texel(textureLoad(src, clamp(t, vec2<i32>(0), hi), 0));
+    let b = glow_texel(textureLoad(src, clamp(t + vec2<i32>(1, 0), vec2<i32>(0), hi), 0));
+    let c = glow_texel(textureLoad(src, clamp(t + vec2<i32>(0, 1), vec2<i32>(0), hi), 0));
+    let d = glow_texel(textureLoad(src, clamp(t + vec2<i32>(1, 1), vec2<i32>(0), hi), 0));
+    return 0.25 * (a + b + c + d);
+#else
+    // the 2x2 texels around the corner t + 1 (clamp-to-edge addressing clamps each texel)
+    let uv = vec2<f32>(t + vec2<i32>(1)) * params.inv_src;
+    let r = textureGather(0, src, samp, uv);
+    let g = textureGather(1, src, samp, uv);
+    let b = textureGather(2, src, samp, uv);
+    let a = glow_texel(vec4<f32>(r.x, g.x, b.x, 0.0));
+    let bb = glow_texel(vec4<f32>(r.y, g.y, b.y, 0.0));
+    let c = glow_texel(vec4<f32>(r.z, g.z, b.z, 0.0));
+    let d = glow_texel(vec4<f32>(r.w, g.w, b.w, 0.0));
+    return 0.25 * (a + bb + c + d);
+#endif
+#endif
 }
 
 fn aligned(a: vec2<u32>) -> vec3<f32> {
-    return tile_ld(a.y * NA + a.x);
+    return tile_ld(a.y * NA_X + a.x);
 }
 
 fn odd(b: vec2<u32>) -> vec3<f32> {
-    return tile_ld(NA * NA + b.y * NO + b.x);
+    return tile_ld(NA + b.y * NO_X + b.x);
 }
 
 #ifdef KARIS
@@ -175,90 +224,50 @@ fn karis(v: vec3<f32>) -> f32 {
 }
 #endif
 
-@compute @workgroup_size(16, 16, 1)
+@compute @workgroup_size(32, 8, 1)
 fn main(
     @builtin(workgroup_id) wg: vec3<u32>,
     @builtin(local_invocation_id) lid: vec3<u32>,
     @builtin(local_invocation_index) li: u32,
 ) {
-    let size = vec2<i32>(params.src_size);
-    let origin = vec2<i32>(wg.xy) * 32 - vec2<i32>(2);
+    // first tile texel of the tile (2 before the workgroup's 64x16)
+    let origin = vec2<i32>(wg.xy) * vec2<i32>(64, 16) - vec2<i32>(2);
+    for (var n = li; n < MEANS; n += 256u) {
+        var t: vec2<i32>;
+        if (n < NA) {
+            t = 2 * vec2<i32>(i32(n % NA_X), i32(n / NA_X));
+        } else {
+            let o = n - NA;
+            t = 2 * vec2<i32>(i32(o % NO_X), i32(o / NO_X)) + vec2<i32>(1);
+        }
+        tile_st(n, block_mean(origin + t));
+    }
+#ifndef IN_PLACE
+    // Fused copy: the target texels under the workgroup's 64x16 interior tile texels.
+    {
+        let size = vec2<i32>(params.src_size);
 #ifdef FIRST_BOX
-    // Tile texels are means of hb x hb target blocks (hb = f / 2 = 2^sh), in tile coordinates
-    // `origin + t` of that half-factor grid; interior ones are this workgroup's to copy.
-    let sh = i32(countTrailingZeros(params.first_factor)) - 1;
-    let hb = 1 << u32(sh);
-    for (var i = li; i < TILE * TILE; i += 256u) {
-        let t = vec2<i32>(i32(i % TILE), i32(i / TILE));
-        let b0 = (origin + t) * hb;
-#ifndef IN_PLACE
-        let inside = all(t >= vec2<i32>(2)) && all(t < vec2<i32>(34));
-#endif
-        var acc = vec3<f32>(0.0);
-        for (var dy = 0; dy < hb; dy++) {
-            for (var dx = 0; dx < hb; dx++) {
-                let q = b0 + vec2<i32>(dx, dy);
-                let s = textureLoad(src, clamp(q, vec2<i32>(0), size - vec2<i32>(1)), 0);
-                var g = sanitize_glow(s);
-#ifdef THRESHOLD
-                g = prefilter(g);
-#endif
-                acc += g;
-#ifndef IN_PLACE
-                if (inside && all(q < size)) {
-#ifdef SEPARATE_SOURCE
-                    let c = textureLoad(color, q, 0);
+        let hb = i32(params.first_factor) / 2;
 #else
-                    let c = s;
+        let hb = 1;
 #endif
-                    textureStore(copy_out, q, sanitize_base(c));
-                }
+        let span = vec2<i32>(64, 16) * hb;
+        let q0 = (origin + vec2<i32>(2)) * hb;
+        for (var i = i32(li); i < span.x * span.y; i += 256) {
+            let q = q0 + vec2<i32>(i % span.x, i / span.x);
+            if (all(q < size)) {
+#ifdef SEPARATE_SOURCE
+                let c = textureLoad(color, q, 0);
+#else
+                let c = textureLoad(src, q, 0);
 #endif
+                textureStore(copy_out, q, sanitize_base(c));
             }
         }
-        tile_st(i, ldexp(acc, vec3<i32>(-2 * sh)));
-    }
-#else
-    for (var i = li; i < TILE * TILE; i += 256u) {
-        let t = vec2<i32>(i32(i % TILE), i32(i / TILE));
-        let q = origin + t;
-        let s = textureLoad(src, clamp(q, vec2<i32>(0), size - vec2<i32>(1)), 0);
-        var g = sanitize_glow(s);
-#ifdef THRESHOLD
-        g = prefilter(g);
-#endif
-        tile_st(i, g);
-#ifndef IN_PLACE
-        // Fused copy: the 32x32 interior texels of this tile belong to this workgroup.
-        let inside = all(t >= vec2<i32>(2)) && all(t < vec2<i32>(34)) && all(q < size);
-        if (inside) {
-#ifdef SEPARATE_SOURCE
-            let c = textureLoad(color, q, 0);
-#else
-            let c = s;
-#endif
-            textureStore(copy_out, q, sanitize_base(c));
-        }
-#endif
     }
 #endif
     workgroupBarrier();
-    // The 2x2 means (NA^2 + NO^2 = 613 < 3 * 256 of them), then the tile storage holds them.
-    let n2 = li + 512u;
-    let m0 = grid_mean(li);
-    let m1 = grid_mean(li + 256u);
-    var m2 = vec3<f32>(0.0);
-    if (n2 < NA * NA + NO * NO) {
-        m2 = grid_mean(n2);
-    }
-    workgroupBarrier();
-    tile_st(li, m0);
-    tile_st(li + 256u, m1);
-    if (n2 < NA * NA + NO * NO) {
-        tile_st(n2, m2);
-    }
-    workgroupBarrier();
-    let x = wg.xy * 16u + lid.xy;
+    let x = wg.xy * vec2<u32>(32u, 8u) + lid.xy;
     if (any(x >= params.dst_size)) {
         return;
     }
@@ -439,6 +448,14 @@ fn main(
 ) {
     let size1 = vec2<i32>(params.src_size);
     let origin = wg.xy * 32u;
+    // This thread's 2x2 pixels of the color, loaded before the tile work so their latency
+    // overlaps it (coordinates clamped into the target; pixels outside are not stored).
+    let quad = origin + lid.xy * 2u;
+    let last = vec2<i32>(params.dst_size) - vec2<i32>(1);
+    let b00 = load_base(min(vec2<i32>(quad), last));
+    let b10 = load_base(min(vec2<i32>(quad + vec2<u32>(1u, 0u)), last));
+    let b01 = load_base(min(vec2<i32>(quad + vec2<u32>(0u, 1u)), last));
+    let b11 = load_base(min(vec2<i32>(quad + vec2<u32>(1u, 1u)), last));
 #ifdef FIRST_BOX
     // First level-1 texel the workgroup's 32 pixels reach, minus 2 (tent + bilinear).
     let shift = countTrailingZeros(params.first_factor);
@@ -524,30 +541,36 @@ fn main(
     let w1 = tent_weights(q1 - f32(i1));
     let s1 = i1 > i0;
     let top = u32(i0 - 1) * HS + cx;
-    let last = (CT - 1u) * HS + cx;
+    let last_row = (CT - 1u) * HS + cx;
+    var top_base = array<vec4<f32>, 2>(b00, b10);
+    var bottom_base = array<vec4<f32>, 2>(b01, b11);
     for (var k = 0u; k < 2u; k++) {
         let col = top + k;
         let v0 = y_ld(col);
         let v1 = y_ld(col + HS);
         let v2 = y_ld(col + 2u * HS);
         let v3 = y_ld(col + 3u * HS);
-        let v4 = y_ld(min(col + 4u * HS, last + k));
+        let v4 = y_ld(min(col + 4u * HS, last_row + k));
         let x = vec2<u32>(origin.x + cx + k, y0);
-        composite_store(x, dot5(w0, false, v0, v1, v2, v3, v4));
-        composite_store(x + vec2<u32>(0u, 1u), dot5(w1, s1, v0, v1, v2, v3, v4));
+        composite_store(x, top_base[k], dot5(w0, false, v0, v1, v2, v3, v4));
+        composite_store(x + vec2<u32>(0u, 1u), bottom_base[k], dot5(w1, s1, v0, v1, v2, v3, v4));
     }
 }
 
+/// The color at `x` as the composite passes it through.
+fn load_base(x: vec2<i32>) -> vec4<f32> {
+#ifdef IN_PLACE
+    return sanitize_base(textureLoad(out_tex, x));
+#else
+    return textureLoad(copy_in, x, 0);
+#endif
+}
+
 /// out = base_scale * color + glow_scale * bloom at pixel `x` (skipped outside the target).
-fn composite_store(x: vec2<u32>, bloom: vec3<f32>) {
+fn composite_store(x: vec2<u32>, base: vec4<f32>, bloom: vec3<f32>) {
     if (any(x >= params.dst_size)) {
         return;
     }
-#ifdef IN_PLACE
-    let base = sanitize_base(textureLoad(out_tex, vec2<i32>(x)));
-#else
-    let base = textureLoad(copy_in, vec2<i32>(x), 0);
-#endif
     let rgb = base.rgb * params.base_scale + bloom * params.glow_scale;
     let out = vec4<f32>(clamp(rgb, vec3<f32>(-F16_MAX), vec3<f32>(F16_MAX)), base.a);
     textureStore(out_tex, vec2<i32>(x), out);

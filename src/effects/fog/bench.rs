@@ -28,8 +28,8 @@
 //!
 //! Every other row runs where the target declares its color `read_write` when the device
 //! allows it (in place, no copy). `floor_bytes` = read color + read depth + write color
-//! (8 + 4 + 8 bytes per pixel); the row time is scope `fog`: the pass `fog/<tier>`, or
-//! `fog/march_half` + `fog/composite` at half resolution, plus `fog/copy` on the copy path.
+//! (8 + 4 + 8 bytes per pixel); the row time is scope `fog`: the pass `fog/<tier>` (at half resolution
+//! the march and the composite are two dispatches of it), plus `fog/copy` on the copy path.
 
 use std::collections::BTreeMap;
 use std::sync::Arc;

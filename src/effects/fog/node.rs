@@ -209,10 +209,11 @@ struct KeyInputs {
 ///   reaches the floor). The scratch texture is (re)allocated only when the target size or
 ///   format changes, dropped when the targets turn `read_write`, and counted in
 ///   [`NodeStats::gpu_bytes`];
-/// - then one compute pass `fog/<tier>`, or for Marched with [`MarchResolution::Half`] two:
-///   `fog/march_half` (one ray per 2×2 block into two node-owned ⌈w/2⌉×⌈h/2⌉ textures,
-///   [`HALF_MARCH_FORMAT`] and [`HALF_LENGTH_FORMAT`], 12 bytes per block) and
-///   `fog/composite` (the depth-aware upsample and `out = f·T + S`).
+/// - then one compute pass `fog/<tier>`: one dispatch, or for Marched with
+///   [`MarchResolution::Half`] two: the march (one ray per 2×2 block into two node-owned
+///   ⌈w/2⌉×⌈h/2⌉ textures, [`HALF_MARCH_FORMAT`] and [`HALF_LENGTH_FORMAT`], 12 bytes per
+///   block) and the composite (the depth-aware upsample and `out = f·T + S`); wgpu orders the
+///   march's writes before the composite's reads, and the second pass boundary is saved.
 ///
 /// Both color paths give the same pixels. With 0 lights the pass still runs: it sanitizes the
 /// color (NaN → 0, clamp to `[0, 65504]`) and, for Marched, nothing else changes either (the
@@ -241,6 +242,7 @@ pub struct FogNode {
     bind: Vec<BindCache>,
     bind_builds: u64,
     plan: Option<Plan>,
+    probe_defs: Vec<&'static str>,
 }
 
 impl FogNode {
@@ -277,6 +279,7 @@ impl FogNode {
             bind: Vec::new(),
             bind_builds: 0,
             plan: None,
+            probe_defs: Vec::new(),
         })
     }
 
@@ -320,6 +323,15 @@ impl FogNode {
         Ok(())
     }
 
+    /// Measurement probes, not for rendering: extra shader defs of the march (`PROBE_FLAT_NOISE`:
+    /// a constant density without any noise fetch). The `overhead` example uses them to split a
+    /// march's time between noise fetches and arithmetic.
+    #[doc(hidden)]
+    pub fn set_probe_defs(&mut self, defs: &[&'static str]) {
+        self.probe_defs = defs.to_vec();
+        self.plan = None;
+    }
+
     /// How many times `prepare` has built bind groups (diagnostics, starts at 0): it stays
     /// constant while a host alternates between two target view pairs (the node keeps the bind
     /// groups of the last two) and grows by one per new view pair, size or settings change.
@@ -342,6 +354,9 @@ impl FogNode {
         defs.insert("TIER_MARCHED", ShaderDef::Bool(true));
         if self.params.noise_source == NoiseSource::Volume {
             defs.insert("NOISE_VOLUME", ShaderDef::Bool(true));
+        }
+        for d in &self.probe_defs {
+            defs.insert(*d, ShaderDef::Bool(true));
         }
         let n = self.lights.len();
         if (1..=MAX_LIGHT_SLOTS).contains(&n) {
@@ -984,26 +999,20 @@ impl EffectNode for FogNode {
             .pipelines
             .get(&plan.main)
             .ok_or_else(|| missing(Slot::HdrColor))?;
-        if let Some(mk) = &plan.march {
-            let march = self
-                .pipelines
-                .get(mk)
-                .ok_or_else(|| missing(Slot::HdrColor))?;
-            let march_group = bind
-                .march_group
-                .as_ref()
-                .ok_or_else(|| missing(Slot::HdrColor))?;
-            let [x, y, z] = workgroups_2d(plan.half[0], plan.half[1]);
-            compute_pass(encoder, targets, "march_half", |pass| {
-                pass.set_pipeline(&march.pipeline);
-                pass.set_bind_group(0, march_group, &[]);
-                pass.dispatch_workgroups(x, y, z);
-            });
-        }
-        let label = if plan.march.is_some() {
-            "composite"
-        } else {
-            self.params.tier.name()
+        // half resolution: the march (pass A) as the first dispatch of the same compute pass
+        let march = match &plan.march {
+            Some(mk) => {
+                let pipe = self
+                    .pipelines
+                    .get(mk)
+                    .ok_or_else(|| missing(Slot::HdrColor))?;
+                let group = bind
+                    .march_group
+                    .as_ref()
+                    .ok_or_else(|| missing(Slot::HdrColor))?;
+                Some((pipe, group, workgroups_2d(plan.half[0], plan.half[1])))
+            }
+            None => None,
         };
         // QUAD: one 2x2 quad per thread
         let [x, y, z] = if plan.main.defs.contains_key("QUAD") {
@@ -1011,7 +1020,12 @@ impl EffectNode for FogNode {
         } else {
             workgroups_2d(width, height)
         };
-        compute_pass(encoder, targets, label, |pass| {
+        compute_pass(encoder, targets, self.params.tier.name(), |pass| {
+            if let Some((pipe, group, [mx, my, mz])) = march {
+                pass.set_pipeline(&pipe.pipeline);
+                pass.set_bind_group(0, group, &[]);
+                pass.dispatch_workgroups(mx, my, mz);
+            }
             pass.set_pipeline(&main.pipeline);
             pass.set_bind_group(0, &bind.group, &[]);
             pass.dispatch_workgroups(x, y, z);
@@ -1021,10 +1035,7 @@ impl EffectNode for FogNode {
 
     fn stats(&self) -> NodeStats {
         let buf = |b: &Option<wgpu::Buffer>| b.as_ref().map_or(0, |b| b.size());
-        let (in_place, half) = match &self.plan {
-            Some(p) => (p.in_place, p.march.is_some()),
-            None => (false, self.half_res()),
-        };
+        let in_place = self.plan.as_ref().is_some_and(|p| p.in_place);
         NodeStats {
             pipelines: self.pipelines.len() + self.copy.pipelines(),
             gpu_bytes: buf(&self.view_buffer)
@@ -1035,7 +1046,7 @@ impl EffectNode for FogNode {
                     .half
                     .as_ref()
                     .map_or(0, |h| h.march.bytes + h.length.bytes),
-            passes_per_frame: u32::from(!in_place) + if half { 2 } else { 1 },
+            passes_per_frame: u32::from(!in_place) + 1,
             noise_volume: self.volume.is_some() && self.reads_volume(),
         }
     }

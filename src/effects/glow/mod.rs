@@ -26,23 +26,28 @@
 //! `radius` px, equal weights, clamp-to-edge. Cost: 1 full-res read + `taps` bilinear fetches
 //! (cached) + 1 write per pixel; it is fetch-bound for large `taps`.
 //!
-//! # Bloom: 3 passes for `n ≥ 2` levels (2 for one level)
+//! # Bloom: one compute pass of `2n` dispatches (Rgba16Float mips)
 //! An exact 2× pyramid with clamp-to-edge (texel `X` of level `k` covers texels `2X`, `2X+1` of
 //! level `k−1`), so every level of every size is ≥ 1×1 and odd sizes need no special case.
-//! - `down1`: 16×16 workgroups load a 36×36 tile of the target into shared memory (each texel
-//!   read once, sanitized and soft-knee prefiltered per texel; without `read_write` the
-//!   interior texels are also written to the copy), replace it by the 2×2 means the taps read,
-//!   and apply the 13-tap filter (Jimenez 2014: 5 groups of four 2×2 means, weights 0.5 and
-//!   4 × 0.125); with `firefly_guard` each group is weighted by `1 / (1 + luma)` (Karis).
-//!   Cost ≈ 1 full-res read (+ 1 full-res write through a copy) + ¼ (level-1) write.
-//! - `chain`: one compute pass of `2n − 3` dispatches: `down2..n` (the same 13 taps as
-//!   bilinear samples at texel corners, exact 2×2 means), then `up(n−1)..2`
-//!   (`U_k = D_k + tent3×3(U_{k+1})`, 9 bilinear samples of the coarser level; `U_n = D_n`).
-//!   wgpu orders each dispatch's storage writes before the next one's reads, and the small
-//!   levels pay one pass's fixed cost instead of one per level.
-//! - `composite`: 32×32-pixel workgroups build a 20×20 tile of `U_1 = D_1 + tent3×3(U_2)` in
-//!   shared memory (from a 14×14 tile of `U_2`), evaluate the tent of bilinear samples at full
-//!   resolution from it separably (no texture fetches beyond the tiles), and write
+//! All dispatches sit in one compute pass `bloom` (wgpu orders each dispatch's storage writes
+//! before the next one's reads; on an H100 a dependent dispatch costs ≈ 2.7 µs, a pass
+//! boundary ≈ 7.5 µs):
+//! - `down1`: 32×8 workgroups (a warp reads one row of shared memory: no bank conflicts)
+//!   compute the 2×2 means the 13 taps read straight from the target over a 68×20-texel tile
+//!   (`textureGather` of the 2×2 texels per mean; `textureLoad` for `Rgba32Float` sources;
+//!   each texel sanitized and soft-knee prefiltered before the mean), store each mean once in
+//!   shared memory (7.5 KiB) and apply the 13-tap filter (Jimenez 2014: 5 groups of four 2×2
+//!   means, weights 0.5 and 4 × 0.125); with `firefly_guard` each group is weighted by
+//!   `1 / (1 + luma)` (Karis). Without `read_write` the workgroup also writes its 64×16 target
+//!   texels to the copy. Cost ≈ 1 full-res read (+ 1 full-res write through a copy) + ¼
+//!   (level-1) write.
+//! - `down2..n` (the same 13 taps as bilinear samples at texel corners, exact 2×2 means), then
+//!   `up(n−1)..2` (`U_k = D_k + tent3×3(U_{k+1})`, 9 bilinear samples of the coarser level;
+//!   `U_n = D_n`): `2n − 3` small dispatches.
+//! - `composite`: 32×32-pixel workgroups load their color first (its latency overlaps the tile
+//!   work), build a 20×20 tile of `U_1 = D_1 + tent3×3(U_2)` in shared memory (from a 14×14
+//!   tile of `U_2`), evaluate the tent of bilinear samples at full resolution from it
+//!   separably (no texture fetches beyond the tiles), and write
 //!   `base_scale · color + (intensity / n) · tent(U_1)`. Cost ≈ 1 full-res read + 1 write.
 //!
 //! Full-resolution traffic is therefore ≈ 2 reads + 1 write in place (2 + 2 through the copy;
@@ -50,8 +55,8 @@
 //! (`D_1..D_n` ≈ ⅓, `U_2..U_{n−1}` ≈ 1/12) and about as much in reads. `U_1` is never stored,
 //! so it is not rounded to the mip format. `Rg11b10Ufloat` chains halve the chain
 //! memory; core wgpu cannot storage-write that format, so each level is packed into a staging
-//! buffer and copied into the mip (one extra copy per level), and the small levels run as one
-//! pass each (`down2..n`, `up(n−1)..up2`: `2n − 1` passes in all).
+//! buffer and copied into the mip (one extra copy per level), so every dispatch runs as its own
+//! pass (`down1..n`, `up(n−1)..up2`, `composite`: `2n − 1` passes in all, 2 for one level).
 //!
 //! ## `max_mip_dimension`
 //! [`Glow::max_mip_dimension`] (default `None` in every preset; `Some` in `[1, 16384]`, else
@@ -60,8 +65,8 @@
 //! target reduced by `f` = [`first_mip_factor`], the smallest power of two ≥ 2 with
 //! `ceil(size / f) ≤ m` on both axes (e.g. 1920×1080, m = 512 → f = 4, 480×270); later levels
 //! halve as before ([`mip_sizes_max`]), still ≥ 1×1 at any size. `down1` (def `FIRST_BOX`)
-//! fills its 20×20 tile with the means of `(f/2)×(f/2)` target blocks (each texel sanitized and
-//! prefiltered first; the fused copy is written while loading) and applies the same 13 taps
+//! builds its means from `f×f` target blocks (the 2×2 means of `(f/2)×(f/2)`-block tile
+//! texels; each texel sanitized and prefiltered first) and applies the same 13 taps
 //! and Karis weights (one per group of four taps) to that tile: the f = 2 filter with every step
 //! scaled by `f/2`, so level-1 texel `X` covers target texels `f·X .. f·X + f − 1` and f = 2 is
 //! exactly the default path. The composite maps pixel `x` to level-1 coordinate `(x + 0.5) / f`
@@ -70,8 +75,8 @@
 //! passes stay the same, the chain memory and level traffic drop by ≈ `4/f²`; full-resolution
 //! traffic is unchanged (down1 still reads every texel, and copies it without `read_write`;
 //! the composite writes every pixel). down1 keeps one thread per level-1 texel, each loading
-//! ≈ `f²/4 · 1296/256` texels, so very small maxima (f ≥ 16 at the target size) leave it few
-//! workgroups to spread that read over.
+//! ≈ `f² · 637/256` texels (every texel twice: once per mean grid), so very small maxima
+//! (f ≥ 16 at the target size) leave it few workgroups to spread that read over.
 //!
 //! ## CPU
 //! Warm frames allocate nothing in the node: the resource and plan keys are compared in place

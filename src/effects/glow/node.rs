@@ -356,7 +356,7 @@ impl GlowNode {
         [
             f32_color,
             bloom && self.source.is_some(),
-            !bloom && manual,
+            manual,
             bloom && p.threshold > 0.0,
             bloom && p.firefly_guard,
             bloom && p.mip_format == MipFormat::Rg11b10Ufloat,
@@ -532,7 +532,7 @@ impl GlowNode {
             // no fused copy, so down1 reads only the glow source
             defs.remove("SEPARATE_SOURCE");
         }
-        if pass != "PASS_CLASSIC_BLUR" {
+        if pass != "PASS_CLASSIC_BLUR" && pass != "PASS_DOWN_FIRST" {
             defs.remove("MANUAL_BILINEAR");
         }
         let key = PipelineKey {
@@ -701,12 +701,16 @@ impl GlowNode {
                     e.push(entry(3, tv(&key.color)));
                 }
             }
+            if !base.contains_key("MANUAL_BILINEAR") && !base.contains_key("FIRST_BOX") {
+                // textureGather of the source
+                e.push(entry(5, wgpu::BindingResource::Sampler(&sampler)));
+            }
             passes.push(single(
                 "down1",
                 dispatch(
                     &pipes[0],
                     &e,
-                    [levels[0][0].div_ceil(16), levels[0][1].div_ceil(16), 1],
+                    [levels[0][0].div_ceil(32), levels[0][1].div_ceil(8), 1],
                 ),
                 rg.then_some((Chain::Down, 0, levels[0])),
             ));
@@ -773,6 +777,16 @@ impl GlowNode {
                 dispatch(&pipes[1], &e, [w.div_ceil(32), h.div_ceil(32), 1]),
                 None,
             ));
+            if !rg {
+                // Rgba16Float mips: every dispatch in one compute pass (a dependent dispatch
+                // costs ~2.7 µs on an H100, a pass boundary ~7.5 µs; see BENCHMARKS.md)
+                let dispatches = passes.drain(..).flat_map(|p| p.dispatches).collect();
+                passes.push(PlannedPass {
+                    label: "bloom".into(),
+                    dispatches,
+                    copy_to: None,
+                });
+            }
         }
         if self.plans.len() >= PLANS_KEPT {
             self.plans.remove(0);
