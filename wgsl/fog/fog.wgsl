@@ -7,7 +7,7 @@
 //                   over the blocks), in-scattering rgb + transmittance to
 //                   `half_out` (rgba16float) and the ray's segment length to `half_len_out`;
 //   PASS_COMPOSITE  pass B: depth-aware (joint bilateral) upsample of pass A's samples and the
-//                   composite out = f T + S at full resolution.
+//                   composite out = f T + S at full resolution, a 2x2 quad per thread.
 // QUAD (Classic, Integrated): the full-resolution pass shades a 2x2 quad per thread.
 // Color defs: COLOR_RW (the host color is bound read_write: the pass loads its own pixel and
 // stores the result in place; else it reads a node-owned copy), OUT_RGBA32F (default
@@ -472,49 +472,84 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
 }
 #else
 #ifdef PASS_COMPOSITE
-/// Pass B: the 4 half-resolution samples nearest to the pixel (block centres at full-resolution
-/// coordinates 2b + 1), each weighted bilinearly times max(0, 1 - |L_i - L| / (tol L)); the
-/// nearest-length sample when every weight vanishes. out = f T + S.
-@compute @workgroup_size(16, 16, 1)
-fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
-    if (gid.x >= fog.size.x || gid.y >= fog.size.y) {
-        return;
-    }
-    let id = gid.xy;
-    let f = load_color(id);
-    let end = segment_end(id, load_depth(id));
-    let lp = length(end);
-    // half-resolution coordinates of the pixel centre: (x + 0.5) / 2 - 0.5
-    let hc = vec2<f32>(id) * 0.5 - vec2<f32>(0.25);
-    let fl = floor(hc);
-    let fr = hc - fl;
-    let i0 = vec2<i32>(fl);
-    let hmax = vec2<i32>(fog.half_size) - vec2<i32>(1);
-    let x0 = clamp(i0.x, 0, hmax.x);
-    let x1 = clamp(i0.x + 1, 0, hmax.x);
-    let y0 = clamp(i0.y, 0, hmax.y);
-    let y1 = clamp(i0.y + 1, 0, hmax.y);
-    var coords = array<vec2<i32>, 4>(vec2<i32>(x0, y0), vec2<i32>(x1, y0), vec2<i32>(x0, y1), vec2<i32>(x1, y1));
-    var bil = array<f32, 4>((1.0 - fr.x) * (1.0 - fr.y), fr.x * (1.0 - fr.y), (1.0 - fr.x) * fr.y, fr.x * fr.y);
+/// Pass B for one pixel: the 4 half-resolution samples `v` (with segment lengths `l`) nearest
+/// to it, in the order (x0, y0), (x1, y0), (x0, y1), (x1, y1), at bilinear fractions `fr`, each
+/// weighted bilinearly times max(0, 1 - |L_i - L| / (tol L)); the nearest-length sample when
+/// every weight vanishes. out = f T + S.
+fn upsample_composite(f: vec4<f32>, lp: f32, v: array<vec4<f32>, 4>, l: array<f32, 4>, fr: vec2<f32>) -> vec4<f32> {
+    let bil = array<f32, 4>((1.0 - fr.x) * (1.0 - fr.y), fr.x * (1.0 - fr.y), (1.0 - fr.x) * fr.y, fr.x * fr.y);
     let inv_tol = 1.0 / (fog.depth_tolerance * lp + 1e-30);
     var acc = vec4<f32>(0.0);
     var wsum = 0.0;
     var nearest = vec4<f32>(0.0);
     var nearest_dl = 3.4e38;
     for (var k = 0u; k < 4u; k++) {
-        let v = textureLoad(half_in, coords[k], 0);
-        let dl = abs(textureLoad(half_len_in, coords[k], 0).r - lp);
+        let dl = abs(l[k] - lp);
         let w = bil[k] * max(1.0 - dl * inv_tol, 0.0);
-        acc += v * w;
+        acc += v[k] * w;
         wsum += w;
         if (dl < nearest_dl) {
-            nearest = v;
+            nearest = v[k];
             nearest_dl = dl;
         }
     }
     let st = select(nearest, acc / wsum, wsum > 0.0);
     let c = f.xyz * st.w + st.xyz;
-    textureStore(out_color, vec2<i32>(id), vec4<f32>(sanitize(c.x), sanitize(c.y), sanitize(c.z), f.w));
+    return vec4<f32>(sanitize(c.x), sanitize(c.y), sanitize(c.z), f.w);
+}
+
+/// Pass B, one 2x2 quad of pixels per thread (the quad at 2g covers half-resolution block g).
+/// Pixel 2b + i (i in {0, 1}) sits at half-resolution coordinate b - 0.25 + 0.5 i: its samples
+/// are blocks b - 1 + i and b + i (clamped to the half-resolution size) at fraction
+/// 0.75 - 0.5 i, so the quad reads the 3x3 blocks around g once. Colors and depths are loaded
+/// before any store (coordinates clamped into the target).
+@compute @workgroup_size(16, 16, 1)
+fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let p0 = gid.xy * 2u;
+    if (p0.x >= fog.size.x || p0.y >= fog.size.y) {
+        return;
+    }
+    let last = fog.size - vec2<u32>(1u);
+    var px = array<vec2<u32>, 4>(p0, min(p0 + vec2<u32>(1u, 0u), last), min(p0 + vec2<u32>(0u, 1u), last), min(p0 + vec2<u32>(1u, 1u), last));
+    var f: array<vec4<f32>, 4>;
+    var lp: array<f32, 4>;
+    for (var q = 0u; q < 4u; q++) {
+        f[q] = load_color(px[q]);
+        lp[q] = length(segment_end(px[q], load_depth(px[q])));
+    }
+    // the 3x3 half-resolution blocks around g
+    let g = vec2<i32>(gid.xy);
+    let hmax = vec2<i32>(fog.half_size) - vec2<i32>(1);
+    var hv: array<vec4<f32>, 9>;
+    var hl: array<f32, 9>;
+    for (var n = 0; n < 9; n++) {
+        let c = clamp(g + vec2<i32>(n % 3 - 1, n / 3 - 1), vec2<i32>(0), hmax);
+        hv[n] = textureLoad(half_in, c, 0);
+        hl[n] = textureLoad(half_len_in, c, 0).r;
+    }
+    var out: array<vec4<f32>, 4>;
+    for (var q = 0u; q < 4u; q++) {
+        let i = i32(q & 1u);
+        let j = i32(q >> 1u);
+        let n0 = i + 3 * j;
+        let v = array<vec4<f32>, 4>(hv[n0], hv[n0 + 1], hv[n0 + 3], hv[n0 + 4]);
+        let l = array<f32, 4>(hl[n0], hl[n0 + 1], hl[n0 + 3], hl[n0 + 4]);
+        let fr = vec2<f32>(0.75 - 0.5 * f32(i), 0.75 - 0.5 * f32(j));
+        out[q] = upsample_composite(f[q], lp[q], v, l, fr);
+    }
+    // a clamped coordinate repeats p0's row or column: it is not stored
+    let x_in = p0.x + 1u < fog.size.x;
+    let y_in = p0.y + 1u < fog.size.y;
+    textureStore(out_color, vec2<i32>(px[0]), out[0]);
+    if (x_in) {
+        textureStore(out_color, vec2<i32>(px[1]), out[1]);
+    }
+    if (y_in) {
+        textureStore(out_color, vec2<i32>(px[2]), out[2]);
+    }
+    if (x_in && y_in) {
+        textureStore(out_color, vec2<i32>(px[3]), out[3]);
+    }
 }
 #else
 /// The fogged, sanitized color of pixel `id` with color `f` and depth-buffer value `depth`.

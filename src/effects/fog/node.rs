@@ -1014,8 +1014,8 @@ impl EffectNode for FogNode {
             }
             None => None,
         };
-        // QUAD: one 2x2 quad per thread
-        let [x, y, z] = if plan.main.defs.contains_key("QUAD") {
+        // QUAD and the half-resolution composite: one 2x2 quad per thread
+        let [x, y, z] = if plan.main.defs.contains_key("QUAD") || plan.march.is_some() {
             workgroups_2d(width.div_ceil(2), height.div_ceil(2))
         } else {
             workgroups_2d(width, height)
