@@ -463,6 +463,14 @@ fn main(
 #else
     let base_t = vec2<i32>(wg.xy) * 16 - vec2<i32>(2);
 #endif
+    // This thread's (at most 2) texels of the D_1 tile, also loaded up front.
+    var d1_tex: array<vec3<f32>, 2>;
+    for (var k = 0u; k < 2u; k++) {
+        let n = li + 256u * k;
+        let t = vec2<i32>(i32(n % CT), i32(n / CT));
+        let c = clamp(base_t + t, vec2<i32>(0), size1 - vec2<i32>(1));
+        d1_tex[k] = textureLoad(d1, c, 0).rgb;
+    }
 #ifdef FUSE_UP
     // U_1 = D_1 + tent3x3(U_2) (what PASS_UP computes, with bilinear samples at (c + 0.5) / 2
     // in U_2 texels), built here for the tile only. The level-2 texels any tile texel reaches
@@ -490,10 +498,14 @@ fn main(
     }
     workgroupBarrier();
 #endif
-    for (var n = li; n < CT * CT; n += 256u) {
+    for (var k = 0u; k < 2u; k++) {
+        let n = li + 256u * k;
+        if (n >= CT * CT) {
+            break;
+        }
         let t = vec2<i32>(i32(n % CT), i32(n / CT));
         let c = clamp(base_t + t, vec2<i32>(0), size1 - vec2<i32>(1));
-        var u = textureLoad(d1, c, 0).rgb;
+        var u = d1_tex[k];
 #ifdef FUSE_UP
         let q = f32(c.y) * 0.5 - 0.25;
         let i = i32(floor(q));
