@@ -17,7 +17,7 @@ use sfumato::effects::fog::synthetic::{
 use sfumato::effects::fog::{Attenuation, Fog, FogLight, FogNode, FogTier, MarchResolution};
 use sfumato::harness::stability::CaseStatus;
 use sfumato::harness::{compare, ErrorMetrics, Offscreen};
-use sfumato::noise::{NoiseSource, NoiseVolume, NoiseVolumeDesc};
+use sfumato::noise::{NoiseFormat, NoiseSource, NoiseVolume, NoiseVolumeDesc};
 use sfumato::shader::ShaderComposer;
 use sfumato::{EffectNode, Error, Scene};
 
@@ -704,6 +704,49 @@ fn volume_path_reads_a_volume_of_the_requested_size() {
     let m = metrics(&out, &r);
     println!("volume 32^3, reverse-Z, f16 target: {m:?}");
     assert!(m.rel_rmse < 0.1, "{m:?}");
+}
+
+/// The default R8 volume holds the same channel r as an RGBA8 one (the noise generator writes
+/// channel 0 into r of both, quantised to 8 bits alike), so Marched gives the same pixels with
+/// either, at a quarter of the memory.
+#[test]
+fn r8_volume_gives_the_rgba8_pixels() {
+    let ctx = ctx();
+    let mut c = ShaderComposer::new().unwrap();
+    assert_eq!(Fog::MARCHED.volume.format, NoiseFormat::R8Unorm);
+    let frame = SyntheticFrame::street(W, H, DVec3::ZERO, Projection::Standard);
+    let mut outs = Vec::new();
+    let mut bytes = Vec::new();
+    for format in [NoiseFormat::R8Unorm, NoiseFormat::Rgba8Unorm] {
+        let desc = NoiseVolumeDesc { size: 32, format };
+        let vol = Arc::new(NoiseVolume::new(&ctx.device, &ctx.queue, &mut c, desc).unwrap());
+        bytes.push(vol.bytes());
+        let fog = Fog {
+            volume: desc,
+            jitter: false,
+            ..Fog::MARCHED
+        };
+        let mut node = FogNode::new(fog, &street_lights(4, DVec3::ZERO), Some(vol)).unwrap();
+        outs.push(
+            render(
+                &ctx,
+                &mut c,
+                &mut node,
+                &frame,
+                wgpu::TextureFormat::Rgba32Float,
+            )
+            .unwrap(),
+        );
+    }
+    assert_eq!(bytes[0] * 4, bytes[1]);
+    // the fog is visible (the comparison is not between two unlit frames)
+    let diff = outs[0]
+        .iter()
+        .zip(&frame.color)
+        .filter(|(o, f)| (o[0] - f[0]).abs() > 1e-3)
+        .count();
+    assert!(diff > outs[0].len() / 4, "{diff} fogged pixels");
+    assert_eq!(outs[0], outs[1]);
 }
 
 /// A multisampled depth buffer (a host rendering with MSAA, e.g. a Bevy camera with

@@ -262,7 +262,10 @@ pub struct Fog {
     /// noise (exact, slower; used by the tests). Default [`NoiseSource::Volume`].
     pub noise_source: NoiseSource,
     /// The noise volume Marched asks of the scene (ignored by the other tiers and by
-    /// [`NoiseSource::Alu`]). Default 128³ RGBA8.
+    /// [`NoiseSource::Alu`]). Default 128³ R8: the fog reads channel r only, which is the same
+    /// 8-bit value in an RGBA8 volume, so R8 gives the same pixels in a quarter of the memory;
+    /// a scene whose other effects ask for RGBA8 shares that volume instead (the scene merges
+    /// requests to the larger size and the more precise format).
     pub volume: NoiseVolumeDesc,
     /// Noise tiles per world unit, in \[1e-6, 1e3\]. Default 0.05 (one tile per 20 units).
     pub noise_scale: f32,
@@ -297,7 +300,7 @@ impl Fog {
         noise_source: NoiseSource::Volume,
         volume: NoiseVolumeDesc {
             size: 128,
-            format: crate::noise::NoiseFormat::Rgba8Unorm,
+            format: crate::noise::NoiseFormat::R8Unorm,
         },
         noise_scale: 0.05,
         noise_offset: Vec3::ZERO,
