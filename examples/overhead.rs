@@ -4,7 +4,8 @@
 //! the whole case; pass-level scopes are compute-pass timestamp writes).
 //!
 //! Last, Marched fog probes split a march's time between noise fetches and arithmetic
-//! (lights 1 and 4, jitter off, an R8 or 32³ volume, no fetch at all).
+//! (lights 1 and 4, jitter off, an RGBA8 or 32³ volume instead of the default 128³ R8, no
+//! fetch at all).
 //!
 //! Each case runs with and without the [`ClockWarmer`] load in front of every frame (`warm` /
 //! `cold`): a GPU that idles between frames drops its clock.
@@ -313,20 +314,21 @@ fn main() -> sfumato::Result<()> {
     }
 
     // 3. where a Marched march's time goes (32 steps, half resolution, in place, warm, node
-    // scope only): lights 1 and 4, jitter off, an R8 or 32³ volume, no noise fetch at all
+    // scope only): lights 1 and 4, jitter off, an RGBA8 or 32³ volume, no noise fetch at all
     pristine.upload(&ctx.queue, &frame.color);
     let view: View = frame.view;
     let probes: [(&str, usize, bool, NoiseVolumeDesc, &[&'static str]); 7] = {
+        // the default: 128³ R8
         let v = Fog::MARCHED.volume;
-        let r8 = NoiseVolumeDesc {
-            format: NoiseFormat::R8Unorm,
+        let rgba8 = NoiseVolumeDesc {
+            format: NoiseFormat::Rgba8Unorm,
             ..v
         };
         let small = NoiseVolumeDesc { size: 32, ..v };
         [
             ("march_l4", 4, true, v, &[]),
             ("march_l4_nojitter", 4, false, v, &[]),
-            ("march_l4_r8", 4, true, r8, &[]),
+            ("march_l4_rgba8", 4, true, rgba8, &[]),
             ("march_l4_vol32", 4, true, small, &[]),
             ("march_l4_flat", 4, true, v, &["PROBE_FLAT_NOISE"]),
             ("march_l1", 1, true, v, &[]),
