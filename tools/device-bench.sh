@@ -4,6 +4,8 @@
 #   bash tools/device-bench.sh pack        # here: release build, strip + gzip into .carry/
 #   bash tools/device-bench.sh run         # there (the device `run` command, carry .gl .carry):
 #                                          # bench (all sweeps) + overhead into $OUT/b.tgz
+#                                          # (env BENCH_ARGS: bench arguments, e.g.
+#                                          # "--effects fog,glow"; SKIP_OVERHEAD=1: no overhead)
 #
 # One call measures everything (a cold machine start costs about a minute of device time, a
 # failed one 1-2 minutes), and the clock log shows the card stayed at its boost clock.
@@ -35,7 +37,10 @@ run)
     nvidia-smi --query-gpu=timestamp,clocks.sm,clocks.mem,utilization.gpu,power.draw \
         --format=csv -lms 100 > "$OUT/b/clocks.csv" 2>/dev/null &
     smi=$!
-    /tmp/overhead > "$OUT/b/overhead.csv" 2> "$OUT/b/overhead.err"
+    # SKIP_OVERHEAD=1: bench only (when device time is short)
+    if [ -z "${SKIP_OVERHEAD:-}" ]; then
+        /tmp/overhead > "$OUT/b/overhead.csv" 2> "$OUT/b/overhead.err"
+    fi
     /tmp/bench ${BENCH_ARGS:-} --out "$OUT/b" 2>&1 | tail -4
     kill "$smi" 2>/dev/null || true
     (cd "$OUT" && tar czf b.tgz b && rm -rf b)

@@ -7,14 +7,14 @@
 //                   over the blocks), in-scattering rgb + transmittance to
 //                   `half_out` (rgba16float) and the ray's segment length to `half_len_out`;
 //   PASS_COMPOSITE  pass B: depth-aware (joint bilateral) upsample of pass A's samples and the
-//                   composite out = f T + S at full resolution, a 2x2 quad per thread.
-// QUAD (Classic, Integrated): the full-resolution pass shades a 2x2 quad per thread.
+//                   composite out = f T + S at full resolution.
 // Color defs: COLOR_RW (the host color is bound read_write: the pass loads its own pixel and
 // stores the result in place; else it reads a node-owned copy), OUT_RGBA32F (default
 // rgba16float). DEPTH_MS: multisampled depth (sample 0). Marched: NOISE_VOLUME (the shared
-// volume, else ALU noise), SINGLE_LIGHT (with LIGHT_SLOTS = 1). Any tier: LIGHT_SLOTS = n (1..8
-// lights, read from the uniform's slots with a constant loop bound; Marched keeps their per-ray
-// terms in registers; absent: the lights are read from the storage buffer).
+// volume, else ALU noise), SINGLE_LIGHT (with LIGHT_SLOTS = 1), LIGHT_LANES_8 (LIGHT_SLOTS > 4).
+// Any tier: LIGHT_SLOTS = n (1..8 lights, read from the uniform's slots with a constant loop
+// bound; Marched keeps their per-ray terms in the lanes of plain vec4 registers, no arrays;
+// absent: the lights are read from the storage buffer).
 // Formulas: src/effects/fog/mod.rs; the f64 reference is src/effects/fog/reference.rs.
 #import sfumato::view::View
 #import sfumato::math::{is_finite_f32, is_nan_f32, F16_MAX}
@@ -318,6 +318,20 @@ fn noise_at(u: vec3<f32>) -> f32 {
 #endif
 }
 
+#ifdef LIGHT_SLOTS
+/// Per-ray terms of light slot `i` (a constant after inlining): (A_i, t_i(0), sqrt(q_i) delta,
+/// mask) with mask 1 for i < LIGHT_SLOTS; slots beyond the lights give (1, 0, 0, 0), w = 0.
+fn light_terms(i: u32, dir: vec3<f32>, s0: f32, delta: f32) -> vec4<f32> {
+    if (i >= #{LIGHT_SLOTS}u) {
+        return vec4<f32>(1.0, 0.0, 0.0, 0.0);
+    }
+    let l = fog.slots[i];
+    let x0 = dot(l.position, dir);
+    let r = l.position - dir * x0;
+    return vec4<f32>(l.c + l.q * dot(r, r), l.sqrt_q * (s0 - x0), l.sqrt_q * delta, 1.0);
+}
+#endif
+
 /// The march of the segment camera -> `end` with the jitter of pixel `id`. Sample j sits at
 /// s_j = (j + xi) delta along the ray; per step with D = 2 saturate(0.5 + contrast (n - 0.5))
 /// = clamp(2 contrast n + 1 - contrast, 0, 2), rho = sum rho_i, rho_i = 1 / (c_i + q_i r_i^2),
@@ -356,19 +370,36 @@ fn march(end: vec3<f32>, id: vec2<u32>) -> March {
 #ifdef LIGHT_SLOTS
     let dir = end * (1.0 / len);
     let s0 = xi * delta;
-    var la: array<f32, #{LIGHT_SLOTS}>;
-    var lt: array<f32, #{LIGHT_SLOTS}>;
-    var lk: array<f32, #{LIGHT_SLOTS}>;
-    var acc: array<f32, #{LIGHT_SLOTS}>;
-    for (var i = 0u; i < #{LIGHT_SLOTS}u; i++) {
-        let l = light(i);
-        let x0 = dot(l.position, dir);
-        let r = l.position - dir * x0;
-        la[i] = l.c + l.q * dot(r, r);
-        lt[i] = l.sqrt_q * (s0 - x0);
-        lk[i] = l.sqrt_q * delta;
-        acc[i] = 0.0;
-    }
+#ifdef SINGLE_LIGHT
+    let t0 = light_terms(0u, dir, s0, delta);
+    let la = t0.x;
+    let lt = t0.y;
+    let lk = t0.z;
+    var acc = 0.0;
+#else
+    // lights 0..3 in the lanes of the *_a vectors, 4..7 in *_b (LIGHT_LANES_8); lanes without
+    // a light have mask 0 (w = 0). Plain vectors with constant lanes stay in registers.
+    let t0 = light_terms(0u, dir, s0, delta);
+    let t1 = light_terms(1u, dir, s0, delta);
+    let t2 = light_terms(2u, dir, s0, delta);
+    let t3 = light_terms(3u, dir, s0, delta);
+    let la_a = vec4<f32>(t0.x, t1.x, t2.x, t3.x);
+    let lt_a = vec4<f32>(t0.y, t1.y, t2.y, t3.y);
+    let lk_a = vec4<f32>(t0.z, t1.z, t2.z, t3.z);
+    let m_a = vec4<f32>(t0.w, t1.w, t2.w, t3.w);
+    var acc_a = vec4<f32>(0.0);
+#ifdef LIGHT_LANES_8
+    let t4 = light_terms(4u, dir, s0, delta);
+    let t5 = light_terms(5u, dir, s0, delta);
+    let t6 = light_terms(6u, dir, s0, delta);
+    let t7 = light_terms(7u, dir, s0, delta);
+    let la_b = vec4<f32>(t4.x, t5.x, t6.x, t7.x);
+    let lt_b = vec4<f32>(t4.y, t5.y, t6.y, t7.y);
+    let lk_b = vec4<f32>(t4.z, t5.z, t6.z, t7.z);
+    let m_b = vec4<f32>(t4.w, t5.w, t6.w, t7.w);
+    var acc_b = vec4<f32>(0.0);
+#endif
+#endif
 #else
     var s = vec3<f32>(0.0);
 #endif
@@ -382,22 +413,27 @@ fn march(end: vec3<f32>, id: vec2<u32>) -> March {
         }
         let d2 = clamp(nz * da + db, 0.0, dmax);
 #ifdef LIGHT_SLOTS
-        var w: array<f32, #{LIGHT_SLOTS}>;
-        var rho = 0.0;
-        for (var i = 0u; i < #{LIGHT_SLOTS}u; i++) {
-            let t = lt[i] + lk[i] * jf;
-            w[i] = 1.0 / (t * t + la[i]);
-            rho += w[i];
-        }
+#ifdef SINGLE_LIGHT
+        let t = lt + lk * jf;
+        let o2 = d2 / (t * t + la);
+        let e = exp2(-o2);
+        acc += tr * one_minus_exp2(o2, e);
+#else
+        let ta = lt_a + lk_a * jf;
+        let wa = m_a / (ta * ta + la_a);
+        var rho = dot(wa, vec4<f32>(1.0));
+#ifdef LIGHT_LANES_8
+        let tb = lt_b + lk_b * jf;
+        let wb = m_b / (tb * tb + la_b);
+        rho += dot(wb, vec4<f32>(1.0));
+#endif
         let o2 = d2 * rho;
         let e = exp2(-o2);
-#ifdef SINGLE_LIGHT
-        acc[0] += tr * one_minus_exp2(o2, e);
-#else
         let g = tr * one_minus_exp2(o2, e) / rho;
-        for (var i = 0u; i < #{LIGHT_SLOTS}u; i++) {
-            acc[i] += g * w[i];
-        }
+        acc_a += g * wa;
+#ifdef LIGHT_LANES_8
+        acc_b += g * wb;
+#endif
 #endif
 #else
         let p = end * ((jf + xi) * inv_n);
@@ -419,10 +455,17 @@ fn march(end: vec3<f32>, id: vec2<u32>) -> March {
         jf += 1.0;
     }
 #ifdef LIGHT_SLOTS
-    var s = vec3<f32>(0.0);
-    for (var i = 0u; i < #{LIGHT_SLOTS}u; i++) {
-        s += light(i).color * acc[i];
-    }
+#ifdef SINGLE_LIGHT
+    let s = light(0u).color * acc;
+#else
+    // slots without a light are zero (and their acc is 0)
+    var s = light(0u).color * acc_a.x + light(1u).color * acc_a.y + light(2u).color * acc_a.z
+        + light(3u).color * acc_a.w;
+#ifdef LIGHT_LANES_8
+    s += light(4u).color * acc_b.x + light(5u).color * acc_b.y + light(6u).color * acc_b.z
+        + light(7u).color * acc_b.w;
+#endif
+#endif
 #endif
     out.s = fog.mist_color * s;
     out.tr = tr;
@@ -472,84 +515,49 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
 }
 #else
 #ifdef PASS_COMPOSITE
-/// Pass B for one pixel: the 4 half-resolution samples `v` (with segment lengths `l`) nearest
-/// to it, in the order (x0, y0), (x1, y0), (x0, y1), (x1, y1), at bilinear fractions `fr`, each
-/// weighted bilinearly times max(0, 1 - |L_i - L| / (tol L)); the nearest-length sample when
-/// every weight vanishes. out = f T + S.
-fn upsample_composite(f: vec4<f32>, lp: f32, v: array<vec4<f32>, 4>, l: array<f32, 4>, fr: vec2<f32>) -> vec4<f32> {
-    let bil = array<f32, 4>((1.0 - fr.x) * (1.0 - fr.y), fr.x * (1.0 - fr.y), (1.0 - fr.x) * fr.y, fr.x * fr.y);
+/// Pass B: the 4 half-resolution samples nearest to the pixel (block centres at full-resolution
+/// coordinates 2b + 1), each weighted bilinearly times max(0, 1 - |L_i - L| / (tol L)); the
+/// nearest-length sample when every weight vanishes. out = f T + S.
+@compute @workgroup_size(16, 16, 1)
+fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    if (gid.x >= fog.size.x || gid.y >= fog.size.y) {
+        return;
+    }
+    let id = gid.xy;
+    let f = load_color(id);
+    let end = segment_end(id, load_depth(id));
+    let lp = length(end);
+    // half-resolution coordinates of the pixel centre: (x + 0.5) / 2 - 0.5
+    let hc = vec2<f32>(id) * 0.5 - vec2<f32>(0.25);
+    let fl = floor(hc);
+    let fr = hc - fl;
+    let i0 = vec2<i32>(fl);
+    let hmax = vec2<i32>(fog.half_size) - vec2<i32>(1);
+    let x0 = clamp(i0.x, 0, hmax.x);
+    let x1 = clamp(i0.x + 1, 0, hmax.x);
+    let y0 = clamp(i0.y, 0, hmax.y);
+    let y1 = clamp(i0.y + 1, 0, hmax.y);
+    var coords = array<vec2<i32>, 4>(vec2<i32>(x0, y0), vec2<i32>(x1, y0), vec2<i32>(x0, y1), vec2<i32>(x1, y1));
+    var bil = array<f32, 4>((1.0 - fr.x) * (1.0 - fr.y), fr.x * (1.0 - fr.y), (1.0 - fr.x) * fr.y, fr.x * fr.y);
     let inv_tol = 1.0 / (fog.depth_tolerance * lp + 1e-30);
     var acc = vec4<f32>(0.0);
     var wsum = 0.0;
     var nearest = vec4<f32>(0.0);
     var nearest_dl = 3.4e38;
     for (var k = 0u; k < 4u; k++) {
-        let dl = abs(l[k] - lp);
+        let v = textureLoad(half_in, coords[k], 0);
+        let dl = abs(textureLoad(half_len_in, coords[k], 0).r - lp);
         let w = bil[k] * max(1.0 - dl * inv_tol, 0.0);
-        acc += v[k] * w;
+        acc += v * w;
         wsum += w;
         if (dl < nearest_dl) {
-            nearest = v[k];
+            nearest = v;
             nearest_dl = dl;
         }
     }
     let st = select(nearest, acc / wsum, wsum > 0.0);
     let c = f.xyz * st.w + st.xyz;
-    return vec4<f32>(sanitize(c.x), sanitize(c.y), sanitize(c.z), f.w);
-}
-
-/// Pass B, one 2x2 quad of pixels per thread (the quad at 2g covers half-resolution block g).
-/// Pixel 2b + i (i in {0, 1}) sits at half-resolution coordinate b - 0.25 + 0.5 i: its samples
-/// are blocks b - 1 + i and b + i (clamped to the half-resolution size) at fraction
-/// 0.75 - 0.5 i, so the quad reads the 3x3 blocks around g once. Colors and depths are loaded
-/// before any store (coordinates clamped into the target).
-@compute @workgroup_size(16, 16, 1)
-fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let p0 = gid.xy * 2u;
-    if (p0.x >= fog.size.x || p0.y >= fog.size.y) {
-        return;
-    }
-    let last = fog.size - vec2<u32>(1u);
-    var px = array<vec2<u32>, 4>(p0, min(p0 + vec2<u32>(1u, 0u), last), min(p0 + vec2<u32>(0u, 1u), last), min(p0 + vec2<u32>(1u, 1u), last));
-    var f: array<vec4<f32>, 4>;
-    var lp: array<f32, 4>;
-    for (var q = 0u; q < 4u; q++) {
-        f[q] = load_color(px[q]);
-        lp[q] = length(segment_end(px[q], load_depth(px[q])));
-    }
-    // the 3x3 half-resolution blocks around g
-    let g = vec2<i32>(gid.xy);
-    let hmax = vec2<i32>(fog.half_size) - vec2<i32>(1);
-    var hv: array<vec4<f32>, 9>;
-    var hl: array<f32, 9>;
-    for (var n = 0; n < 9; n++) {
-        let c = clamp(g + vec2<i32>(n % 3 - 1, n / 3 - 1), vec2<i32>(0), hmax);
-        hv[n] = textureLoad(half_in, c, 0);
-        hl[n] = textureLoad(half_len_in, c, 0).r;
-    }
-    var out: array<vec4<f32>, 4>;
-    for (var q = 0u; q < 4u; q++) {
-        let i = i32(q & 1u);
-        let j = i32(q >> 1u);
-        let n0 = i + 3 * j;
-        let v = array<vec4<f32>, 4>(hv[n0], hv[n0 + 1], hv[n0 + 3], hv[n0 + 4]);
-        let l = array<f32, 4>(hl[n0], hl[n0 + 1], hl[n0 + 3], hl[n0 + 4]);
-        let fr = vec2<f32>(0.75 - 0.5 * f32(i), 0.75 - 0.5 * f32(j));
-        out[q] = upsample_composite(f[q], lp[q], v, l, fr);
-    }
-    // a clamped coordinate repeats p0's row or column: it is not stored
-    let x_in = p0.x + 1u < fog.size.x;
-    let y_in = p0.y + 1u < fog.size.y;
-    textureStore(out_color, vec2<i32>(px[0]), out[0]);
-    if (x_in) {
-        textureStore(out_color, vec2<i32>(px[1]), out[1]);
-    }
-    if (y_in) {
-        textureStore(out_color, vec2<i32>(px[2]), out[2]);
-    }
-    if (x_in && y_in) {
-        textureStore(out_color, vec2<i32>(px[3]), out[3]);
-    }
+    textureStore(out_color, vec2<i32>(id), vec4<f32>(sanitize(c.x), sanitize(c.y), sanitize(c.z), f.w));
 }
 #else
 /// The fogged, sanitized color of pixel `id` with color `f` and depth-buffer value `depth`.
@@ -558,47 +566,6 @@ fn shade(id: vec2<u32>, f: vec4<f32>, depth: f32) -> vec4<f32> {
     return vec4<f32>(sanitize(c.x), sanitize(c.y), sanitize(c.z), f.w);
 }
 
-#ifdef QUAD
-/// Classic and Integrated: one 2x2 quad per thread (a workgroup covers 32x32 pixels). All four
-/// colors and depths are loaded before any store (coordinates clamped into the target: the
-/// loads stay valid and independent of the stores), then the quad is shaded and stored.
-@compute @workgroup_size(16, 16, 1)
-fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let p0 = gid.xy * 2u;
-    if (p0.x >= fog.size.x || p0.y >= fog.size.y) {
-        return;
-    }
-    let last = fog.size - vec2<u32>(1u);
-    let p1 = min(p0 + vec2<u32>(1u, 0u), last);
-    let p2 = min(p0 + vec2<u32>(0u, 1u), last);
-    let p3 = min(p0 + vec2<u32>(1u, 1u), last);
-    let f0 = load_color(p0);
-    let f1 = load_color(p1);
-    let f2 = load_color(p2);
-    let f3 = load_color(p3);
-    let d0 = load_depth(p0);
-    let d1 = load_depth(p1);
-    let d2 = load_depth(p2);
-    let d3 = load_depth(p3);
-    let c0 = shade(p0, f0, d0);
-    let c1 = shade(p1, f1, d1);
-    let c2 = shade(p2, f2, d2);
-    let c3 = shade(p3, f3, d3);
-    // a clamped coordinate repeats p0's row or column: it is not stored
-    let x_in = p0.x + 1u < fog.size.x;
-    let y_in = p0.y + 1u < fog.size.y;
-    textureStore(out_color, vec2<i32>(p0), c0);
-    if (x_in) {
-        textureStore(out_color, vec2<i32>(p1), c1);
-    }
-    if (y_in) {
-        textureStore(out_color, vec2<i32>(p2), c2);
-    }
-    if (x_in && y_in) {
-        textureStore(out_color, vec2<i32>(p3), c3);
-    }
-}
-#else
 @compute @workgroup_size(16, 16, 1)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (gid.x >= fog.size.x || gid.y >= fog.size.y) {
@@ -607,6 +574,5 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let id = gid.xy;
     textureStore(out_color, vec2<i32>(id), shade(id, load_color(id), load_depth(id)));
 }
-#endif
 #endif
 #endif

@@ -129,9 +129,155 @@ fn write_mip(p: vec2<u32>, v: vec3<f32>) {
 #endif
 #endif
 
+#ifdef FIRST_BOX
+// FIRST_BOX keeps the tile of block means: each target texel is read once.
+// 16x16 outputs per workgroup: a 36x36 tile (32 texels + 2 each side), one channel per array
+// (15.2 KiB, within WebGPU's 16 KiB of workgroup storage). After the tile is loaded, the same
+// storage holds the 2x2 means the 13 taps read: NA x NA "aligned" means (corners at odd tile
+// coordinates) from index 0, then NO x NO "odd" means (even coordinates) from index NA * NA.
+const TILE: u32 = 36u;
+const NA: u32 = 18u;
+const NO: u32 = 17u;
+var<workgroup> tile_r: array<f32, 1296>;
+var<workgroup> tile_g: array<f32, 1296>;
+var<workgroup> tile_b: array<f32, 1296>;
+
+fn tile_ld(i: u32) -> vec3<f32> {
+    return vec3<f32>(tile_r[i], tile_g[i], tile_b[i]);
+}
+
+fn tile_st(i: u32, v: vec3<f32>) {
+    tile_r[i] = v.x;
+    tile_g[i] = v.y;
+    tile_b[i] = v.z;
+}
+
+/// Mean `n` of the grids above (n < NA * NA + NO * NO): the 2x2 tile texels at coordinates
+/// corner - 1 and corner, for corner (2A + 1) (aligned) or (2B + 2) (odd).
+fn grid_mean(n: u32) -> vec3<f32> {
+    var i: u32;
+    if (n < NA * NA) {
+        i = 2u * (n / NA) * TILE + 2u * (n % NA);
+    } else {
+        let o = n - NA * NA;
+        i = (2u * (o / NO) + 1u) * TILE + 2u * (o % NO) + 1u;
+    }
+    return 0.25 * (tile_ld(i) + tile_ld(i + 1u) + tile_ld(i + TILE) + tile_ld(i + TILE + 1u));
+}
+
+fn aligned(a: vec2<u32>) -> vec3<f32> {
+    return tile_ld(a.y * NA + a.x);
+}
+
+fn odd(b: vec2<u32>) -> vec3<f32> {
+    return tile_ld(NA * NA + b.y * NO + b.x);
+}
+
+#ifdef KARIS
+fn karis(v: vec3<f32>) -> f32 {
+    return 1.0 / (1.0 + luma(v));
+}
+#endif
+
+@compute @workgroup_size(16, 16, 1)
+fn main(
+    @builtin(workgroup_id) wg: vec3<u32>,
+    @builtin(local_invocation_id) lid: vec3<u32>,
+    @builtin(local_invocation_index) li: u32,
+) {
+    let size = vec2<i32>(params.src_size);
+    let origin = vec2<i32>(wg.xy) * 32 - vec2<i32>(2);
+    // Tile texels are means of hb x hb target blocks (hb = f / 2 = 2^sh), in tile coordinates
+    // `origin + t` of that half-factor grid; interior ones are this workgroup's to copy.
+    let sh = i32(countTrailingZeros(params.first_factor)) - 1;
+    let hb = 1 << u32(sh);
+    for (var i = li; i < TILE * TILE; i += 256u) {
+        let t = vec2<i32>(i32(i % TILE), i32(i / TILE));
+        let b0 = (origin + t) * hb;
+#ifndef IN_PLACE
+        let inside = all(t >= vec2<i32>(2)) && all(t < vec2<i32>(34));
+#endif
+        var acc = vec3<f32>(0.0);
+        for (var dy = 0; dy < hb; dy++) {
+            for (var dx = 0; dx < hb; dx++) {
+                let q = b0 + vec2<i32>(dx, dy);
+                let s = textureLoad(src, clamp(q, vec2<i32>(0), size - vec2<i32>(1)), 0);
+                var g = sanitize_glow(s);
+#ifdef THRESHOLD
+                g = prefilter(g);
+#endif
+                acc += g;
+#ifndef IN_PLACE
+                if (inside && all(q < size)) {
+#ifdef SEPARATE_SOURCE
+                    let c = textureLoad(color, q, 0);
+#else
+                    let c = s;
+#endif
+                    textureStore(copy_out, q, sanitize_base(c));
+                }
+#endif
+            }
+        }
+        tile_st(i, ldexp(acc, vec3<i32>(-2 * sh)));
+    }
+    workgroupBarrier();
+    // The 2x2 means (NA^2 + NO^2 = 613 < 3 * 256 of them), then the tile storage holds them.
+    let n2 = li + 512u;
+    let m0 = grid_mean(li);
+    let m1 = grid_mean(li + 256u);
+    var m2 = vec3<f32>(0.0);
+    if (n2 < NA * NA + NO * NO) {
+        m2 = grid_mean(n2);
+    }
+    workgroupBarrier();
+    tile_st(li, m0);
+    tile_st(li + 256u, m1);
+    if (n2 < NA * NA + NO * NO) {
+        tile_st(n2, m2);
+    }
+    workgroupBarrier();
+    let x = wg.xy * 16u + lid.xy;
+    if (any(x >= params.dst_size)) {
+        return;
+    }
+    // The 13 taps at corner offsets in [-2, 2] around corner 2x+1 of the level below: even
+    // offsets are aligned means, odd ones odd means.
+    let p = lid.xy;
+    let a = aligned(p);
+    let b = aligned(p + vec2<u32>(1u, 0u));
+    let cc = aligned(p + vec2<u32>(2u, 0u));
+    let d = odd(p);
+    let e = odd(p + vec2<u32>(1u, 0u));
+    let f = aligned(p + vec2<u32>(0u, 1u));
+    let g = aligned(p + vec2<u32>(1u, 1u));
+    let h = aligned(p + vec2<u32>(2u, 1u));
+    let i = odd(p + vec2<u32>(0u, 1u));
+    let j = odd(p + vec2<u32>(1u, 1u));
+    let k = aligned(p + vec2<u32>(0u, 2u));
+    let l = aligned(p + vec2<u32>(1u, 2u));
+    let m = aligned(p + vec2<u32>(2u, 2u));
+    let g0 = 0.25 * (d + e + i + j);
+    let g1 = 0.25 * (a + b + f + g);
+    let g2 = 0.25 * (b + cc + g + h);
+    let g3 = 0.25 * (f + g + k + l);
+    let g4 = 0.25 * (g + h + l + m);
+#ifdef KARIS
+    let w0 = 0.5 * karis(g0);
+    let w1 = 0.125 * karis(g1);
+    let w2 = 0.125 * karis(g2);
+    let w3 = 0.125 * karis(g3);
+    let w4 = 0.125 * karis(g4);
+    let sum = g0 * w0 + g1 * w1 + g2 * w2 + g3 * w3 + g4 * w4;
+    let out = sum / (w0 + w1 + w2 + w3 + w4);
+#else
+    let out = 0.5 * g0 + 0.125 * (g1 + g2 + g3 + g4);
+#endif
+    write_mip(x, out);
+}
+#else
 // 32x8 outputs per workgroup (a warp reads one row of means: no bank conflicts). The 13 taps
-// read 2x2 means of the prefiltered level-0 texels ("tile texels", FIRST_BOX: hb x hb block
-// means) over a 68x20 tile (64x16 texels + 2 each side): NA_X x NA_Y "aligned" means (top-left
+// read 2x2 means of the prefiltered level-0 texels over a 68x20 tile (64x16 texels + 2 each side): NA_X x NA_Y "aligned" means (top-left
 // tile texel 2A) from index 0, then NO_X x NO_Y "odd" means (top-left 2B + 1) from NA. Each mean
 // is computed straight from the source (3 textureGathers of its 2x2 texels; MANUAL_BILINEAR:
 // textureLoads), sanitized and prefiltered per texel, and stored once: 7.5 KiB in all.
@@ -145,9 +291,7 @@ var<workgroup> tile_r: array<f32, 637>;
 var<workgroup> tile_g: array<f32, 637>;
 var<workgroup> tile_b: array<f32, 637>;
 #ifndef MANUAL_BILINEAR
-#ifndef FIRST_BOX
 @group(0) @binding(5) var samp: sampler;
-#endif
 #endif
 
 fn tile_ld(i: u32) -> vec3<f32> {
@@ -173,21 +317,6 @@ fn glow_texel(s: vec4<f32>) -> vec3<f32> {
 /// outside the target clamp to its edge).
 fn block_mean(t: vec2<i32>) -> vec3<f32> {
     let size = vec2<i32>(params.src_size);
-#ifdef FIRST_BOX
-    // tile texels are means of hb x hb target blocks (hb = f / 2 = 2^sh): the mean of the
-    // 2hb x 2hb target texels from t * hb
-    let sh = i32(countTrailingZeros(params.first_factor)) - 1;
-    let n = 2 << u32(sh);
-    let b0 = t << vec2<u32>(u32(sh));
-    var acc = vec3<f32>(0.0);
-    for (var dy = 0; dy < n; dy++) {
-        for (var dx = 0; dx < n; dx++) {
-            let q = clamp(b0 + vec2<i32>(dx, dy), vec2<i32>(0), size - vec2<i32>(1));
-            acc += glow_texel(textureLoad(src, q, 0));
-        }
-    }
-    return ldexp(acc, vec3<i32>(-2 * sh - 2));
-#else
 #ifdef MANUAL_BILINEAR
     let hi = size - vec2<i32>(1);
     let a = glow_texel(textureLoad(src, clamp(t, vec2<i32>(0), hi), 0));
@@ -206,7 +335,6 @@ fn block_mean(t: vec2<i32>) -> vec3<f32> {
     let c = glow_texel(vec4<f32>(r.z, g.z, b.z, 0.0));
     let d = glow_texel(vec4<f32>(r.w, g.w, b.w, 0.0));
     return 0.25 * (a + bb + c + d);
-#endif
 #endif
 }
 
@@ -246,13 +374,8 @@ fn main(
     // Fused copy: the target texels under the workgroup's 64x16 interior tile texels.
     {
         let size = vec2<i32>(params.src_size);
-#ifdef FIRST_BOX
-        let hb = i32(params.first_factor) / 2;
-#else
-        let hb = 1;
-#endif
-        let span = vec2<i32>(64, 16) * hb;
-        let q0 = (origin + vec2<i32>(2)) * hb;
+        let span = vec2<i32>(64, 16);
+        let q0 = origin + vec2<i32>(2);
         for (var i = i32(li); i < span.x * span.y; i += 256) {
             let q = q0 + vec2<i32>(i % span.x, i / span.x);
             if (all(q < size)) {
@@ -305,6 +428,7 @@ fn main(
 #endif
     write_mip(x, out);
 }
+#endif
 #endif
 
 // ---------------------------------------------------------------- downsample k >= 2

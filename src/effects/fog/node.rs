@@ -222,8 +222,7 @@ struct KeyInputs {
 /// Pipelines: one per tier × color format × depth sample count × in-place or copy, and a
 /// variant per light count `1..=`[`MAX_LIGHT_SLOTS`] (the lights are read from the parameter
 /// uniform with a constant loop bound; Marched keeps their per-ray terms in registers; more
-/// lights share one variant that reads the storage buffer), built on first use. Classic and
-/// Integrated shade a 2×2 pixel quad per thread.
+/// lights share one variant that reads the storage buffer), built on first use.
 pub struct FogNode {
     params: Fog,
     lights: Vec<FogLight>,
@@ -364,6 +363,9 @@ impl FogNode {
             if n == 1 {
                 defs.insert("SINGLE_LIGHT", ShaderDef::Bool(true));
             }
+            if n > 4 {
+                defs.insert("LIGHT_LANES_8", ShaderDef::Bool(true));
+            }
         }
     }
 
@@ -417,7 +419,6 @@ impl FogNode {
                         "TIER_INTEGRATED"
                     };
                     defs.insert(tier, ShaderDef::Bool(true));
-                    defs.insert("QUAD", ShaderDef::Bool(true));
                     let n = self.lights.len();
                     if (1..=MAX_LIGHT_SLOTS).contains(&n) {
                         defs.insert("LIGHT_SLOTS", ShaderDef::UInt(n as u32));
@@ -1014,12 +1015,7 @@ impl EffectNode for FogNode {
             }
             None => None,
         };
-        // QUAD and the half-resolution composite: one 2x2 quad per thread
-        let [x, y, z] = if plan.main.defs.contains_key("QUAD") || plan.march.is_some() {
-            workgroups_2d(width.div_ceil(2), height.div_ceil(2))
-        } else {
-            workgroups_2d(width, height)
-        };
+        let [x, y, z] = workgroups_2d(width, height);
         compute_pass(encoder, targets, self.params.tier.name(), |pass| {
             if let Some((pipe, group, [mx, my, mz])) = march {
                 pass.set_pipeline(&pipe.pipeline);
@@ -1090,15 +1086,9 @@ mod tests {
         let mut c = crate::shader::ShaderComposer::new().unwrap();
         for defs in [
             &["TIER_CLASSIC"][..],
-            &["TIER_CLASSIC", "COLOR_RW", "QUAD"],
-            &["TIER_INTEGRATED", "OUT_RGBA32F", "QUAD"],
-            &[
-                "TIER_INTEGRATED",
-                "OUT_RGBA32F",
-                "COLOR_RW",
-                "DEPTH_MS",
-                "QUAD",
-            ],
+            &["TIER_CLASSIC", "COLOR_RW"],
+            &["TIER_INTEGRATED", "OUT_RGBA32F"],
+            &["TIER_INTEGRATED", "OUT_RGBA32F", "COLOR_RW", "DEPTH_MS"],
             &["TIER_MARCHED"],
             &["TIER_MARCHED", "NOISE_VOLUME"],
             &["TIER_MARCHED", "PASS_MARCH_HALF"],
@@ -1116,6 +1106,9 @@ mod tests {
             if defs[0] != "PASS_COMPOSITE" {
                 for n in [1u32, 3, 8] {
                     d.insert("LIGHT_SLOTS", ShaderDef::UInt(n));
+                    if n == 8 && defs[0] == "TIER_MARCHED" {
+                        d.insert("LIGHT_LANES_8", ShaderDef::Bool(true));
+                    }
                     if n == 1 && defs[0] == "TIER_MARCHED" {
                         d.insert("SINGLE_LIGHT", ShaderDef::Bool(true));
                     } else {

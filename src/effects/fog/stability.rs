@@ -13,7 +13,7 @@
 //! The `marched_half_*` cases run [`MarchResolution::Half`] and are judged against the f64
 //! model of the same algorithm ([`reference::image_half`]); `marched_half_size_*` cover odd and
 //! degenerate target sizes (1×1, 1×N, N×1, 1919×1079); `classic_size_*` and `integrated_size_*`
-//! the same for the 2×2-quad passes (with 4 lights from the uniform's slots and 9 from the
+//! the same for Classic and Integrated (with 4 lights from the uniform's slots and 9 from the
 //! storage buffer).
 
 use std::sync::Arc;
@@ -254,8 +254,7 @@ fn half_sized(width: u32, height: u32) -> FogCase {
     with_half(c)
 }
 
-/// `tier` over a `width`×`height` street frame with `lights` lights (Classic and Integrated
-/// shade 2×2 quads: odd and 1-pixel sizes exercise the quads cut by the target edge).
+/// `tier` over a `width`×`height` street frame with `lights` lights.
 fn sized(tier: FogTier, width: u32, height: u32, lights: usize) -> FogCase {
     let mut c = with_tier(street(lights), tier);
     c.frame = SyntheticFrame::street(width, height, DVec3::ZERO, Projection::Standard);
@@ -530,6 +529,11 @@ pub fn cases() -> Vec<StabilityCase> {
         gpu_case_half!("marched_half_huge_world_1e6", half(huge_world(M))),
         gpu_case_half!("marched_half_nan_inf_input", half(nan_color(M))),
         gpu_case_half!("marched_half_stiff_extinction", half(stiff_extinction())),
+        gpu_case!("marched_3_lights", with_tier(street(3), M)),
+        gpu_case!("marched_6_lights", with_tier(street(6), M)),
+        gpu_case!("marched_8_lights", with_tier(street(8), M)),
+        gpu_case!("marched_9_lights", with_tier(street(9), M)),
+        gpu_case_half!("marched_half_6_lights", with_half(street(6))),
         gpu_case!("classic_size_1x1", sized(C, 1, 1, 4)),
         gpu_case!("classic_size_1x37", sized(C, 1, 37, 4)),
         gpu_case!("classic_size_37x1", sized(C, 37, 1, 4)),

@@ -64,9 +64,10 @@
 //! `Bloom::max_mip_dimension`. When the target is larger than `2m` on a side, level 1 is the
 //! target reduced by `f` = [`first_mip_factor`], the smallest power of two ≥ 2 with
 //! `ceil(size / f) ≤ m` on both axes (e.g. 1920×1080, m = 512 → f = 4, 480×270); later levels
-//! halve as before ([`mip_sizes_max`]), still ≥ 1×1 at any size. `down1` (def `FIRST_BOX`)
-//! builds its means from `f×f` target blocks (the 2×2 means of `(f/2)×(f/2)`-block tile
-//! texels; each texel sanitized and prefiltered first) and applies the same 13 taps
+//! halve as before ([`mip_sizes_max`]), still ≥ 1×1 at any size. `down1` (def `FIRST_BOX`,
+//! 16×16 outputs per workgroup) fills a 36×36 shared-memory tile with the means of
+//! `(f/2)×(f/2)` target blocks (each texel read once, sanitized and prefiltered first; the
+//! fused copy is written while loading), replaces it by its 2×2 means and applies the same 13 taps
 //! and Karis weights (one per group of four taps) to that tile: the f = 2 filter with every step
 //! scaled by `f/2`, so level-1 texel `X` covers target texels `f·X .. f·X + f − 1` and f = 2 is
 //! exactly the default path. The composite maps pixel `x` to level-1 coordinate `(x + 0.5) / f`
@@ -75,8 +76,8 @@
 //! passes stay the same, the chain memory and level traffic drop by ≈ `4/f²`; full-resolution
 //! traffic is unchanged (down1 still reads every texel, and copies it without `read_write`;
 //! the composite writes every pixel). down1 keeps one thread per level-1 texel, each loading
-//! ≈ `f² · 637/256` texels (every texel twice: once per mean grid), so very small maxima
-//! (f ≥ 16 at the target size) leave it few workgroups to spread that read over.
+//! ≈ `f²/4 · 1296/256` texels, so very small maxima (f ≥ 16 at the target size) leave it few
+//! workgroups to spread that read over.
 //!
 //! ## CPU
 //! Warm frames allocate nothing in the node: the resource and plan keys are compared in place

@@ -710,7 +710,12 @@ impl GlowNode {
                 dispatch(
                     &pipes[0],
                     &e,
-                    [levels[0][0].div_ceil(32), levels[0][1].div_ceil(8), 1],
+                    // 32x8 outputs per workgroup (FIRST_BOX: 16x16)
+                    if base.contains_key("FIRST_BOX") {
+                        [levels[0][0].div_ceil(16), levels[0][1].div_ceil(16), 1]
+                    } else {
+                        [levels[0][0].div_ceil(32), levels[0][1].div_ceil(8), 1]
+                    },
                 ),
                 rg.then_some((Chain::Down, 0, levels[0])),
             ));
