@@ -148,8 +148,15 @@ fn draw_plot(
         .collect();
     let y_of = |e: f64| e.max(MIN_PLOT_ERROR);
 
-    let max_ms = pts.iter().map(|p| p.ms).fold(0.0f64, f64::max);
-    let x_max = if max_ms > 0.0 { max_ms * 1.1 } else { 1.0 };
+    // GPU time on a log axis too: the rows span 0.01 ms to the brute-force references' 100+ ms
+    let x_of = |ms: f64| ms.max(1e-6);
+    let max_ms = pts.iter().map(|p| x_of(p.ms)).fold(0.0f64, f64::max);
+    let min_ms = pts.iter().map(|p| x_of(p.ms)).fold(f64::INFINITY, f64::min);
+    let (x_min, x_max) = if max_ms > 0.0 {
+        (min_ms / 1.25, max_ms * 1.25)
+    } else {
+        (1e-3, 1.0)
+    };
     let (lo, hi) = if pts.is_empty() {
         (1e-4f64.log10(), 1.0f64.log10())
     } else {
@@ -180,7 +187,7 @@ fn draw_plot(
         builder.x_label_area_size(0).y_label_area_size(0);
     }
     let mut chart = builder
-        .build_cartesian_2d(0f64..x_max, y_range)
+        .build_cartesian_2d((x_min..x_max).log_scale(), y_range)
         .map_err(|e| err(&e))?;
 
     {
@@ -191,6 +198,7 @@ fn draw_plot(
                 .y_desc(error_name)
                 .label_style(("sans-serif", 14))
                 .axis_desc_style(("sans-serif", 16))
+                .x_label_formatter(&|v| format_tick(*v))
                 .y_label_formatter(&|v| format_tick(*v));
         } else {
             // Axis tick labels would need a font: draw no axes (and so no
@@ -200,7 +208,7 @@ fn draw_plot(
         mesh.draw().map_err(|e| err(&e))?;
     }
     if !with_text {
-        let (x0, y0) = (0.0, 10f64.powf(lo - pad));
+        let (x0, y0) = (x_min, 10f64.powf(lo - pad));
         let (x1, y1) = (x_max, 10f64.powf(hi + pad));
         chart
             .draw_series(std::iter::once(Rectangle::new([(x0, y0), (x1, y1)], BLACK)))
@@ -212,7 +220,7 @@ fn draw_plot(
     chart
         .draw_series(
             pts.iter()
-                .map(|p| Circle::new((p.ms, y_of(p.error)), 4, marker.filled())),
+                .map(|p| Circle::new((x_of(p.ms), y_of(p.error)), 4, marker.filled())),
         )
         .map_err(|e| err(&e))?;
 
@@ -220,7 +228,7 @@ fn draw_plot(
     let front = pareto_front(&coords);
     let front_series = chart
         .draw_series(LineSeries::new(
-            front.iter().map(|&i| (pts[i].ms, y_of(pts[i].error))),
+            front.iter().map(|&i| (x_of(pts[i].ms), y_of(pts[i].error))),
             front_color.stroke_width(2),
         ))
         .map_err(|e| err(&e))?;
@@ -235,7 +243,7 @@ fn draw_plot(
         .draw_series(
             defaults
                 .iter()
-                .map(|p| Circle::new((p.ms, y_of(p.error)), 8, RED.filled())),
+                .map(|p| Circle::new((x_of(p.ms), y_of(p.error)), 8, RED.filled())),
         )
         .map_err(|e| err(&e))?;
     if with_text && !defaults.is_empty() {
@@ -247,7 +255,7 @@ fn draw_plot(
     if with_text {
         chart
             .draw_series(pts.iter().map(|p| {
-                EmptyElement::at((p.ms, y_of(p.error)))
+                EmptyElement::at((x_of(p.ms), y_of(p.error)))
                     + Text::new(p.label.clone(), (8, -14), ("sans-serif", 13).into_font())
             }))
             .map_err(|e| err(&e))?;
