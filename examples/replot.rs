@@ -13,7 +13,7 @@ use support::plot::{plot_error_vs_time, PlotPoint};
 /// (effect, knob, value) of each effect's default row.
 const DEFAULT_ROWS: &[(&str, &str, &str)] = &[
     ("noise", "volume_rgba8", "128"),
-    ("glow", "bloom_mips_rgba16f", "default"),
+    ("glow", "bloom_mips_rgba16f", "6"),
     ("fog", "integrated_lights", "4"),
 ];
 
@@ -60,7 +60,7 @@ fn main() {
         let title = format!("{}: error vs GPU time, {}x{}, {}", f[e], f[w], f[h], f[ad]);
         let is_default = DEFAULT_ROWS
             .iter()
-            .any(|(de, dk, dv)| *de == f[e] && *dk == f[k] && (*dv == f[v] || *dv == "default"));
+            .any(|(de, dk, dv)| *de == f[e] && *dk == f[k] && *dv == f[v]);
         plots
             .entry(f[e].clone())
             .or_insert_with(|| (title, Vec::new()))
