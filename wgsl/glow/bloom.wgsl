@@ -142,16 +142,6 @@ var<workgroup> tile_r: array<f32, 1296>;
 var<workgroup> tile_g: array<f32, 1296>;
 var<workgroup> tile_b: array<f32, 1296>;
 
-fn tile_ld(i: u32) -> vec3<f32> {
-    return vec3<f32>(tile_r[i], tile_g[i], tile_b[i]);
-}
-
-fn tile_st(i: u32, v: vec3<f32>) {
-    tile_r[i] = v.x;
-    tile_g[i] = v.y;
-    tile_b[i] = v.z;
-}
-
 /// Mean `n` of the grids above (n < NA * NA + NO * NO): the 2x2 tile texels at coordinates
 /// corner - 1 and corner, for corner (2A + 1) (aligned) or (2B + 2) (odd).
 fn grid_mean(n: u32) -> vec3<f32> {
@@ -172,12 +162,6 @@ fn aligned(a: vec2<u32>) -> vec3<f32> {
 fn odd(b: vec2<u32>) -> vec3<f32> {
     return tile_ld(NA * NA + b.y * NO + b.x);
 }
-
-#ifdef KARIS
-fn karis(v: vec3<f32>) -> f32 {
-    return 1.0 / (1.0 + luma(v));
-}
-#endif
 
 @compute @workgroup_size(16, 16, 1)
 fn main(
@@ -243,37 +227,7 @@ fn main(
     }
     // The 13 taps at corner offsets in [-2, 2] around corner 2x+1 of the level below: even
     // offsets are aligned means, odd ones odd means.
-    let p = lid.xy;
-    let a = aligned(p);
-    let b = aligned(p + vec2<u32>(1u, 0u));
-    let cc = aligned(p + vec2<u32>(2u, 0u));
-    let d = odd(p);
-    let e = odd(p + vec2<u32>(1u, 0u));
-    let f = aligned(p + vec2<u32>(0u, 1u));
-    let g = aligned(p + vec2<u32>(1u, 1u));
-    let h = aligned(p + vec2<u32>(2u, 1u));
-    let i = odd(p + vec2<u32>(0u, 1u));
-    let j = odd(p + vec2<u32>(1u, 1u));
-    let k = aligned(p + vec2<u32>(0u, 2u));
-    let l = aligned(p + vec2<u32>(1u, 2u));
-    let m = aligned(p + vec2<u32>(2u, 2u));
-    let g0 = 0.25 * (d + e + i + j);
-    let g1 = 0.25 * (a + b + f + g);
-    let g2 = 0.25 * (b + cc + g + h);
-    let g3 = 0.25 * (f + g + k + l);
-    let g4 = 0.25 * (g + h + l + m);
-#ifdef KARIS
-    let w0 = 0.5 * karis(g0);
-    let w1 = 0.125 * karis(g1);
-    let w2 = 0.125 * karis(g2);
-    let w3 = 0.125 * karis(g3);
-    let w4 = 0.125 * karis(g4);
-    let sum = g0 * w0 + g1 * w1 + g2 * w2 + g3 * w3 + g4 * w4;
-    let out = sum / (w0 + w1 + w2 + w3 + w4);
-#else
-    let out = 0.5 * g0 + 0.125 * (g1 + g2 + g3 + g4);
-#endif
-    write_mip(x, out);
+    write_mip(x, taps13(lid.xy));
 }
 #else
 // 32x8 outputs per workgroup (a warp reads one row of means: no bank conflicts). The 13 taps
@@ -293,16 +247,6 @@ var<workgroup> tile_b: array<f32, 637>;
 #ifndef MANUAL_BILINEAR
 @group(0) @binding(5) var samp: sampler;
 #endif
-
-fn tile_ld(i: u32) -> vec3<f32> {
-    return vec3<f32>(tile_r[i], tile_g[i], tile_b[i]);
-}
-
-fn tile_st(i: u32, v: vec3<f32>) {
-    tile_r[i] = v.x;
-    tile_g[i] = v.y;
-    tile_b[i] = v.z;
-}
 
 /// A source texel as the chain sees it: sanitized, then prefiltered.
 fn glow_texel(s: vec4<f32>) -> vec3<f32> {
@@ -345,12 +289,6 @@ fn aligned(a: vec2<u32>) -> vec3<f32> {
 fn odd(b: vec2<u32>) -> vec3<f32> {
     return tile_ld(NA + b.y * NO_X + b.x);
 }
-
-#ifdef KARIS
-fn karis(v: vec3<f32>) -> f32 {
-    return 1.0 / (1.0 + luma(v));
-}
-#endif
 
 @compute @workgroup_size(32, 8, 1)
 fn main(
@@ -396,7 +334,31 @@ fn main(
     }
     // The 13 taps at corner offsets in [-2, 2] around corner 2x+1 of the level below: even
     // offsets are aligned means, odd ones odd means.
-    let p = lid.xy;
+    write_mip(x, taps13(lid.xy));
+}
+#endif
+
+// Shared by both variants (each declares tile_r/g/b, aligned and odd).
+fn tile_ld(i: u32) -> vec3<f32> {
+    return vec3<f32>(tile_r[i], tile_g[i], tile_b[i]);
+}
+
+fn tile_st(i: u32, v: vec3<f32>) {
+    tile_r[i] = v.x;
+    tile_g[i] = v.y;
+    tile_b[i] = v.z;
+}
+
+#ifdef KARIS
+fn karis(v: vec3<f32>) -> f32 {
+    return 1.0 / (1.0 + luma(v));
+}
+#endif
+
+/// The 13 taps of the output at local position `p` from the 2x2 means in shared memory
+/// (`aligned`, `odd` of either variant above): 5 groups of 4 corner taps, weights 0.5 and
+/// 4 x 0.125 (KARIS: each group also weighted by 1 / (1 + luma)).
+fn taps13(p: vec2<u32>) -> vec3<f32> {
     let a = aligned(p);
     let b = aligned(p + vec2<u32>(1u, 0u));
     let cc = aligned(p + vec2<u32>(2u, 0u));
@@ -426,9 +388,8 @@ fn main(
 #else
     let out = 0.5 * g0 + 0.125 * (g1 + g2 + g3 + g4);
 #endif
-    write_mip(x, out);
+    return out;
 }
-#endif
 #endif
 
 // ---------------------------------------------------------------- downsample k >= 2
