@@ -30,6 +30,62 @@ use sfumato::View;
 const FRAMES: u32 = 60;
 const WARMUP: u32 = 10;
 
+/// The targets and view of the node cases: each frame restores the input from `pristine` with a
+/// GPU copy (no CPU upload that would idle the GPU between frames).
+struct Rig<'a> {
+    ctx: &'a HeadlessContext,
+    pristine: &'a Offscreen,
+    target: &'a Offscreen,
+    view: &'a View,
+}
+
+type Warm<'w> = dyn FnMut(bool, bool, &mut wgpu::CommandEncoder) -> sfumato::Result<()> + 'w;
+
+impl Rig<'_> {
+    /// Times `nodes` over WARMUP + FRAMES pipelined frames (the clock warmer's load before each
+    /// frame when `hot`; per-pass timestamps when `per_pass`).
+    fn time(
+        &self,
+        composer: &mut ShaderComposer,
+        nodes: &mut [Box<dyn EffectNode>],
+        warm: &mut Warm<'_>,
+        hot: bool,
+        per_pass: bool,
+    ) -> sfumato::Result<BTreeMap<String, TimingStats>> {
+        let ctx = self.ctx;
+        let mut timer = GpuTimer::new(&ctx.device)?;
+        for i in 0..WARMUP + FRAMES {
+            timer.set_recording(i >= WARMUP);
+            let mut enc = ctx.device.create_command_encoder(&Default::default());
+            enc.copy_texture_to_texture(
+                self.pristine.color.as_image_copy(),
+                self.target.color.as_image_copy(),
+                self.pristine.color.size(),
+            );
+            warm(hot, i == 0, &mut enc)?;
+            {
+                let t: FrameTargets<'_> = self
+                    .target
+                    .targets()?
+                    .with_profiler(timer.profiler())
+                    .with_pass_timing(per_pass);
+                let mut cx = PrepareContext {
+                    device: &ctx.device,
+                    queue: &ctx.queue,
+                    composer,
+                    view: self.view,
+                };
+                run_nodes(nodes, &mut cx, &mut enc, &t)?;
+            }
+            timer.resolve(&mut enc);
+            let index = ctx.queue.submit([enc.finish()]);
+            timer.end_frame_pipelined(&ctx.device, &ctx.queue, Some(index))?;
+        }
+        timer.flush(&ctx.device, &ctx.queue)?;
+        Ok(timer.stats())
+    }
+}
+
 fn main() -> sfumato::Result<()> {
     let args = support::args::parse("usage: overhead [--size WxH]");
     let (w, h) = args.size.unwrap_or((1920, 1080));
@@ -280,43 +336,20 @@ fn main() -> sfumato::Result<()> {
             // the input lives in `pristine`; each frame restores it with a GPU copy (no CPU
             // upload that would idle the GPU between frames)
             pristine.upload(&ctx.queue, input);
-            let view: View = frame.view;
-            let mut timer = GpuTimer::new(&ctx.device)?;
-            for i in 0..WARMUP + FRAMES {
-                timer.set_recording(i >= WARMUP);
-                let mut enc = ctx.device.create_command_encoder(&Default::default());
-                enc.copy_texture_to_texture(
-                    pristine.color.as_image_copy(),
-                    target.color.as_image_copy(),
-                    pristine.color.size(),
-                );
-                warm(hot, i == 0, &mut enc)?;
-                {
-                    let t: FrameTargets<'_> = target
-                        .targets()?
-                        .with_profiler(timer.profiler())
-                        .with_pass_timing(per_pass);
-                    let mut cx = PrepareContext {
-                        device: &ctx.device,
-                        queue: &ctx.queue,
-                        composer: &mut composer,
-                        view: &view,
-                    };
-                    run_nodes(&mut nodes, &mut cx, &mut enc, &t)?;
-                }
-                timer.resolve(&mut enc);
-                let index = ctx.queue.submit([enc.finish()]);
-                timer.end_frame_pipelined(&ctx.device, &ctx.queue, Some(index))?;
-            }
-            timer.flush(&ctx.device, &ctx.queue)?;
-            print(&format!("{effect}_{name}"), &timer.stats());
+            let rig = Rig {
+                ctx: &ctx,
+                pristine: &pristine,
+                target: &target,
+                view: &frame.view,
+            };
+            let stats = rig.time(&mut composer, &mut nodes, &mut warm, hot, per_pass)?;
+            print(&format!("{effect}_{name}"), &stats);
         }
     }
 
-    // 3. where a Marched march's time goes (32 steps, half resolution, in place, warm, node
-    // scope only): lights 1 and 4, jitter off, an RGBA8 or 32³ volume, no noise fetch at all
+    // 3. where a Marched march's time goes (32 steps, half resolution, in place, warm; row =
+    // node scope): lights 1 and 4, jitter off, an RGBA8 or 32³ volume, no noise fetch at all
     pristine.upload(&ctx.queue, &frame.color);
-    let view: View = frame.view;
     let probes: [(&str, usize, bool, NoiseVolumeDesc, &[&'static str]); 7] = {
         // the default: 128³ R8
         let v = Fog::MARCHED.volume;
@@ -350,32 +383,15 @@ fn main() -> sfumato::Result<()> {
         let mut node = FogNode::new(fog, &street_lights(lights, DVec3::ZERO), Some(volume))?;
         node.set_probe_defs(defs);
         let mut nodes: Vec<Box<dyn EffectNode>> = vec![Box::new(node)];
-        let mut timer = GpuTimer::new(&ctx.device)?;
-        for i in 0..WARMUP + FRAMES {
-            timer.set_recording(i >= WARMUP);
-            let mut enc = ctx.device.create_command_encoder(&Default::default());
-            enc.copy_texture_to_texture(
-                pristine.color.as_image_copy(),
-                target.color.as_image_copy(),
-                pristine.color.size(),
-            );
-            warm(true, i == 0, &mut enc)?;
-            {
-                let t: FrameTargets<'_> = target.targets()?.with_profiler(timer.profiler());
-                let mut cx = PrepareContext {
-                    device: &ctx.device,
-                    queue: &ctx.queue,
-                    composer: &mut composer,
-                    view: &view,
-                };
-                run_nodes(&mut nodes, &mut cx, &mut enc, &t)?;
-            }
-            timer.resolve(&mut enc);
-            let index = ctx.queue.submit([enc.finish()]);
-            timer.end_frame_pipelined(&ctx.device, &ctx.queue, Some(index))?;
-        }
-        timer.flush(&ctx.device, &ctx.queue)?;
-        print(name, &timer.stats());
+        let rig = Rig {
+            ctx: &ctx,
+            pristine: &pristine,
+            target: &target,
+            view: &frame.view,
+        };
+        // per-pass timestamps on, as the published probe rows were measured
+        let stats = rig.time(&mut composer, &mut nodes, &mut warm, true, true)?;
+        print(name, &stats);
     }
     ctx.check_errors()
 }

@@ -820,7 +820,9 @@ impl EffectNode for FogNode {
             .light_buffer
             .as_ref()
             .ok_or_else(|| missing(Slot::HdrColor))?;
-        if !self.light_staging.is_empty() {
+        // 1..=MAX_LIGHT_SLOTS lights: every variant reads the uniform's slots, and the buffer
+        // (still bound: one layout for all light counts) is not read
+        if self.light_staging.len() > MAX_LIGHT_SLOTS {
             cx.queue
                 .write_buffer(light_buffer, 0, bytemuck::cast_slice(&self.light_staging));
         }

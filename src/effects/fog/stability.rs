@@ -171,20 +171,19 @@ pub fn judge_case(
 ) -> Result<CaseOutcome> {
     let (out, r) = run_case(ctx, case)?;
     let copy = render_case_path(ctx, case, false)?;
-    let all = scan(&out, 4);
-    // the bound is on the color (alpha passes through, sanitized)
-    let s = scan(&out, 3);
-    let mut d = paths_differ(&out, &copy).or_else(|| disagreement(&out, &r, abs, rel));
+    let d = paths_differ(&out, &copy).or_else(|| disagreement(&out, &r, abs, rel));
+    Ok(outcome(case, &out, d))
+}
+
+/// The outcome of `out`: NaN/Inf, the color's bound (alpha passes through, sanitized), no value
+/// below 0, and the disagreement `d` found by the caller.
+fn outcome(case: &FogCase, out: &[[f32; 4]], mut d: Option<String>) -> CaseOutcome {
+    let all = scan(out, 4);
+    let s = scan(out, 3);
     if d.is_none() && all.min_value < 0.0 {
         d = Some(format!("min {} below 0", all.min_value));
     }
-    Ok(CaseOutcome::judge(
-        all.nan_count,
-        all.inf_count,
-        s.max_value,
-        bound(case),
-        d,
-    ))
+    CaseOutcome::judge(all.nan_count, all.inf_count, s.max_value, bound(case), d)
 }
 
 /// Runs `case` (both color paths) and judges NaN/Inf, the bound and the agreement of the paths
@@ -195,19 +194,7 @@ pub fn judge_case(
 pub fn judge_finite(ctx: &HeadlessContext, case: &FogCase) -> Result<CaseOutcome> {
     let out = render_case(ctx, case)?;
     let copy = render_case_path(ctx, case, false)?;
-    let all = scan(&out, 4);
-    let s = scan(&out, 3);
-    let mut d = paths_differ(&out, &copy);
-    if d.is_none() && all.min_value < 0.0 {
-        d = Some(format!("min {} below 0", all.min_value));
-    }
-    Ok(CaseOutcome::judge(
-        all.nan_count,
-        all.inf_count,
-        s.max_value,
-        bound(case),
-        d,
-    ))
+    Ok(outcome(case, &out, paths_differ(&out, &copy)))
 }
 
 /// An outcome for parameters that must be rejected: `rejected` when `check` fails with a typed
