@@ -23,7 +23,7 @@ use sfumato::effects::fog::{Fog, FogNode};
 use sfumato::effects::glow::{bench_scene, Glow, GlowNode};
 use sfumato::harness::{ClockWarmer, GpuTimer, Offscreen, TimingStats};
 use sfumato::node::{compute_pass, run_nodes, EffectNode, FrameTargets, PrepareContext};
-use sfumato::noise::{NoiseFormat, NoiseVolume, NoiseVolumeDesc};
+use sfumato::noise::{NoiseVolume, NoiseVolumeDesc};
 use sfumato::shader::{ShaderComposer, ShaderDef, ShaderDefs};
 use sfumato::View;
 
@@ -37,6 +37,8 @@ struct Rig<'a> {
     pristine: &'a Offscreen,
     target: &'a Offscreen,
     view: &'a View,
+    /// Timestamps around every dispatch (see `FrameTargets::with_dispatch_timing`).
+    dispatch_timing: bool,
 }
 
 type Warm<'w> = dyn FnMut(bool, bool, &mut wgpu::CommandEncoder) -> sfumato::Result<()> + 'w;
@@ -68,7 +70,8 @@ impl Rig<'_> {
                     .target
                     .targets()?
                     .with_profiler(timer.profiler())
-                    .with_pass_timing(per_pass);
+                    .with_pass_timing(per_pass)
+                    .with_dispatch_timing(self.dispatch_timing);
                 let mut cx = PrepareContext {
                     device: &ctx.device,
                     queue: &ctx.queue,
@@ -290,12 +293,16 @@ fn main() -> sfumato::Result<()> {
             let mut enc = ctx.device.create_command_encoder(&Default::default());
             warm(true, i == 0, &mut enc)?;
             {
+                // scopes as the node rows have them: `node` (encoder timestamps) around
+                // `node/copy` (the pass's own)
                 let t = copy_dst.targets()?.with_profiler(timer.profiler());
-                compute_pass(&mut enc, &t, "copy", |pass| {
+                let q = timer.profiler().begin_query("node", &mut enc);
+                compute_pass(&mut enc, &t.with_parent_scope(&q), "copy", |pass| {
                     pass.set_pipeline(&pipe);
                     pass.set_bind_group(0, &bg, &[]);
                     pass.dispatch_workgroups(groups[0], groups[1], 1);
                 });
+                timer.profiler().end_query(&mut enc, q);
             }
             timer.resolve(&mut enc);
             let index = ctx.queue.submit([enc.finish()]);
@@ -341,57 +348,80 @@ fn main() -> sfumato::Result<()> {
                 pristine: &pristine,
                 target: &target,
                 view: &frame.view,
+                dispatch_timing: false,
             };
             let stats = rig.time(&mut composer, &mut nodes, &mut warm, hot, per_pass)?;
             print(&format!("{effect}_{name}"), &stats);
         }
     }
 
-    // 3. where a Marched march's time goes (32 steps, half resolution, in place, warm; row =
-    // node scope): lights 1 and 4, jitter off, an RGBA8 or 32³ volume, no noise fetch at all
+    // 3. fog probes (in place, warm, per-pass timestamps on; row = node scope, `fog/<tier>` =
+    // the pass): pixel rows per invocation of Classic/Integrated and of the half-resolution
+    // composite, Integrated's atan without branches, the composite alone, the march's noise
+    // volume size and no noise fetch at all
     pristine.upload(&ctx.queue, &frame.color);
-    let probes: [(&str, usize, bool, NoiseVolumeDesc, &[&'static str]); 7] = {
-        // the default: 128³ R8
-        let v = Fog::MARCHED.volume;
-        let rgba8 = NoiseVolumeDesc {
-            format: NoiseFormat::Rgba8Unorm,
-            ..v
-        };
-        let small = NoiseVolumeDesc { size: 32, ..v };
-        [
-            ("march_l4", 4, true, v, &[]),
-            ("march_l4_nojitter", 4, false, v, &[]),
-            ("march_l4_rgba8", 4, true, rgba8, &[]),
-            ("march_l4_vol32", 4, true, small, &[]),
-            ("march_l4_flat", 4, true, v, &["PROBE_FLAT_NOISE"]),
-            ("march_l1", 1, true, v, &[]),
-            ("march_l1_flat", 1, true, v, &["PROBE_FLAT_NOISE"]),
-        ]
+    let v = Fog::MARCHED.volume;
+    let v64 = NoiseVolumeDesc { size: 64, ..v };
+    let classic = Fog {
+        tier: sfumato::effects::fog::FogTier::Classic,
+        ..Fog::INTEGRATED
     };
-    for (name, lights, jitter, desc, defs) in probes {
-        let fog = Fog {
-            jitter,
-            volume: desc,
-            ..Fog::MARCHED
+    type Probe<'p> = (&'p str, Fog, usize, u32, &'p [&'static str]);
+    let mut probes: Vec<Probe<'_>> = Vec::new();
+    for rows in [1u32, 2, 4] {
+        probes.push(("classic_l4", classic, 4, rows, &[]));
+        probes.push(("integrated_l4", Fog::INTEGRATED, 4, rows, &[]));
+        probes.push(("integrated_l1", Fog::INTEGRATED, 1, rows, &[]));
+        probes.push(("march_l4", Fog::MARCHED, 4, rows, &[]));
+        probes.push(("composite_only", Fog::MARCHED, 4, rows, &["PROBE_SKIP_MARCH"]));
+    }
+    for rows in [1u32, 2] {
+        probes.push(("integrated_l4_atansel", Fog::INTEGRATED, 4, rows, &["PROBE_ATAN_SELECT"]));
+    }
+    let m64 = Fog {
+        volume: v64,
+        ..Fog::MARCHED
+    };
+    probes.push(("march_l4_vol64", m64, 4, 2, &[]));
+    probes.push(("march_l4_flat", Fog::MARCHED, 4, 2, &["PROBE_FLAT_NOISE"]));
+    probes.push(("march_l1", Fog::MARCHED, 1, 2, &[]));
+    for (name, fog, lights, rows, defs) in probes {
+        let volume = match fog.volume_request() {
+            Some(desc) => Some(std::sync::Arc::new(NoiseVolume::new(
+                &ctx.device,
+                &ctx.queue,
+                &mut composer,
+                desc,
+            )?)),
+            None => None,
         };
-        let volume = std::sync::Arc::new(NoiseVolume::new(
-            &ctx.device,
-            &ctx.queue,
-            &mut composer,
-            desc,
-        )?);
-        let mut node = FogNode::new(fog, &street_lights(lights, DVec3::ZERO), Some(volume))?;
+        let mut node = FogNode::new(fog, &street_lights(lights, DVec3::ZERO), volume)?;
         node.set_probe_defs(defs);
+        node.set_pixel_rows(rows);
         let mut nodes: Vec<Box<dyn EffectNode>> = vec![Box::new(node)];
         let rig = Rig {
             ctx: &ctx,
             pristine: &pristine,
             target: &target,
             view: &frame.view,
+            dispatch_timing: false,
         };
-        // per-pass timestamps on, as the published probe rows were measured
         let stats = rig.time(&mut composer, &mut nodes, &mut warm, true, true)?;
-        print(name, &stats);
+        print(&format!("{name}_rows{rows}"), &stats);
     }
+
+    // 4. the bloom's dispatches, each between its own timestamps (serialised: the sum exceeds
+    // the one-pass node time)
+    pristine.upload(&ctx.queue, &scene);
+    let mut nodes: Vec<Box<dyn EffectNode>> = vec![Box::new(GlowNode::new(Glow::NATURAL)?)];
+    let rig = Rig {
+        ctx: &ctx,
+        pristine: &pristine,
+        target: &target,
+        view: &frame.view,
+        dispatch_timing: true,
+    };
+    let stats = rig.time(&mut composer, &mut nodes, &mut warm, true, false)?;
+    print("glow_dispatches", &stats);
     ctx.check_errors()
 }

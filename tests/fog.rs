@@ -1103,3 +1103,54 @@ fn half_resolution_does_not_bleed_across_depth_edges() {
     );
     assert!(ours.2 < 0.45, "{ours:?}");
 }
+
+/// Pixel rows per invocation (1, 2 or 4) change which invocation shades a pixel, not its value:
+/// bit-identical output at a size no row count divides (61×37: partial workgroups, the last
+/// rows loaded but not stored), and the default (2) within the same bound of the f64
+/// reference as `in_place_and_copy_paths_give_the_same_pixels`.
+#[test]
+fn pixel_rows_per_invocation_give_the_same_pixels() {
+    let ctx = ctx();
+    assert_in_place_supported(&ctx);
+    let cases = [
+        ("classic", sized_case(FogTier::Classic, 4, 61, 37)),
+        ("integrated", sized_case(FogTier::Integrated, 4, 61, 37)),
+        (
+            "marched half",
+            with_half(sized_case(FogTier::Marched, 4, 61, 37)),
+        ),
+    ];
+    for (name, case) in cases {
+        let mut outs = Vec::new();
+        for rows in [1u32, 2, 4] {
+            for in_place in [true, false] {
+                let mut c = ShaderComposer::new().unwrap();
+                let mut node = FogNode::new(case.fog, &case.lights, None).unwrap();
+                node.set_pixel_rows(rows);
+                outs.push(
+                    render_path(
+                        &ctx,
+                        &mut c,
+                        &mut node,
+                        &case.frame,
+                        wgpu::TextureFormat::Rgba32Float,
+                        in_place,
+                    )
+                    .unwrap(),
+                );
+            }
+        }
+        for (i, o) in outs.iter().enumerate().skip(1) {
+            let same = o
+                .iter()
+                .zip(&outs[0])
+                .all(|(a, b)| (0..4).all(|c| a[c].to_bits() == b[c].to_bits()));
+            assert!(same, "{name}: output {i} differs from 1 row in place");
+        }
+        let r = reference::image(&case.frame.input(), &case.fog, &case.lights, case.fog.steps);
+        assert_fog_visible(&case, &r);
+        let m = metrics(&outs[2], &r);
+        let bound = if case.fog.tier == FogTier::Marched { 1e-3 } else { 2e-5 };
+        assert!(m.rel_rmse < bound, "{name}, 2 rows: {m:?}");
+    }
+}

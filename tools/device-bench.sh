@@ -5,7 +5,8 @@
 #   bash tools/device-bench.sh run         # there (the device `run` command, carry .gl .carry):
 #                                          # bench (all sweeps) + overhead into $OUT/b.tgz
 #                                          # (env BENCH_ARGS: bench arguments, e.g.
-#                                          # "--effects fog,glow"; SKIP_OVERHEAD=1: no overhead)
+#                                          # "--effects fog,glow"; SKIP_OVERHEAD=1: no overhead;
+#                                          # SKIP_BENCH=1: no bench)
 #
 # One call measures everything (a cold machine start costs about a minute of device time, a
 # failed one 1-2 minutes), and the clock log shows the card stayed at its boost clock.
@@ -41,7 +42,9 @@ run)
     if [ -z "${SKIP_OVERHEAD:-}" ]; then
         /tmp/overhead > "$OUT/b/overhead.csv" 2> "$OUT/b/overhead.err"
     fi
-    /tmp/bench ${BENCH_ARGS:-} --out "$OUT/b" 2>&1 | tail -4
+    if [ -z "${SKIP_BENCH:-}" ]; then
+        /tmp/bench ${BENCH_ARGS:-} --out "$OUT/b" 2>&1 | tail -4
+    fi
     kill "$smi" 2>/dev/null || true
     (cd "$OUT" && tar czf b.tgz b && rm -rf b)
     ;;

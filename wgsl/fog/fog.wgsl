@@ -246,6 +246,14 @@ fn atan2_over_y(y: f32, x: f32) -> f32 {
     let inv = 1.0 / big;
     let r = min(ax, y) * inv;
     let p = atanc_poly(r * r);
+#ifdef PROBE_ATAN_SELECT
+    // measurement probe: the same cases as selects (no branches; 1/y in every invocation)
+    let rp = r * p;
+    let steep = y > ax;
+    let angle = select(select(rp, PI - rp, x <= 0.0), HALF_PI + select(-rp, rp, x < 0.0), steep);
+    let inv_y = select(1.0 / y, inv, steep);
+    return select(angle * inv_y, p * inv, !steep && x > 0.0);
+#else
     if (y <= ax) {
         if (x > 0.0) {
             // atan(y/x) / y = p / x
@@ -255,6 +263,7 @@ fn atan2_over_y(y: f32, x: f32) -> f32 {
     }
     // y > |x|: atan2 = pi/2 -+ atan(|x|/y)
     return (HALF_PI + select(-r * p, r * p, (x < 0.0))) * inv;
+#endif
 }
 
 /// tau_i = sigma * W_i / A_i, tau = sum tau_i, E = sum l_i tau_i;
@@ -518,14 +527,8 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
 /// Pass B: the 4 half-resolution samples nearest to the pixel (block centres at full-resolution
 /// coordinates 2b + 1), each weighted bilinearly times max(0, 1 - |L_i - L| / (tol L)); the
 /// nearest-length sample when every weight vanishes. out = f T + S.
-@compute @workgroup_size(16, 16, 1)
-fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
-    if (gid.x >= fog.size.x || gid.y >= fog.size.y) {
-        return;
-    }
-    let id = gid.xy;
-    let f = load_color(id);
-    let end = segment_end(id, load_depth(id));
+fn shade(id: vec2<u32>, f: vec4<f32>, depth: f32) -> vec4<f32> {
+    let end = segment_end(id, depth);
     let lp = length(end);
     // half-resolution coordinates of the pixel centre: (x + 0.5) / 2 - 0.5
     let hc = vec2<f32>(id) * 0.5 - vec2<f32>(0.25);
@@ -557,7 +560,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     let st = select(nearest, acc / wsum, wsum > 0.0);
     let c = f.xyz * st.w + st.xyz;
-    textureStore(out_color, vec2<i32>(id), vec4<f32>(sanitize(c.x), sanitize(c.y), sanitize(c.z), f.w));
+    return vec4<f32>(sanitize(c.x), sanitize(c.y), sanitize(c.z), f.w);
 }
 #else
 /// The fogged, sanitized color of pixel `id` with color `f` and depth-buffer value `depth`.
@@ -565,14 +568,65 @@ fn shade(id: vec2<u32>, f: vec4<f32>, depth: f32) -> vec4<f32> {
     let c = fog_color(f.xyz, segment_end(id, depth), id);
     return vec4<f32>(sanitize(c.x), sanitize(c.y), sanitize(c.z), f.w);
 }
+#endif
+
+// The full-resolution passes (a tier's pass, PASS_COMPOSITE): r rows of pixels per invocation
+// (PX_ROWS_2: r = 2; with PX_ROWS_4 as well: r = 4; neither: 1). Invocation (x, y) of workgroup w shades pixels (16 w.x + x,
+// 16 r w.y + y + 16 k), k < r, and loads every one's color and depth before shading the first:
+// r times the loads in flight per invocation, which a pass whose invocations mostly compute
+// needs to keep the memory busy.
+#ifdef PX_ROWS_4
+const ROWS: u32 = 4u;
+#else
+#ifdef PX_ROWS_2
+const ROWS: u32 = 2u;
+#else
+const ROWS: u32 = 1u;
+#endif
+#endif
+
+fn put(id: vec2<u32>, f: vec4<f32>, depth: f32) {
+    textureStore(out_color, vec2<i32>(id), shade(id, f, depth));
+}
 
 @compute @workgroup_size(16, 16, 1)
-fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
-    if (gid.x >= fog.size.x || gid.y >= fog.size.y) {
+fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
+    let x = wg.x * 16u + lid.x;
+    let y = wg.y * (16u * ROWS) + lid.y;
+    if (x >= fog.size.x || y >= fog.size.y) {
         return;
     }
-    let id = gid.xy;
-    textureStore(out_color, vec2<i32>(id), shade(id, load_color(id), load_depth(id)));
-}
+    let i0 = vec2<u32>(x, y);
+    let f0 = load_color(i0);
+    let d0 = load_depth(i0);
+#ifdef PX_ROWS_2
+    // rows past the target load the last row (never stored)
+    let ymax = fog.size.y - 1u;
+    let i1 = vec2<u32>(x, min(y + 16u, ymax));
+    let f1 = load_color(i1);
+    let d1 = load_depth(i1);
+#ifdef PX_ROWS_4
+    let i2 = vec2<u32>(x, min(y + 32u, ymax));
+    let f2 = load_color(i2);
+    let d2 = load_depth(i2);
+    let i3 = vec2<u32>(x, min(y + 48u, ymax));
+    let f3 = load_color(i3);
+    let d3 = load_depth(i3);
 #endif
+#endif
+    put(i0, f0, d0);
+#ifdef PX_ROWS_2
+    if (y + 16u <= ymax) {
+        put(i1, f1, d1);
+    }
+#ifdef PX_ROWS_4
+    if (y + 32u <= ymax) {
+        put(i2, f2, d2);
+    }
+    if (y + 48u <= ymax) {
+        put(i3, f3, d3);
+    }
+#endif
+#endif
+}
 #endif

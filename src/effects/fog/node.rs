@@ -11,7 +11,7 @@ use glam::DVec4;
 use super::settings::{validate_lights, Fog, FogLight, FogTier, MarchResolution};
 use super::UPSAMPLE_DEPTH_TOLERANCE;
 use crate::error::{Error, Result};
-use crate::fullscreen::workgroups_2d;
+use crate::fullscreen::{workgroups_2d, WORKGROUP_2D};
 use crate::node::{
     compute_pass, EffectNode, FrameTargets, NodeStats, PipelineCache, PipelineKey, PrepareContext,
     Slot,
@@ -31,6 +31,11 @@ pub const MAX_LIGHT_SLOTS: usize = 8;
 
 /// Format of the half-resolution march texture (in-scattering rgb + transmittance).
 pub const HALF_MARCH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+
+/// Pixel rows each invocation of the Classic and Integrated passes and of the half-resolution
+/// composite shades (`PX_ROWS_2`; the Marched full-resolution pass shades one): its pixels'
+/// color and depth are all loaded before the first is shaded, so more loads are in flight.
+const PIXEL_ROWS: u32 = 2;
 /// Format of the half-resolution segment-length texture.
 pub const HALF_LENGTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
 
@@ -242,6 +247,7 @@ pub struct FogNode {
     bind_builds: u64,
     plan: Option<Plan>,
     probe_defs: Vec<&'static str>,
+    pixel_rows: u32,
 }
 
 impl FogNode {
@@ -279,6 +285,7 @@ impl FogNode {
             bind_builds: 0,
             plan: None,
             probe_defs: Vec::new(),
+            pixel_rows: PIXEL_ROWS,
         })
     }
 
@@ -322,13 +329,37 @@ impl FogNode {
         Ok(())
     }
 
-    /// Measurement probes, not for rendering: extra shader defs of the march (`PROBE_FLAT_NOISE`:
-    /// a constant density without any noise fetch). The `overhead` example uses them to split a
-    /// march's time between noise fetches and arithmetic.
+    /// Measurement probes, not for rendering: extra shader defs of every fog pipeline
+    /// (`PROBE_FLAT_NOISE`: a constant density without any noise fetch; `PROBE_ATAN_SELECT`:
+    /// Integrated's atan without branches) and of recording (`PROBE_SKIP_MARCH`: half
+    /// resolution records the composite only). The `overhead` example uses them to split a
+    /// pass's time.
     #[doc(hidden)]
     pub fn set_probe_defs(&mut self, defs: &[&'static str]) {
         self.probe_defs = defs.to_vec();
         self.plan = None;
+    }
+
+    /// Measurement probe, not for rendering: pixel rows per invocation of the passes that use
+    /// `PX_ROWS_2`/`PX_ROWS_4` (1, 2 or 4; other values are clamped to those; default 2). The pixels are the
+    /// same for every value.
+    #[doc(hidden)]
+    pub fn set_pixel_rows(&mut self, rows: u32) {
+        self.pixel_rows = match rows {
+            0 | 1 => 1,
+            2 | 3 => 2,
+            _ => 4,
+        };
+        self.plan = None;
+    }
+
+    /// Pixel rows per invocation of this configuration's full-resolution pass.
+    fn main_rows(&self) -> u32 {
+        if self.params.tier == FogTier::Marched && !self.half_res() {
+            1
+        } else {
+            self.pixel_rows
+        }
     }
 
     /// How many times `prepare` has built bind groups (diagnostics, starts at 0): it stays
@@ -354,9 +385,6 @@ impl FogNode {
         if self.params.noise_source == NoiseSource::Volume {
             defs.insert("NOISE_VOLUME", ShaderDef::Bool(true));
         }
-        for d in &self.probe_defs {
-            defs.insert(*d, ShaderDef::Bool(true));
-        }
         let n = self.lights.len();
         if (1..=MAX_LIGHT_SLOTS).contains(&n) {
             defs.insert("LIGHT_SLOTS", ShaderDef::UInt(n as u32));
@@ -381,7 +409,16 @@ impl FogNode {
             // multisampled depth (e.g. a Bevy camera with MSAA): sample 0 is read
             base.insert("DEPTH_MS", ShaderDef::Bool(true));
         }
+        for d in &self.probe_defs {
+            base.insert(*d, ShaderDef::Bool(true));
+        }
         let mut defs = base.clone();
+        if self.main_rows() >= 2 {
+            defs.insert("PX_ROWS_2", ShaderDef::Bool(true));
+        }
+        if self.main_rows() >= 4 {
+            defs.insert("PX_ROWS_4", ShaderDef::Bool(true));
+        }
         match format {
             wgpu::TextureFormat::Rgba32Float => {
                 defs.insert("OUT_RGBA32F", ShaderDef::Bool(true));
@@ -1003,7 +1040,10 @@ impl EffectNode for FogNode {
             .get(&plan.main)
             .ok_or_else(|| missing(Slot::HdrColor))?;
         // half resolution: the march (pass A) as the first dispatch of the same compute pass
+        // measurement probe: the composite alone (pass A's textures keep an earlier frame's)
+        let skip_march = self.probe_defs.contains(&"PROBE_SKIP_MARCH");
         let march = match &plan.march {
+            Some(_) if skip_march => None,
             Some(mk) => {
                 let pipe = self
                     .pipelines
@@ -1017,7 +1057,12 @@ impl EffectNode for FogNode {
             }
             None => None,
         };
-        let [x, y, z] = workgroups_2d(width, height);
+        let rows = self.main_rows();
+        let [x, y, z] = [
+            width.div_ceil(WORKGROUP_2D[0]).max(1),
+            height.div_ceil(WORKGROUP_2D[1] * rows).max(1),
+            1,
+        ];
         compute_pass(encoder, targets, self.params.tier.name(), |pass| {
             if let Some((pipe, group, [mx, my, mz])) = march {
                 pass.set_pipeline(&pipe.pipeline);
@@ -1102,6 +1147,9 @@ mod tests {
             ],
             &["PASS_COMPOSITE"],
             &["PASS_COMPOSITE", "COLOR_RW", "OUT_RGBA32F"],
+            &["PASS_COMPOSITE", "PX_ROWS_2"],
+            &["TIER_CLASSIC", "COLOR_RW", "PX_ROWS_2"],
+            &["TIER_INTEGRATED", "PX_ROWS_2", "PX_ROWS_4"],
         ] {
             let mut d: ShaderDefs = defs.iter().map(|k| (*k, ShaderDef::Bool(true))).collect();
             c.compose(SHADER_PATH, SHADER, &d).unwrap();

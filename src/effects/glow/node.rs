@@ -153,6 +153,8 @@ type StagingCopy = (Chain, u32, [u32; 2]);
 
 /// One dispatch of a planned pass.
 struct PlannedDispatch {
+    /// Its name in dispatch timing (`down1`, `down2`.., `up2`.., `composite`, `copy`, `blur`).
+    label: String,
     pipeline: wgpu::ComputePipeline,
     bind: wgpu::BindGroup,
     groups: [u32; 3],
@@ -624,9 +626,11 @@ impl GlowNode {
         let tv = wgpu::BindingResource::TextureView;
         let entry = |binding: u32, resource| wgpu::BindGroupEntry { binding, resource };
         let source_view = key.source.as_ref().unwrap_or(&key.color);
-        let dispatch = |p: &wgpu::ComputePipeline,
+        let dispatch = |label: &str,
+                        p: &wgpu::ComputePipeline,
                         entries: &[wgpu::BindGroupEntry<'_>],
                         groups: [u32; 3]| PlannedDispatch {
+            label: label.into(),
             pipeline: p.clone(),
             bind: cx.device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("sfumato glow"),
@@ -644,6 +648,7 @@ impl GlowNode {
             let copy_view = res.copy_view.as_ref().ok_or_else(not_prepared)?;
             let size = std::mem::size_of::<ClassicParams>() as u64;
             let copy = dispatch(
+                "copy",
                 &pipes[0],
                 &[
                     entry(0, slot(0, size)),
@@ -666,7 +671,7 @@ impl GlowNode {
             }
             passes.push(single(
                 "blur",
-                dispatch(&pipes[1], &e, workgroups_2d(w, h)),
+                dispatch("blur", &pipes[1], &e, workgroups_2d(w, h)),
                 None,
             ));
         } else {
@@ -708,6 +713,7 @@ impl GlowNode {
             passes.push(single(
                 "down1",
                 dispatch(
+                    "down1",
                     &pipes[0],
                     &e,
                     // 32x8 outputs per workgroup (FIRST_BOX: 16x16)
@@ -730,9 +736,15 @@ impl GlowNode {
                     entry(2, tv(&res.down_views[k - 1])),
                     entry(5, wgpu::BindingResource::Sampler(&sampler)),
                 ];
+                let label = format!("down{}", k + 1);
                 chain.push((
-                    format!("down{}", k + 1),
-                    dispatch(&pipes[2], &e, workgroups_2d(levels[k][0], levels[k][1])),
+                    label.clone(),
+                    dispatch(
+                        &label,
+                        &pipes[2],
+                        &e,
+                        workgroups_2d(levels[k][0], levels[k][1]),
+                    ),
                     rg.then_some((Chain::Down, k as u32, levels[k])),
                 ));
                 slot_i += 1;
@@ -745,9 +757,15 @@ impl GlowNode {
                     entry(5, wgpu::BindingResource::Sampler(&sampler)),
                     entry(6, tv(&res.down_views[k])),
                 ];
+                let label = format!("up{}", k + 1);
                 chain.push((
-                    format!("up{}", k + 1),
-                    dispatch(&pipes[3], &e, workgroups_2d(levels[k][0], levels[k][1])),
+                    label.clone(),
+                    dispatch(
+                        &label,
+                        &pipes[3],
+                        &e,
+                        workgroups_2d(levels[k][0], levels[k][1]),
+                    ),
                     rg.then_some((Chain::Up, k as u32 - 1, levels[k])),
                 ));
                 slot_i += 1;
@@ -779,7 +797,12 @@ impl GlowNode {
             }
             passes.push(single(
                 "composite",
-                dispatch(&pipes[1], &e, [w.div_ceil(32), h.div_ceil(32), 1]),
+                dispatch(
+                    "composite",
+                    &pipes[1],
+                    &e,
+                    [w.div_ceil(32), h.div_ceil(32), 1],
+                ),
                 None,
             ));
             if !rg {
@@ -991,9 +1014,20 @@ impl EffectNode for GlowNode {
         for pass in &plan.passes {
             compute_pass(encoder, targets, &pass.label, |cp| {
                 for d in &pass.dispatches {
+                    // measurement only: a timestamp pair around each dispatch
+                    let q = targets.dispatch_profiler().map(|p| {
+                        (
+                            p,
+                            p.begin_query(&d.label, cp)
+                                .with_parent(targets.parent_scope()),
+                        )
+                    });
                     cp.set_pipeline(&d.pipeline);
                     cp.set_bind_group(0, &d.bind, &[]);
                     cp.dispatch_workgroups(d.groups[0], d.groups[1], d.groups[2]);
+                    if let Some((p, q)) = q {
+                        p.end_query(cp, q);
+                    }
                 }
             });
             if let (Some((chain, level, [lw, lh])), Some(staging)) = (pass.copy_to, &res.staging) {
