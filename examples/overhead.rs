@@ -3,9 +3,10 @@
 //! `case,scope,gpu_ms_median,gpu_ms_p90` (node-level scopes are encoder timestamps around
 //! the whole case; pass-level scopes are compute-pass timestamp writes).
 //!
-//! Last, Marched fog probes split a march's time between noise fetches and arithmetic
-//! (lights 1 and 4, jitter off, an RGBA8 or 32³ volume instead of the default 128³ R8, no
-//! fetch at all).
+//! Then fog probes (node `set_probe_defs`): Integrated's atan without branches, the march with
+//! 1 and 4 lights, a 128³ instead of the default 64³ volume or no noise fetch at all, and the
+//! half-resolution composite alone (with 4 taps or 1). Last, the bloom with its fused
+//! composite and with the blend probe, node time and each dispatch timed on its own.
 //!
 //! Each case runs with and without the [`ClockWarmer`] load in front of every frame (`warm` /
 //! `cold`): a GPU that idles between frames drops its clock.
@@ -356,36 +357,43 @@ fn main() -> sfumato::Result<()> {
     }
 
     // 3. fog probes (in place, warm, per-pass timestamps on; row = node scope, `fog/<tier>` =
-    // the pass): pixel rows per invocation of Classic/Integrated and of the half-resolution
-    // composite, Integrated's atan without branches, the composite alone, the march's noise
-    // volume size and no noise fetch at all
+    // the pass): Integrated's atan without branches, the march's noise volume size and no
+    // noise fetch at all, the half-resolution composite alone and with one tap of four
     pristine.upload(&ctx.queue, &frame.color);
     let v = Fog::MARCHED.volume;
-    let v64 = NoiseVolumeDesc { size: 64, ..v };
+    let v128 = NoiseVolumeDesc { size: 128, ..v };
     let classic = Fog {
         tier: sfumato::effects::fog::FogTier::Classic,
         ..Fog::INTEGRATED
     };
-    type Probe<'p> = (&'p str, Fog, usize, u32, &'p [&'static str]);
-    let mut probes: Vec<Probe<'_>> = Vec::new();
-    for rows in [1u32, 2, 4] {
-        probes.push(("classic_l4", classic, 4, rows, &[]));
-        probes.push(("integrated_l4", Fog::INTEGRATED, 4, rows, &[]));
-        probes.push(("integrated_l1", Fog::INTEGRATED, 1, rows, &[]));
-        probes.push(("march_l4", Fog::MARCHED, 4, rows, &[]));
-        probes.push(("composite_only", Fog::MARCHED, 4, rows, &["PROBE_SKIP_MARCH"]));
-    }
-    for rows in [1u32, 2] {
-        probes.push(("integrated_l4_atansel", Fog::INTEGRATED, 4, rows, &["PROBE_ATAN_SELECT"]));
-    }
-    let m64 = Fog {
-        volume: v64,
+    type Probe<'p> = (&'p str, Fog, usize, &'p [&'static str]);
+    let m128 = Fog {
+        volume: v128,
         ..Fog::MARCHED
     };
-    probes.push(("march_l4_vol64", m64, 4, 2, &[]));
-    probes.push(("march_l4_flat", Fog::MARCHED, 4, 2, &["PROBE_FLAT_NOISE"]));
-    probes.push(("march_l1", Fog::MARCHED, 1, 2, &[]));
-    for (name, fog, lights, rows, defs) in probes {
+    let probes: Vec<Probe<'_>> = vec![
+        ("classic_l4", classic, 4, &[]),
+        ("integrated_l4", Fog::INTEGRATED, 4, &[]),
+        (
+            "integrated_l4_atansel",
+            Fog::INTEGRATED,
+            4,
+            &["PROBE_ATAN_SELECT"],
+        ),
+        ("integrated_l1", Fog::INTEGRATED, 1, &[]),
+        ("march_l4", Fog::MARCHED, 4, &[]),
+        ("march_l4_vol128", m128, 4, &[]),
+        ("march_l4_flat", Fog::MARCHED, 4, &["PROBE_FLAT_NOISE"]),
+        ("march_l1", Fog::MARCHED, 1, &[]),
+        ("composite_only", Fog::MARCHED, 4, &["PROBE_SKIP_MARCH"]),
+        (
+            "composite_one_tap",
+            Fog::MARCHED,
+            4,
+            &["PROBE_SKIP_MARCH", "PROBE_ONE_TAP"],
+        ),
+    ];
+    for (name, fog, lights, defs) in probes {
         let volume = match fog.volume_request() {
             Some(desc) => Some(std::sync::Arc::new(NoiseVolume::new(
                 &ctx.device,
@@ -397,7 +405,6 @@ fn main() -> sfumato::Result<()> {
         };
         let mut node = FogNode::new(fog, &street_lights(lights, DVec3::ZERO), volume)?;
         node.set_probe_defs(defs);
-        node.set_pixel_rows(rows);
         let mut nodes: Vec<Box<dyn EffectNode>> = vec![Box::new(node)];
         let rig = Rig {
             ctx: &ctx,
@@ -407,21 +414,33 @@ fn main() -> sfumato::Result<()> {
             dispatch_timing: false,
         };
         let stats = rig.time(&mut composer, &mut nodes, &mut warm, true, true)?;
-        print(&format!("{name}_rows{rows}"), &stats);
+        print(name, &stats);
     }
 
-    // 4. the bloom's dispatches, each between its own timestamps (serialised: the sum exceeds
-    // the one-pass node time)
+    // 4. the bloom, fused composite and blend probe: node time (no per-pass timestamps) and
+    // each dispatch between its own timestamps (serialised: their sum exceeds the node time)
     pristine.upload(&ctx.queue, &scene);
-    let mut nodes: Vec<Box<dyn EffectNode>> = vec![Box::new(GlowNode::new(Glow::NATURAL)?)];
-    let rig = Rig {
-        ctx: &ctx,
-        pristine: &pristine,
-        target: &target,
-        view: &frame.view,
-        dispatch_timing: true,
-    };
-    let stats = rig.time(&mut composer, &mut nodes, &mut warm, true, false)?;
-    print("glow_dispatches", &stats);
+    for blend in [false, true] {
+        for dispatch_timing in [false, true] {
+            let mut node = GlowNode::new(Glow::NATURAL)?;
+            node.set_probe_blend(blend);
+            let mut nodes: Vec<Box<dyn EffectNode>> = vec![Box::new(node)];
+            let rig = Rig {
+                ctx: &ctx,
+                pristine: &pristine,
+                target: &target,
+                view: &frame.view,
+                dispatch_timing,
+            };
+            let stats = rig.time(&mut composer, &mut nodes, &mut warm, true, false)?;
+            let kind = if blend { "blend" } else { "fused" };
+            let what = if dispatch_timing {
+                "dispatches"
+            } else {
+                "node"
+            };
+            print(&format!("glow_{kind}_{what}"), &stats);
+        }
+    }
     ctx.check_errors()
 }

@@ -1091,12 +1091,17 @@ fn bloom_workgroup_storage_fits_webgpu_default() {
         ),
         ("PASS_DOWN", &["MIP_OUT"][..]),
         ("PASS_UP", &["MIP_OUT", "MIP_RG11B10"][..]),
-        ("PASS_COMPOSITE", &["FUSE_UP", "FIRST_BOX"][..]),
         (
             "PASS_COMPOSITE",
-            &["FUSE_UP", "IN_PLACE", "OUT_RGBA32F"][..],
+            &["COMPOSITING", "FUSE_UP", "FIRST_BOX"][..],
         ),
-        ("PASS_COMPOSITE", &[][..]),
+        (
+            "PASS_COMPOSITE",
+            &["COMPOSITING", "FUSE_UP", "IN_PLACE", "OUT_RGBA32F"][..],
+        ),
+        ("PASS_COMPOSITE", &["COMPOSITING"][..]),
+        ("PASS_BLEND", &["COMPOSITING", "IN_PLACE"][..]),
+        ("PASS_BLEND", &["COMPOSITING", "FIRST_BOX"][..]),
     ] {
         let mut defs = ShaderDefs::new();
         for d in std::iter::once(&pass).chain(extra) {
@@ -1152,4 +1157,50 @@ fn pass_timing_scope_is_one_bloom_pass() {
     let keys: Vec<&str> = stats.keys().map(String::as_str).collect();
     println!("{keys:?}");
     assert_eq!(keys, ["glow", "glow/bloom"], "{keys:?}");
+}
+
+/// The blend probe (U_1 from its own `up1` dispatch, composite of 4 bilinear samples per
+/// pixel) computes the fused composite's function: the same pixels to f16 rounding of U_1
+/// (the fused composite keeps U_1 in f32 workgroup memory) and of the sample positions, on
+/// odd sizes, with 2 and 6 levels, max_mip_dimension and both color paths; one more dispatch.
+#[test]
+fn blend_probe_matches_the_fused_composite() {
+    let ctx = ctx();
+    let mut composer = ShaderComposer::new().unwrap();
+    for (w, h, g) in [
+        (97u32, 61u32, Glow::NATURAL),
+        (
+            64,
+            40,
+            Glow {
+                mips: 2,
+                ..Glow::NATURAL
+            },
+        ),
+        (
+            130,
+            70,
+            Glow {
+                max_mip_dimension: Some(16),
+                ..Glow::NATURAL
+            },
+        ),
+    ] {
+        let scene = bench_scene(w, h);
+        for rw in [true, false] {
+            let mut t = Offscreen::new(&ctx.device, w, h, F16, false);
+            t.read_write = rw && ctx.color_read_write(F16);
+            let mut fused = GlowNode::new(g).unwrap();
+            let a = node_frame(&ctx, &mut composer, &mut fused, &t, &scene);
+            let mut blend = GlowNode::new(g).unwrap();
+            blend.set_probe_blend(true);
+            let b = node_frame(&ctx, &mut composer, &mut blend, &t, &scene);
+            let d = max_rel_diff(&b, &a);
+            println!("{w}x{h} {} mips rw {rw}: max rel diff {d:.2e}", g.mips);
+            assert!(d < 4e-3, "{w}x{h} {g:?} rw {rw}: {d}");
+            assert!(d > 0.0, "the probe must actually run its own path");
+            let (pf, pb) = (fused.planned_passes(), blend.planned_passes());
+            assert_eq!(pb[0].1, pf[0].1 + 1, "{pb:?} vs {pf:?}");
+        }
+    }
 }

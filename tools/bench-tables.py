@@ -3,21 +3,35 @@
 
     python3 tools/bench-tables.py DIR   # DIR holds bench.csv and overhead.csv of one run
 
-The floor is the fastest `copy_wg*` row of overhead.csv (1080p Rgba16Float, 16 B/px);
-"x floor" = row median / (row bytes at that rate): fog 20 B/px, glow 16 B/px, noise 16 B/px.
-Prints the floor so the Setup table can be updated by hand.
+DIR may also hold passes.csv (per-pass times of the same rows). The floor is the fastest
+`copy_wg*` pass of overhead.csv (1080p Rgba16Float, 16 B/px, its pass scope `node/copy`; older
+runs: `copy`); "x floor" = the row's pass time (sum of its passes in passes.csv; the node
+median without it) / (row bytes at that rate): fog 20 B/px, glow 16 B/px, noise 16 B/px. Pass
+against pass: the copy and the rows are timed by the same kind of timestamps. Prints the floor
+and the copy's node-scope time so the Setup table can be updated by hand.
 """
+import os
 import csv
 import sys
 
 d = sys.argv[1]
 rows = list(csv.DictReader(open(f"{d}/bench.csv")))
 over = list(csv.DictReader(open(f"{d}/overhead.csv")))
-copies = [(float(r["gpu_ms_median"]), r["case"]) for r in over if r["case"].startswith("copy_wg")]
+copies = [(float(r["gpu_ms_median"]), r["case"]) for r in over
+          if r["case"].startswith("copy_wg") and r["scope"] in ("copy", "node/copy")]
 floor_ms, floor_case = min(copies)
+node_copy = [float(r["gpu_ms_median"]) for r in over
+             if r["case"] == floor_case and r["scope"] == "node"]
+passes = {}
+if os.path.exists(f"{d}/passes.csv"):
+    for r in csv.DictReader(open(f"{d}/passes.csv")):
+        if "/" in r["scope"]:
+            key = (r["effect"], r["knob"], r["value"])
+            passes[key] = passes.get(key, 0.0) + float(r["gpu_ms_median"])
 w, h = int(rows[0]["width"]), int(rows[0]["height"])
 rate = w * h * 16 / (floor_ms * 1e-3)  # bytes per second
-print(f"floor {floor_case} {floor_ms:.5f} ms = {rate / 1e12:.2f} TB/s", file=sys.stderr)
+print(f"floor {floor_case} {floor_ms:.5f} ms = {rate / 1e12:.2f} TB/s; node scope {node_copy}",
+      file=sys.stderr)
 BYTES = {"fog": 20, "glow": 16, "noise": 16}
 
 
@@ -33,15 +47,16 @@ def g(x, sig=4):
 
 
 def table(effect):
-    out = ["| knob | value | median ms | p90 ms | × floor | rel RMSE | max abs | FLIP | NaN | Inf |",
-           "|---|---|---|---|---|---|---|---|---|---|"]
+    out = ["| knob | value | median ms | p90 ms | pass ms | × floor | rel RMSE | max abs | FLIP | NaN | Inf |",
+           "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         if r["effect"] != effect:
             continue
-        med = float(r["gpu_ms_median"])
+        key = (r["effect"], r["knob"], r["value"])
+        pm = passes.get(key, float(r["gpu_ms_median"]))
         fl = w * h * BYTES[effect] / rate * 1e3
-        out.append("| {} | {} | {} | {} | {:.1f} | {} | {} | {} | {} | {} |".format(
-            r["knob"], r["value"], g(r["gpu_ms_median"]), g(r["gpu_ms_p90"]), med / fl,
+        out.append("| {} | {} | {} | {} | {} | {:.2f} | {} | {} | {} | {} | {} |".format(
+            r["knob"], r["value"], g(r["gpu_ms_median"]), g(r["gpu_ms_p90"]), g(pm), pm / fl,
             g(r["rel_rmse"]), g(r["max_abs"]), g(r["flip_mean"]), r["nan_count"], r["inf_count"]))
     return out
 

@@ -547,7 +547,14 @@ fn shade(id: vec2<u32>, f: vec4<f32>, depth: f32) -> vec4<f32> {
     var wsum = 0.0;
     var nearest = vec4<f32>(0.0);
     var nearest_dl = 3.4e38;
-    for (var k = 0u; k < 4u; k++) {
+#ifdef PROBE_ONE_TAP
+    // measurement probe: the nearest sample only (wrong pixels; the composite's texture loads
+    // against its other work)
+    let taps = 1u;
+#else
+    let taps = 4u;
+#endif
+    for (var k = 0u; k < taps; k++) {
         let v = textureLoad(half_in, coords[k], 0);
         let dl = abs(textureLoad(half_len_in, coords[k], 0).r - lp);
         let w = bil[k] * max(1.0 - dl * inv_tol, 0.0);
@@ -570,63 +577,12 @@ fn shade(id: vec2<u32>, f: vec4<f32>, depth: f32) -> vec4<f32> {
 }
 #endif
 
-// The full-resolution passes (a tier's pass, PASS_COMPOSITE): r rows of pixels per invocation
-// (PX_ROWS_2: r = 2; with PX_ROWS_4 as well: r = 4; neither: 1). Invocation (x, y) of workgroup w shades pixels (16 w.x + x,
-// 16 r w.y + y + 16 k), k < r, and loads every one's color and depth before shading the first:
-// r times the loads in flight per invocation, which a pass whose invocations mostly compute
-// needs to keep the memory busy.
-#ifdef PX_ROWS_4
-const ROWS: u32 = 4u;
-#else
-#ifdef PX_ROWS_2
-const ROWS: u32 = 2u;
-#else
-const ROWS: u32 = 1u;
-#endif
-#endif
-
-fn put(id: vec2<u32>, f: vec4<f32>, depth: f32) {
-    textureStore(out_color, vec2<i32>(id), shade(id, f, depth));
-}
-
 @compute @workgroup_size(16, 16, 1)
-fn main(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
-    let x = wg.x * 16u + lid.x;
-    let y = wg.y * (16u * ROWS) + lid.y;
-    if (x >= fog.size.x || y >= fog.size.y) {
+fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    if (gid.x >= fog.size.x || gid.y >= fog.size.y) {
         return;
     }
-    let i0 = vec2<u32>(x, y);
-    let f0 = load_color(i0);
-    let d0 = load_depth(i0);
-#ifdef PX_ROWS_2
-    // rows past the target load the last row (never stored)
-    let ymax = fog.size.y - 1u;
-    let i1 = vec2<u32>(x, min(y + 16u, ymax));
-    let f1 = load_color(i1);
-    let d1 = load_depth(i1);
-#ifdef PX_ROWS_4
-    let i2 = vec2<u32>(x, min(y + 32u, ymax));
-    let f2 = load_color(i2);
-    let d2 = load_depth(i2);
-    let i3 = vec2<u32>(x, min(y + 48u, ymax));
-    let f3 = load_color(i3);
-    let d3 = load_depth(i3);
-#endif
-#endif
-    put(i0, f0, d0);
-#ifdef PX_ROWS_2
-    if (y + 16u <= ymax) {
-        put(i1, f1, d1);
-    }
-#ifdef PX_ROWS_4
-    if (y + 32u <= ymax) {
-        put(i2, f2, d2);
-    }
-    if (y + 48u <= ymax) {
-        put(i3, f3, d3);
-    }
-#endif
-#endif
+    let id = gid.xy;
+    textureStore(out_color, vec2<i32>(id), shade(id, load_color(id), load_depth(id)));
 }
 #endif

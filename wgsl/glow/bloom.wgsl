@@ -68,6 +68,38 @@ fn luma(c: vec3<f32>) -> f32 {
     return dot(c, vec3<f32>(0.2126, 0.7152, 0.0722));
 }
 
+/// 1D weights of texels i-1, i, i+1, i+2 for the tent (1/4, 1/2, 1/4 at offsets -1, 0, +1) of
+/// linear interpolations at q + {-1, 0, 1}, q = i + fr (texel-center units, i = floor(q)). The
+/// 3x3 tent of bilinear samples is the outer product of two of these.
+fn tent_weights(fr: f32) -> vec4<f32> {
+    let g = 1.0 - fr;
+    return vec4<f32>(0.25 * g, 0.25 * fr + 0.5 * g, 0.5 * fr + 0.25 * g, 0.25 * fr);
+}
+
+/// The 4 bilinear samples that evaluate the tent of bilinear samples at texel-centre coordinate
+/// q (q = i + fr, i = floor(q)): each pair of the 4 1D texel weights is one linear sample at
+/// the pair's weighted position. Returns (uv of sample a, uv of sample b) per axis as
+/// (xa, xb, ya, yb) in texel units (texel t's centre is t + 0.5) and the pair weights
+/// (ax, bx, ay, by).
+struct TentPairs {
+    pos: vec4<f32>,
+    w: vec4<f32>,
+}
+
+fn tent_pairs(q: vec2<f32>) -> TentPairs {
+    let i = floor(q);
+    let wx = tent_weights(q.x - i.x);
+    let wy = tent_weights(q.y - i.y);
+    let w = vec4<f32>(wx.x + wx.y, wx.z + wx.w, wy.x + wy.y, wy.z + wy.w);
+    let pos = vec4<f32>(
+        i.x - 0.5 + wx.y / w.x,
+        i.x + 1.5 + wx.w / w.y,
+        i.y - 0.5 + wy.y / w.z,
+        i.y + 1.5 + wy.w / w.w,
+    );
+    return TentPairs(pos, w);
+}
+
 #ifdef THRESHOLD
 /// Soft-knee threshold on brightness = max(r, g, b).
 fn prefilter(c: vec3<f32>) -> vec3<f32> {
@@ -431,20 +463,27 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         return;
     }
     let p = (vec2<f32>(id.xy) + vec2<f32>(0.5)) * 0.5;
+#ifdef UP_PAIRS
+    // the same tent as 4 bilinear samples (probe, see tent_pairs)
+    let t = tent_pairs(p - vec2<f32>(0.5));
+    let s = params.inv_src;
+    let tent = t.w.z * (t.w.x * textureSampleLevel(src, samp, t.pos.xz * s, 0.0).rgb
+        + t.w.y * textureSampleLevel(src, samp, t.pos.yz * s, 0.0).rgb)
+        + t.w.w * (t.w.x * textureSampleLevel(src, samp, t.pos.xw * s, 0.0).rgb
+        + t.w.y * textureSampleLevel(src, samp, t.pos.yw * s, 0.0).rgb);
+#else
     let edges = tap(p, 0.0, -1.0) + tap(p, -1.0, 0.0) + tap(p, 1.0, 0.0) + tap(p, 0.0, 1.0);
     let corners = tap(p, -1.0, -1.0) + tap(p, 1.0, -1.0) + tap(p, -1.0, 1.0) + tap(p, 1.0, 1.0);
     let tent = 0.25 * tap(p, 0.0, 0.0) + 0.125 * edges + 0.0625 * corners;
+#endif
     let base = textureLoad(add, vec2<i32>(id.xy), 0).rgb;
     write_mip(id.xy, base + tent);
 }
 #endif
 
-// ---------------------------------------------------------------- composite
-#ifdef PASS_COMPOSITE
-@group(0) @binding(2) var d1: texture_2d<f32>;
-#ifdef FUSE_UP
-@group(0) @binding(5) var u2: texture_2d<f32>;
-#endif
+// ---------------------------------------------------------------- composites
+// COMPOSITING: PASS_COMPOSITE or PASS_BLEND (the node sets it for both).
+#ifdef COMPOSITING
 #ifdef IN_PLACE
 #ifdef OUT_RGBA32F
 @group(0) @binding(4) var out_tex: texture_storage_2d<rgba32float, read_write>;
@@ -458,6 +497,67 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
 #else
 @group(0) @binding(4) var out_tex: texture_storage_2d<rgba16float, write>;
 #endif
+#endif
+
+/// Tile-relative level-1 coordinate minus 0.5 of pixel coordinate `x` (pixel centers at x + 0.5).
+fn level1_q(x: u32, base: i32) -> f32 {
+#ifdef FIRST_BOX
+    return ldexp(f32(x) + 0.5, -i32(countTrailingZeros(params.first_factor))) - f32(base) - 0.5;
+#else
+    return (f32(x) + 0.5) * 0.5 - f32(base) - 0.5;
+#endif
+}
+
+/// The color at `x` as the composite passes it through.
+fn load_base(x: vec2<i32>) -> vec4<f32> {
+#ifdef IN_PLACE
+    return sanitize_base(textureLoad(out_tex, x));
+#else
+    return textureLoad(copy_in, x, 0);
+#endif
+}
+
+/// out = base_scale * color + glow_scale * bloom at pixel `x` (skipped outside the target).
+fn composite_store(x: vec2<u32>, base: vec4<f32>, bloom: vec3<f32>) {
+    if (any(x >= params.dst_size)) {
+        return;
+    }
+    let rgb = base.rgb * params.base_scale + bloom * params.glow_scale;
+    let out = vec4<f32>(clamp(rgb, vec3<f32>(-F16_MAX), vec3<f32>(F16_MAX)), base.a);
+    textureStore(out_tex, vec2<i32>(x), out);
+}
+#endif
+
+#ifdef PASS_BLEND
+// The blend composite (probe): U_1 built by its own up1 dispatch, its tent of bilinear samples
+// evaluated per pixel as 4 bilinear samples (each pair of the 4 1D texel weights is one linear
+// sample at the pair's weighted position; clamp-to-edge addressing clamps texels as the
+// shared-memory composite does). Hardware sample positions are quantised (8 fractional bits
+// on most GPUs), so the pair weights are exact only to ~2^-9.
+@group(0) @binding(2) var u1: texture_2d<f32>;
+@group(0) @binding(5) var samp: sampler;
+
+fn u1_at(x: f32, y: f32) -> vec3<f32> {
+    return textureSampleLevel(u1, samp, vec2<f32>(x, y) * params.inv_src, 0.0).rgb;
+}
+
+@compute @workgroup_size(16, 16, 1)
+fn main(@builtin(global_invocation_id) id: vec3<u32>) {
+    if (any(id.xy >= params.dst_size)) {
+        return;
+    }
+    let base = load_base(vec2<i32>(id.xy));
+    let t = tent_pairs(vec2<f32>(level1_q(id.x, 0), level1_q(id.y, 0)));
+    let bloom = t.w.z * (t.w.x * u1_at(t.pos.x, t.pos.z) + t.w.y * u1_at(t.pos.y, t.pos.z))
+        + t.w.w * (t.w.x * u1_at(t.pos.x, t.pos.w) + t.w.y * u1_at(t.pos.y, t.pos.w));
+    composite_store(id.xy, base, bloom);
+}
+#endif
+
+#ifdef PASS_COMPOSITE
+@group(0) @binding(2) var d1: texture_2d<f32>;
+#ifdef FUSE_UP
+@group(0) @binding(5) var u2: texture_2d<f32>;
 #endif
 
 // The workgroup covers 32x32 pixels (each thread a 2x2 quad); level-1 tile CT x CT from
@@ -496,23 +596,6 @@ fn y_st(i: u32, v: vec3<f32>) {
     y_r[i] = v.x;
     y_g[i] = v.y;
     y_b[i] = v.z;
-}
-
-/// 1D weights of texels i-1, i, i+1, i+2 for the tent (1/4, 1/2, 1/4 at offsets -1, 0, +1) of
-/// linear interpolations at q + {-1, 0, 1}, q = i + fr (texel-center units, i = floor(q)). The
-/// 3x3 tent of bilinear samples is the outer product of two of these.
-fn tent_weights(fr: f32) -> vec4<f32> {
-    let g = 1.0 - fr;
-    return vec4<f32>(0.25 * g, 0.25 * fr + 0.5 * g, 0.5 * fr + 0.25 * g, 0.25 * fr);
-}
-
-/// Tile-relative level-1 coordinate minus 0.5 of pixel coordinate `x` (pixel centers at x + 0.5).
-fn level1_q(x: u32, base: i32) -> f32 {
-#ifdef FIRST_BOX
-    return ldexp(f32(x) + 0.5, -i32(countTrailingZeros(params.first_factor))) - f32(base) - 0.5;
-#else
-    return (f32(x) + 0.5) * 0.5 - f32(base) - 0.5;
-#endif
 }
 
 /// w . (v0, v1, v2, v3) when `shift` is false, w . (v1, v2, v3, v4) when true.
@@ -654,22 +737,4 @@ fn main(
     }
 }
 
-/// The color at `x` as the composite passes it through.
-fn load_base(x: vec2<i32>) -> vec4<f32> {
-#ifdef IN_PLACE
-    return sanitize_base(textureLoad(out_tex, x));
-#else
-    return textureLoad(copy_in, x, 0);
-#endif
-}
-
-/// out = base_scale * color + glow_scale * bloom at pixel `x` (skipped outside the target).
-fn composite_store(x: vec2<u32>, base: vec4<f32>, bloom: vec3<f32>) {
-    if (any(x >= params.dst_size)) {
-        return;
-    }
-    let rgb = base.rgb * params.base_scale + bloom * params.glow_scale;
-    let out = vec4<f32>(clamp(rgb, vec3<f32>(-F16_MAX), vec3<f32>(F16_MAX)), base.a);
-    textureStore(out_tex, vec2<i32>(x), out);
-}
 #endif

@@ -10,15 +10,15 @@
 //!   the f64 closed-form integral (Integrated) on the CPU, so the Classic rows show how far the
 //!   seed's approximation is from the integral.
 //! - `marched_steps_l1`, `marched_steps_l4`, `marched_steps_l64` = 8 / 16 / 32 / 64 / 128
-//!   ([`Fog::MARCHED`]: 128³ RGBA8 volume, jitter on, half resolution): judged against a
+//!   ([`Fog::MARCHED`]: its 64³ R8 volume, jitter on, half resolution): judged against a
 //!   brute-force GPU march of the same medium at full resolution with ALU noise,
 //!   [`REFERENCE_STEPS`] steps, no jitter.
 //! - `marched_reference_l<n>` = [`REFERENCE_STEPS`]/2: the brute force at half its steps against
 //!   itself — its convergence (must be below the errors of the rows it judges); timed over 3
 //!   frames only.
-//! - `marched_volume_size` = 32 / 64 / 128 / 256 (32 steps, 4 lights) and `marched_noise_alu`
+//! - `marched_volume_size` = 32 / 64 / 128 / 256 (R8, 32 steps, 4 lights) and `marched_noise_alu`
 //!   = 32 (ALU noise, the exact function, 32 steps, 4 lights).
-//! - `marched_resolution_l1`, `marched_resolution_l4` = full / half (32 steps, 128³ volume,
+//! - `marched_resolution_l1`, `marched_resolution_l4` = full / half (32 steps, 64³ volume,
 //!   jitter on, 1 / 4 lights): [`MarchResolution::Full`] against [`MarchResolution::Half`],
 //!   both judged against the full-resolution brute force, so the rows show what the
 //!   half-resolution march and its depth-aware upsample cost in error and save in time.
@@ -159,9 +159,10 @@ impl Bench<'_> {
     }
 
     fn volume(&mut self, size: u32) -> Result<Arc<NoiseVolume>> {
+        // the fog's own request at another size (R8: the fog reads channel r)
         let desc = NoiseVolumeDesc {
             size,
-            ..Default::default()
+            ..Fog::MARCHED.volume
         };
         Ok(Arc::new(NoiseVolume::new(
             &self.ctx.device,
@@ -261,7 +262,8 @@ pub fn run(
     }
 
     // Marched against the brute-force GPU march (ALU noise, no jitter).
-    let vol128 = b.volume(128)?;
+    let default_size = Fog::MARCHED.volume.size;
+    let vol_default = b.volume(default_size)?;
     let brute = Fog {
         noise_source: NoiseSource::Alu,
         jitter: false,
@@ -297,7 +299,7 @@ pub fn run(
                 emit,
                 fog,
                 &lights,
-                Some(vol128.clone()),
+                Some(vol_default.clone()),
                 format!("marched_steps_l{n}"),
                 s.to_string(),
                 n == 4 && s == 32,
@@ -314,7 +316,7 @@ pub fn run(
                     emit,
                     fog,
                     &lights,
-                    Some(vol128.clone()),
+                    Some(vol_default.clone()),
                     format!("marched_resolution_l{n}"),
                     res.name().into(),
                     n == 4 && res == Fog::MARCHED.march_resolution,
@@ -329,8 +331,8 @@ pub fn run(
                 &[32, 64, 128, 256]
             };
             for &size in sizes {
-                let vol = if size == 128 {
-                    vol128.clone()
+                let vol = if size == default_size {
+                    vol_default.clone()
                 } else {
                     b.volume(size)?
                 };
@@ -345,7 +347,7 @@ pub fn run(
                     Some(vol),
                     "marched_volume_size".into(),
                     size.to_string(),
-                    size == 128,
+                    size == default_size,
                     &r,
                 )?;
             }

@@ -11,7 +11,7 @@ use glam::DVec4;
 use super::settings::{validate_lights, Fog, FogLight, FogTier, MarchResolution};
 use super::UPSAMPLE_DEPTH_TOLERANCE;
 use crate::error::{Error, Result};
-use crate::fullscreen::{workgroups_2d, WORKGROUP_2D};
+use crate::fullscreen::workgroups_2d;
 use crate::node::{
     compute_pass, EffectNode, FrameTargets, NodeStats, PipelineCache, PipelineKey, PrepareContext,
     Slot,
@@ -31,11 +31,6 @@ pub const MAX_LIGHT_SLOTS: usize = 8;
 
 /// Format of the half-resolution march texture (in-scattering rgb + transmittance).
 pub const HALF_MARCH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
-
-/// Pixel rows each invocation of the Classic and Integrated passes and of the half-resolution
-/// composite shades (`PX_ROWS_2`; the Marched full-resolution pass shades one): its pixels'
-/// color and depth are all loaded before the first is shaded, so more loads are in flight.
-const PIXEL_ROWS: u32 = 2;
 /// Format of the half-resolution segment-length texture.
 pub const HALF_LENGTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
 
@@ -247,7 +242,6 @@ pub struct FogNode {
     bind_builds: u64,
     plan: Option<Plan>,
     probe_defs: Vec<&'static str>,
-    pixel_rows: u32,
 }
 
 impl FogNode {
@@ -285,7 +279,6 @@ impl FogNode {
             bind_builds: 0,
             plan: None,
             probe_defs: Vec::new(),
-            pixel_rows: PIXEL_ROWS,
         })
     }
 
@@ -340,28 +333,6 @@ impl FogNode {
         self.plan = None;
     }
 
-    /// Measurement probe, not for rendering: pixel rows per invocation of the passes that use
-    /// `PX_ROWS_2`/`PX_ROWS_4` (1, 2 or 4; other values are clamped to those; default 2). The pixels are the
-    /// same for every value.
-    #[doc(hidden)]
-    pub fn set_pixel_rows(&mut self, rows: u32) {
-        self.pixel_rows = match rows {
-            0 | 1 => 1,
-            2 | 3 => 2,
-            _ => 4,
-        };
-        self.plan = None;
-    }
-
-    /// Pixel rows per invocation of this configuration's full-resolution pass.
-    fn main_rows(&self) -> u32 {
-        if self.params.tier == FogTier::Marched && !self.half_res() {
-            1
-        } else {
-            self.pixel_rows
-        }
-    }
-
     /// How many times `prepare` has built bind groups (diagnostics, starts at 0): it stays
     /// constant while a host alternates between two target view pairs (the node keeps the bind
     /// groups of the last two) and grows by one per new view pair, size or settings change.
@@ -413,12 +384,6 @@ impl FogNode {
             base.insert(*d, ShaderDef::Bool(true));
         }
         let mut defs = base.clone();
-        if self.main_rows() >= 2 {
-            defs.insert("PX_ROWS_2", ShaderDef::Bool(true));
-        }
-        if self.main_rows() >= 4 {
-            defs.insert("PX_ROWS_4", ShaderDef::Bool(true));
-        }
         match format {
             wgpu::TextureFormat::Rgba32Float => {
                 defs.insert("OUT_RGBA32F", ShaderDef::Bool(true));
@@ -1057,12 +1022,7 @@ impl EffectNode for FogNode {
             }
             None => None,
         };
-        let rows = self.main_rows();
-        let [x, y, z] = [
-            width.div_ceil(WORKGROUP_2D[0]).max(1),
-            height.div_ceil(WORKGROUP_2D[1] * rows).max(1),
-            1,
-        ];
+        let [x, y, z] = workgroups_2d(width, height);
         compute_pass(encoder, targets, self.params.tier.name(), |pass| {
             if let Some((pipe, group, [mx, my, mz])) = march {
                 pass.set_pipeline(&pipe.pipeline);
@@ -1147,9 +1107,8 @@ mod tests {
             ],
             &["PASS_COMPOSITE"],
             &["PASS_COMPOSITE", "COLOR_RW", "OUT_RGBA32F"],
-            &["PASS_COMPOSITE", "PX_ROWS_2"],
-            &["TIER_CLASSIC", "COLOR_RW", "PX_ROWS_2"],
-            &["TIER_INTEGRATED", "PX_ROWS_2", "PX_ROWS_4"],
+            &["PASS_COMPOSITE", "PROBE_ONE_TAP"],
+            &["TIER_INTEGRATED", "PROBE_ATAN_SELECT"],
         ] {
             let mut d: ShaderDefs = defs.iter().map(|k| (*k, ShaderDef::Bool(true))).collect();
             c.compose(SHADER_PATH, SHADER, &d).unwrap();

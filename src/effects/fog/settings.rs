@@ -262,10 +262,14 @@ pub struct Fog {
     /// noise (exact, slower; used by the tests). Default [`NoiseSource::Volume`].
     pub noise_source: NoiseSource,
     /// The noise volume Marched asks of the scene (ignored by the other tiers and by
-    /// [`NoiseSource::Alu`]). Default 128³ R8: the fog reads channel r only, which is the same
-    /// 8-bit value in an RGBA8 volume, so R8 gives the same pixels in a quarter of the memory;
-    /// a scene whose other effects ask for RGBA8 shares that volume instead (the scene merges
-    /// requests to the larger size and the more precise format).
+    /// [`NoiseSource::Alu`]). Default 64³ R8 (256 KiB + mips): the fog reads channel r only,
+    /// which is the same 8-bit value in an RGBA8 volume, so R8 gives the same pixels in a
+    /// quarter of the memory; a scene whose other effects ask for more shares that volume
+    /// instead (the scene merges requests to the larger size and the more precise format).
+    /// 64³ rather than 128³: at the default 32 steps the step error dominates (on the bench
+    /// street, H100, 1920×1080: rel RMSE 0.034 for 32³ to 256³ alike) while the march is bound
+    /// by its noise fetches, which a small volume keeps in cache (0.141 against 0.185 ms for
+    /// 128³; see BENCHMARKS.md). Ask for 128³ when marching with many more steps.
     pub volume: NoiseVolumeDesc,
     /// Noise tiles per world unit, in \[1e-6, 1e3\]. Default 0.05 (one tile per 20 units).
     pub noise_scale: f32,
@@ -299,7 +303,7 @@ impl Fog {
         jitter: true,
         noise_source: NoiseSource::Volume,
         volume: NoiseVolumeDesc {
-            size: 128,
+            size: 64,
             format: crate::noise::NoiseFormat::R8Unorm,
         },
         noise_scale: 0.05,
@@ -313,7 +317,7 @@ impl Fog {
         tier: FogTier::Classic,
         ..Self::INTEGRATED
     };
-    /// The ray-marched heterogeneous mist, 32 steps, 128³ RGBA8 volume, marched at half
+    /// The ray-marched heterogeneous mist, 32 steps, 64³ R8 volume, marched at half
     /// resolution ([`MarchResolution::Half`]).
     pub const MARCHED: Self = Self {
         tier: FogTier::Marched,

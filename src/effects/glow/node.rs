@@ -126,6 +126,8 @@ struct ResKey {
     /// Whether the node keeps a full-resolution copy of the color: Classic always, Bloom only
     /// when the color cannot be bound `read_write` ([`FrameTargets::color_read_write`]).
     copy: bool,
+    /// Whether the chain also builds U_1 (a texture of level 1's size) for the blend composite.
+    u1: bool,
 }
 
 /// Node-owned textures, (re)allocated only when [`ResKey`] changes.
@@ -234,6 +236,8 @@ pub struct GlowNode {
     classic_table: Option<Box<ClassicTable>>,
     /// This frame's [`ResKey`], rebuilt in place (its `levels` keep their capacity).
     res_scratch: ResKey,
+    /// Probe: the blend composite (see [`GlowNode::set_probe_blend`]).
+    blend: bool,
 }
 
 impl GlowNode {
@@ -260,7 +264,9 @@ impl GlowNode {
                 levels: Vec::with_capacity(MAX_MIPS as usize),
                 mip_format: MipFormat::Rgba16Float,
                 copy: true,
+                u1: false,
             },
+            blend: false,
         })
     }
 
@@ -329,6 +335,18 @@ impl GlowNode {
     #[doc(hidden)]
     pub fn plan_builds(&self) -> u64 {
         self.plan_builds
+    }
+
+    /// Measurement probe, not for rendering defaults: Rgba16Float blooms with two or more levels
+    /// build U_1 = D_1 + tent(U_2) in a dispatch of its own (`up1`) and composite with
+    /// `PASS_BLEND` (per pixel: the tent of bilinear samples as 4 bilinear samples of U_1, no
+    /// workgroup memory) instead of the fused shared-memory composite; every up dispatch takes
+    /// the same 4 samples instead of 9 (`UP_PAIRS`). Default false.
+    #[doc(hidden)]
+    pub fn set_probe_blend(&mut self, on: bool) {
+        self.blend = on;
+        self.res = None;
+        self.plans.clear();
     }
 
     /// The passes the node records with its current plan: (label, dispatches) in order; empty
@@ -452,6 +470,13 @@ impl GlowNode {
                 up_views = v;
                 bytes += chain_bytes(mid);
             }
+            if key.u1 {
+                let first = &key.levels[..1];
+                let (t, v) = make("sfumato glow up level 1", first);
+                up.extend(t);
+                up_views.extend(v);
+                bytes += chain_bytes(first);
+            }
             if key.mip_format == MipFormat::Rg11b10Ufloat {
                 let [lw, lh] = key.levels[0];
                 let size = u64::from(padded_row(lw)) * u64::from(lh);
@@ -463,7 +488,7 @@ impl GlowNode {
                 }));
                 bytes += size;
             }
-            slots = bloom_slots(n as usize);
+            slots = bloom_slots(n as usize) + u64::from(key.u1);
         } else {
             slots = (std::mem::size_of::<ClassicParams>() as u64).div_ceil(SLOT);
         }
@@ -509,7 +534,7 @@ impl GlowNode {
             );
             (CLASSIC_PATH, CLASSIC_SRC)
         } else {
-            if pass != "PASS_COMPOSITE" {
+            if pass != "PASS_COMPOSITE" && pass != "PASS_BLEND" {
                 defs.insert("MIP_OUT", ShaderDef::Bool(true));
             }
             (BLOOM_PATH, BLOOM_SRC)
@@ -517,16 +542,19 @@ impl GlowNode {
         for d in extra {
             defs.insert(*d, ShaderDef::Bool(true));
         }
+        if pass == "PASS_COMPOSITE" || pass == "PASS_BLEND" {
+            defs.insert("COMPOSITING", ShaderDef::Bool(true));
+        }
         // Keep only the defs a pass reads, so equal passes share one pipeline.
         if pass != "PASS_DOWN_FIRST" {
             defs.remove("KARIS");
             defs.remove("THRESHOLD");
             defs.remove("SEPARATE_SOURCE");
         }
-        if pass == "PASS_COMPOSITE" {
+        if pass == "PASS_COMPOSITE" || pass == "PASS_BLEND" {
             defs.remove("MIP_RG11B10");
         }
-        if pass != "PASS_DOWN_FIRST" && pass != "PASS_COMPOSITE" {
+        if pass != "PASS_DOWN_FIRST" && pass != "PASS_COMPOSITE" && pass != "PASS_BLEND" {
             defs.remove("FIRST_BOX");
             defs.remove("IN_PLACE");
         }
@@ -591,8 +619,8 @@ impl GlowNode {
                 })
             })
             .clone();
-        let (tier, levels) = match &self.res {
-            Some(r) => (r.key.tier, r.key.levels.clone()),
+        let (tier, levels, u1) = match &self.res {
+            Some(r) => (r.key.tier, r.key.levels.clone(), r.key.u1),
             None => return Err(not_prepared()),
         };
         let n = levels.len();
@@ -605,13 +633,18 @@ impl GlowNode {
             ]
         } else {
             let mut v = vec![self.pipeline(cx, format, &base, "PASS_DOWN_FIRST", &[])?];
-            let fuse: &[&'static str] = if n > 1 { &["FUSE_UP"] } else { &[] };
-            v.push(self.pipeline(cx, format, &base, "PASS_COMPOSITE", fuse)?);
+            if u1 {
+                v.push(self.pipeline(cx, format, &base, "PASS_BLEND", &[])?);
+            } else {
+                let fuse: &[&'static str] = if n > 1 { &["FUSE_UP"] } else { &[] };
+                v.push(self.pipeline(cx, format, &base, "PASS_COMPOSITE", fuse)?);
+            }
             if n > 1 {
                 v.push(self.pipeline(cx, format, &base, "PASS_DOWN", &[])?);
             }
-            if n > 2 {
-                v.push(self.pipeline(cx, format, &base, "PASS_UP", &[])?);
+            if n > 2 || u1 {
+                let pairs: &[&'static str] = if u1 { &["UP_PAIRS"] } else { &[] };
+                v.push(self.pipeline(cx, format, &base, "PASS_UP", pairs)?);
             }
             v
         };
@@ -770,6 +803,28 @@ impl GlowNode {
                 ));
                 slot_i += 1;
             }
+            if u1 {
+                // U_1 = D_1 + tent(U_2) (the last of `up`), for the blend composite
+                let u1_view = res.up_views.last().ok_or_else(not_prepared)?;
+                let e = [
+                    entry(0, slot(slot_i, psize)),
+                    entry(1, tv(u1_view)),
+                    entry(2, tv(up_view(1)?)),
+                    entry(5, wgpu::BindingResource::Sampler(&sampler)),
+                    entry(6, tv(&res.down_views[0])),
+                ];
+                chain.push((
+                    "up1".into(),
+                    dispatch(
+                        "up1",
+                        &pipes[3],
+                        &e,
+                        workgroups_2d(levels[0][0], levels[0][1]),
+                    ),
+                    None,
+                ));
+                slot_i += 1;
+            }
             if rg {
                 passes.extend(
                     chain
@@ -783,14 +838,16 @@ impl GlowNode {
                     copy_to: None,
                 });
             }
-            // composite, building U_1 = D_1 + tent(U_2) in shared memory
-            let mut e = vec![
-                entry(0, slot(slot_i, psize)),
-                entry(2, tv(&res.down_views[0])),
-                entry(4, tv(&key.color)),
-            ];
-            if n > 1 {
-                e.push(entry(5, tv(up_view(1)?)));
+            // composite, building U_1 = D_1 + tent(U_2) in shared memory (blend: reading U_1)
+            let mut e = vec![entry(0, slot(slot_i, psize)), entry(4, tv(&key.color))];
+            if u1 {
+                e.push(entry(2, tv(res.up_views.last().ok_or_else(not_prepared)?)));
+                e.push(entry(5, wgpu::BindingResource::Sampler(&sampler)));
+            } else {
+                e.push(entry(2, tv(&res.down_views[0])));
+                if n > 1 {
+                    e.push(entry(5, tv(up_view(1)?)));
+                }
             }
             if let Some(c) = copy_view {
                 e.push(entry(3, tv(c)));
@@ -801,7 +858,11 @@ impl GlowNode {
                     "composite",
                     &pipes[1],
                     &e,
-                    [w.div_ceil(32), h.div_ceil(32), 1],
+                    if u1 {
+                        workgroups_2d(w, h)
+                    } else {
+                        [w.div_ceil(32), h.div_ceil(32), 1]
+                    },
                 ),
                 None,
             ));
@@ -877,6 +938,9 @@ impl GlowNode {
             }
             for k in (1..n.saturating_sub(1)).rev() {
                 push(levels[k + 1], levels[k], 0.0, 1.0);
+            }
+            if res.key.u1 {
+                push(levels[1], levels[0], 0.0, 1.0);
             }
             push(levels[0], size, p.intensity / n as f32, p.base_scale());
         }
@@ -970,6 +1034,10 @@ impl EffectNode for GlowNode {
         if p.tier == GlowTier::Bloom {
             mip_sizes_into(&mut k.levels, size[0], size[1], p.mips, p.max_mip_dimension);
         }
+        k.u1 = self.blend
+            && p.tier == GlowTier::Bloom
+            && p.mip_format == MipFormat::Rgba16Float
+            && k.levels.len() > 1;
         if !matches!(&self.res, Some(r) if r.key == self.res_scratch) {
             self.ensure_resources(cx.device, self.res_scratch.clone());
         }
