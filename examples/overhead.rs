@@ -420,10 +420,25 @@ fn main() -> sfumato::Result<()> {
     // 4. the bloom, fused composite and blend probe: node time (no per-pass timestamps) and
     // each dispatch between its own timestamps (serialised: their sum exceeds the node time)
     pristine.upload(&ctx.queue, &scene);
-    for blend in [false, true] {
+    type GlowProbe<'p> = (&'p str, Glow, bool, &'p [&'static str]);
+    let one_level = Glow {
+        mips: 1,
+        ..Glow::NATURAL
+    };
+    let glow_probes: [GlowProbe<'_>; 7] = [
+        ("fused", Glow::NATURAL, false, &[]),
+        ("blend", Glow::NATURAL, true, &[]),
+        ("fused_nobase", Glow::NATURAL, false, &["PROBE_NO_BASE"]),
+        ("fused_nostore", Glow::NATURAL, false, &["PROBE_NO_STORE"]),
+        ("blend_nobase", Glow::NATURAL, true, &["PROBE_NO_BASE"]),
+        ("blend_nostore", Glow::NATURAL, true, &["PROBE_NO_STORE"]),
+        ("fused_1mip", one_level, false, &[]),
+    ];
+    for (kind, g, blend, defs) in glow_probes {
         for dispatch_timing in [false, true] {
-            let mut node = GlowNode::new(Glow::NATURAL)?;
+            let mut node = GlowNode::new(g)?;
             node.set_probe_blend(blend);
+            node.set_probe_defs(defs);
             let mut nodes: Vec<Box<dyn EffectNode>> = vec![Box::new(node)];
             let rig = Rig {
                 ctx: &ctx,
@@ -433,7 +448,6 @@ fn main() -> sfumato::Result<()> {
                 dispatch_timing,
             };
             let stats = rig.time(&mut composer, &mut nodes, &mut warm, true, false)?;
-            let kind = if blend { "blend" } else { "fused" };
             let what = if dispatch_timing {
                 "dispatches"
             } else {

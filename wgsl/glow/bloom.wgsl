@@ -510,6 +510,10 @@ fn level1_q(x: u32, base: i32) -> f32 {
 
 /// The color at `x` as the composite passes it through.
 fn load_base(x: vec2<i32>) -> vec4<f32> {
+#ifdef PROBE_NO_BASE
+    // measurement probe: no color load (wrong pixels)
+    return vec4<f32>(0.0, 0.0, 0.0, 1.0);
+#endif
 #ifdef IN_PLACE
     return sanitize_base(textureLoad(out_tex, x));
 #else
@@ -524,6 +528,13 @@ fn composite_store(x: vec2<u32>, base: vec4<f32>, bloom: vec3<f32>) {
     }
     let rgb = base.rgb * params.base_scale + bloom * params.glow_scale;
     let out = vec4<f32>(clamp(rgb, vec3<f32>(-F16_MAX), vec3<f32>(F16_MAX)), base.a);
+#ifdef PROBE_NO_STORE
+    // measurement probe: (almost) no stores, the work kept alive by a test the compiler cannot
+    // decide
+    if (out.x != -1.2345e-30) {
+        return;
+    }
+#endif
     textureStore(out_tex, vec2<i32>(x), out);
 }
 #endif

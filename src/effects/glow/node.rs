@@ -238,6 +238,8 @@ pub struct GlowNode {
     res_scratch: ResKey,
     /// Probe: the blend composite (see [`GlowNode::set_probe_blend`]).
     blend: bool,
+    /// Probe defs of the composite (see [`GlowNode::set_probe_defs`]).
+    probe_defs: Vec<&'static str>,
 }
 
 impl GlowNode {
@@ -267,6 +269,7 @@ impl GlowNode {
                 u1: false,
             },
             blend: false,
+            probe_defs: Vec::new(),
         })
     }
 
@@ -346,6 +349,15 @@ impl GlowNode {
     pub fn set_probe_blend(&mut self, on: bool) {
         self.blend = on;
         self.res = None;
+        self.plans.clear();
+    }
+
+    /// Measurement probes, not for rendering: extra shader defs of the composite
+    /// (`PROBE_NO_BASE`: no color load; `PROBE_NO_STORE`: no store). Wrong pixels; the
+    /// `overhead` example splits the composite's time with them.
+    #[doc(hidden)]
+    pub fn set_probe_defs(&mut self, defs: &[&'static str]) {
+        self.probe_defs = defs.to_vec();
         self.plans.clear();
     }
 
@@ -544,6 +556,9 @@ impl GlowNode {
         }
         if pass == "PASS_COMPOSITE" || pass == "PASS_BLEND" {
             defs.insert("COMPOSITING", ShaderDef::Bool(true));
+            for d in &self.probe_defs {
+                defs.insert(*d, ShaderDef::Bool(true));
+            }
         }
         // Keep only the defs a pass reads, so equal passes share one pipeline.
         if pass != "PASS_DOWN_FIRST" {
