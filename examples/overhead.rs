@@ -3,10 +3,10 @@
 //! `case,scope,gpu_ms_median,gpu_ms_p90` (node-level scopes are encoder timestamps around
 //! the whole case; pass-level scopes are compute-pass timestamp writes).
 //!
-//! Then fog probes (node `set_probe_defs`): Integrated's atan without branches, the march with
+//! Then fog probes (node `set_probe_defs`): Classic and Integrated, the march with
 //! 1 and 4 lights, a 128³ instead of the default 64³ volume or no noise fetch at all, and the
-//! half-resolution composite alone (with 4 taps or 1). Last, the bloom with its fused
-//! composite and with the blend probe, node time and each dispatch timed on its own.
+//! half-resolution composite alone (with 4 taps or 1). Last, the bloom's node time and each of
+//! its dispatches timed on its own.
 //!
 //! Each case runs with and without the [`ClockWarmer`] load in front of every frame (`warm` /
 //! `cold`): a GPU that idles between frames drops its clock.
@@ -357,7 +357,7 @@ fn main() -> sfumato::Result<()> {
     }
 
     // 3. fog probes (in place, warm, per-pass timestamps on; row = node scope, `fog/<tier>` =
-    // the pass): Integrated's atan without branches, the march's noise volume size and no
+    // the pass): Classic and Integrated, the march's noise volume size and no
     // noise fetch at all, the half-resolution composite alone and with one tap of four
     pristine.upload(&ctx.queue, &frame.color);
     let v = Fog::MARCHED.volume;
@@ -417,29 +417,16 @@ fn main() -> sfumato::Result<()> {
         print(name, &stats);
     }
 
-    // 4. the bloom, fused composite and blend probe: node time (no per-pass timestamps) and
-    // each dispatch between its own timestamps (serialised: their sum exceeds the node time)
+    // 4. the bloom: node time (no per-pass timestamps) and each dispatch between its own
+    // timestamps (serialised: their sum exceeds the node time), 6 and 3 levels
     pristine.upload(&ctx.queue, &scene);
-    type GlowProbe<'p> = (&'p str, Glow, bool, &'p [&'static str]);
-    let one_level = Glow {
-        mips: 1,
+    let three = Glow {
+        mips: 3,
         ..Glow::NATURAL
     };
-    let glow_probes: [GlowProbe<'_>; 7] = [
-        ("fused", Glow::NATURAL, false, &[]),
-        ("blend", Glow::NATURAL, true, &[]),
-        ("fused_nobase", Glow::NATURAL, false, &["PROBE_NO_BASE"]),
-        ("fused_nostore", Glow::NATURAL, false, &["PROBE_NO_STORE"]),
-        ("blend_nobase", Glow::NATURAL, true, &["PROBE_NO_BASE"]),
-        ("blend_nostore", Glow::NATURAL, true, &["PROBE_NO_STORE"]),
-        ("fused_1mip", one_level, false, &[]),
-    ];
-    for (kind, g, blend, defs) in glow_probes {
+    for (kind, g) in [("natural", Glow::NATURAL), ("mips3", three)] {
         for dispatch_timing in [false, true] {
-            let mut node = GlowNode::new(g)?;
-            node.set_probe_blend(blend);
-            node.set_probe_defs(defs);
-            let mut nodes: Vec<Box<dyn EffectNode>> = vec![Box::new(node)];
+            let mut nodes: Vec<Box<dyn EffectNode>> = vec![Box::new(GlowNode::new(g)?)];
             let rig = Rig {
                 ctx: &ctx,
                 pristine: &pristine,

@@ -25,33 +25,33 @@ fn black(n: usize) -> Vec<[f32; 4]> {
     vec![[0.0, 0.0, 0.0, 1.0]; n]
 }
 
-/// Passes a bloom of `n` levels records: `down1`, one `chain` pass (down2..n and up(n−1)..up2
-/// as dispatches) when n ≥ 2, `composite`; Rg11b10 chains one pass per level (each is followed
-/// by a staging copy).
+/// Passes a bloom of `n` levels records: Rgba16Float mips one pass `bloom` (every dispatch);
+/// Rg11b10 chains one pass per dispatch (down1..n, up(n−1)..up1, composite; each mip-writing
+/// one but up1 is followed by a staging copy).
 fn bloom_passes(n: usize, rg11b10: bool) -> u32 {
     match (n, rg11b10) {
         (_, false) => 1,
         (1, true) => 2,
-        (_, true) => 2 * n as u32 - 1,
+        (_, true) => 2 * n as u32,
     }
 }
 
-/// Bytes of the up levels 2..n−1 (1-based; U_n is D_n and the composite builds U_1 in shared
-/// memory) at 8 bytes per texel.
+/// Bytes of the up levels 1..n−1 (1-based; U_n is D_n) at 8 bytes per texel (U_1 is
+/// Rgba16Float in every chain).
 fn up_bytes(levels: &[[u32; 2]]) -> u64 {
     let n = levels.len();
-    if n < 3 {
+    if n < 2 {
         return 0;
     }
-    levels[1..n - 1]
+    levels[..n - 1]
         .iter()
         .map(|l| u64::from(l[0] * l[1]) * 8)
         .sum()
 }
 
-/// Uniform bytes of an `n`-level bloom (down1..n, up(n−1)..up2, composite; 256 B slots).
+/// Uniform bytes of an `n`-level bloom (down1..n, up(n−1)..up1, composite; 256 B slots).
 fn uniform_bytes(n: usize) -> u64 {
-    (n + n.saturating_sub(2) + 1) as u64 * 256
+    (n + n.saturating_sub(1) + 1) as u64 * 256
 }
 
 /// The glow term alone: black color, `scene` as a separate source; returns (gpu, f64 ref).
@@ -944,7 +944,7 @@ fn node_frame(
 }
 
 /// The default Bloom records one compute pass `bloom` holding down1, down2..n, up(n−1)..up2 and
-/// the composite (which builds U_1 itself) as dispatches; Rg11b10 keeps one pass per level.
+/// up1 and the composite as dispatches; Rg11b10 keeps one pass per dispatch.
 #[test]
 fn bloom_records_one_pass_of_dispatches() {
     let ctx = ctx();
@@ -958,13 +958,13 @@ fn bloom_records_one_pass_of_dispatches() {
         let mut t = Offscreen::new(&ctx.device, w, h, F16, false);
         t.read_write = rw && ctx.color_read_write(F16);
         for (g, want) in [
-            (Glow::NATURAL, p(&[("bloom", 11)])),
+            (Glow::NATURAL, p(&[("bloom", 12)])),
             (
                 Glow {
                     mips: 2,
                     ..Glow::NATURAL
                 },
-                p(&[("bloom", 3)]),
+                p(&[("bloom", 4)]),
             ),
             (
                 Glow {
@@ -986,6 +986,7 @@ fn bloom_records_one_pass_of_dispatches() {
                     ("up4", 1),
                     ("up3", 1),
                     ("up2", 1),
+                    ("up1", 1),
                     ("composite", 1),
                 ]),
             ),
@@ -1091,17 +1092,9 @@ fn bloom_workgroup_storage_fits_webgpu_default() {
         ),
         ("PASS_DOWN", &["MIP_OUT"][..]),
         ("PASS_UP", &["MIP_OUT", "MIP_RG11B10"][..]),
-        (
-            "PASS_COMPOSITE",
-            &["COMPOSITING", "FUSE_UP", "FIRST_BOX"][..],
-        ),
-        (
-            "PASS_COMPOSITE",
-            &["COMPOSITING", "FUSE_UP", "IN_PLACE", "OUT_RGBA32F"][..],
-        ),
-        ("PASS_COMPOSITE", &["COMPOSITING"][..]),
-        ("PASS_BLEND", &["COMPOSITING", "IN_PLACE"][..]),
-        ("PASS_BLEND", &["COMPOSITING", "FIRST_BOX"][..]),
+        ("PASS_COMPOSITE", &["FIRST_BOX"][..]),
+        ("PASS_COMPOSITE", &["IN_PLACE", "OUT_RGBA32F"][..]),
+        ("PASS_COMPOSITE", &[][..]),
     ] {
         let mut defs = ShaderDefs::new();
         for d in std::iter::once(&pass).chain(extra) {
@@ -1122,7 +1115,7 @@ fn bloom_workgroup_storage_fits_webgpu_default() {
 }
 
 /// Under a profiler with per-pass timing the default Bloom shows one scope `glow/bloom` (its
-/// eleven dispatches share one pass), and the frames still validate.
+/// twelve dispatches share one pass), and the frames still validate.
 #[test]
 fn pass_timing_scope_is_one_bloom_pass() {
     let ctx = ctx();
@@ -1157,50 +1150,4 @@ fn pass_timing_scope_is_one_bloom_pass() {
     let keys: Vec<&str> = stats.keys().map(String::as_str).collect();
     println!("{keys:?}");
     assert_eq!(keys, ["glow", "glow/bloom"], "{keys:?}");
-}
-
-/// The blend probe (U_1 from its own `up1` dispatch, composite of 4 bilinear samples per
-/// pixel) computes the fused composite's function: the same pixels to f16 rounding of U_1
-/// (the fused composite keeps U_1 in f32 workgroup memory) and of the sample positions, on
-/// odd sizes, with 2 and 6 levels, max_mip_dimension and both color paths; one more dispatch.
-#[test]
-fn blend_probe_matches_the_fused_composite() {
-    let ctx = ctx();
-    let mut composer = ShaderComposer::new().unwrap();
-    for (w, h, g) in [
-        (97u32, 61u32, Glow::NATURAL),
-        (
-            64,
-            40,
-            Glow {
-                mips: 2,
-                ..Glow::NATURAL
-            },
-        ),
-        (
-            130,
-            70,
-            Glow {
-                max_mip_dimension: Some(16),
-                ..Glow::NATURAL
-            },
-        ),
-    ] {
-        let scene = bench_scene(w, h);
-        for rw in [true, false] {
-            let mut t = Offscreen::new(&ctx.device, w, h, F16, false);
-            t.read_write = rw && ctx.color_read_write(F16);
-            let mut fused = GlowNode::new(g).unwrap();
-            let a = node_frame(&ctx, &mut composer, &mut fused, &t, &scene);
-            let mut blend = GlowNode::new(g).unwrap();
-            blend.set_probe_blend(true);
-            let b = node_frame(&ctx, &mut composer, &mut blend, &t, &scene);
-            let d = max_rel_diff(&b, &a);
-            println!("{w}x{h} {} mips rw {rw}: max rel diff {d:.2e}", g.mips);
-            assert!(d < 4e-3, "{w}x{h} {g:?} rw {rw}: {d}");
-            assert!(d > 0.0, "the probe must actually run its own path");
-            let (pf, pb) = (fused.planned_passes(), blend.planned_passes());
-            assert_eq!(pb[0].1, pf[0].1 + 1, "{pb:?} vs {pf:?}");
-        }
-    }
 }

@@ -5,7 +5,7 @@
 //   PASS_MARCH_HALF Marched at half resolution, pass A: one ray per 2x2 block (through its
 //                   centre, to the depth of its farthest / nearest pixel in a checkerboard
 //                   over the blocks), in-scattering rgb + transmittance to
-//                   `half_out` (rgba16float) and the ray's segment length to `half_len_out`;
+//                   `half_out` (rgba32uint: two f16 pairs and the ray's segment length);
 //   PASS_COMPOSITE  pass B: depth-aware (joint bilateral) upsample of pass A's samples and the
 //                   composite out = f T + S at full resolution.
 // Color defs: COLOR_RW (the host color is bound read_write: the pass loads its own pixel and
@@ -113,12 +113,11 @@ const FLAG_WRAP_NOISE: u32 = 2u;
 @group(0) @binding(7) var noise_sampler: sampler;
 #endif
 #ifdef PASS_MARCH_HALF
-@group(0) @binding(8) var half_out: texture_storage_2d<rgba16float, write>;
-@group(0) @binding(9) var half_len_out: texture_storage_2d<r32float, write>;
+// per block: (S.rg, S.b | T) as two f16 pairs, the segment length (f32 bits), 0
+@group(0) @binding(8) var half_out: texture_storage_2d<rgba32uint, write>;
 #endif
 #ifdef PASS_COMPOSITE
-@group(0) @binding(8) var half_in: texture_2d<f32>;
-@group(0) @binding(9) var half_len_in: texture_2d<f32>;
+@group(0) @binding(8) var half_in: texture_2d<u32>;
 #endif
 
 #ifndef PASS_COMPOSITE
@@ -246,14 +245,6 @@ fn atan2_over_y(y: f32, x: f32) -> f32 {
     let inv = 1.0 / big;
     let r = min(ax, y) * inv;
     let p = atanc_poly(r * r);
-#ifdef PROBE_ATAN_SELECT
-    // measurement probe: the same cases as selects (no branches; 1/y in every invocation)
-    let rp = r * p;
-    let steep = y > ax;
-    let angle = select(select(rp, PI - rp, x <= 0.0), HALF_PI + select(-rp, rp, x < 0.0), steep);
-    let inv_y = select(1.0 / y, inv, steep);
-    return select(angle * inv_y, p * inv, !steep && x > 0.0);
-#else
     if (y <= ax) {
         if (x > 0.0) {
             // atan(y/x) / y = p / x
@@ -263,7 +254,6 @@ fn atan2_over_y(y: f32, x: f32) -> f32 {
     }
     // y > |x|: atan2 = pi/2 -+ atan(|x|/y)
     return (HALF_PI + select(-r * p, r * p, (x < 0.0))) * inv;
-#endif
 }
 
 /// tau_i = sigma * W_i / A_i, tau = sum tau_i, E = sum l_i tau_i;
@@ -519,8 +509,9 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let end = segment_end_at(vec2<f32>(base) + vec2<f32>(1.0), best_depth);
     let m = march(end, best);
     let v = vec4<f32>(sanitize(m.s.x), sanitize(m.s.y), sanitize(m.s.z), clamp(select(m.tr, 0.0, is_nan_f32(m.tr)), 0.0, 1.0));
-    textureStore(half_out, vec2<i32>(gid.xy), v);
-    textureStore(half_len_out, vec2<i32>(gid.xy), vec4<f32>(length(end), 0.0, 0.0, 0.0));
+    // one texel per block, so the composite reads each tap with one load
+    let packed = vec4<u32>(pack2x16float(v.xy), pack2x16float(v.zw), bitcast<u32>(length(end)), 0u);
+    textureStore(half_out, vec2<i32>(gid.xy), packed);
 }
 #else
 #ifdef PASS_COMPOSITE
@@ -555,8 +546,9 @@ fn shade(id: vec2<u32>, f: vec4<f32>, depth: f32) -> vec4<f32> {
     let taps = 4u;
 #endif
     for (var k = 0u; k < taps; k++) {
-        let v = textureLoad(half_in, coords[k], 0);
-        let dl = abs(textureLoad(half_len_in, coords[k], 0).r - lp);
+        let h = textureLoad(half_in, coords[k], 0);
+        let v = vec4<f32>(unpack2x16float(h.x), unpack2x16float(h.y));
+        let dl = abs(bitcast<f32>(h.z) - lp);
         let w = bil[k] * max(1.0 - dl * inv_tol, 0.0);
         acc += v * w;
         wsum += w;

@@ -13,15 +13,13 @@
 //                    also writes its target texels to the node's copy of the color.
 //   PASS_DOWN        level k-1 -> level k: the same 13 taps, as bilinear samples at texel
 //                    corners (exact 2x2 means).
-//   PASS_UP          U_k = D_k + tent3x3(U_{k+1}) (bilinear samples of the coarser level), for
-//                    k >= 2 only (U_n = D_n).
+//   PASS_UP          U_k = D_k + tent3x3(U_{k+1}) (bilinear samples of the coarser level, as
+//                    4 bilinear samples: tent_pairs), for k >= 1 (U_n = D_n); U_1 is always
+//                    rgba16float (MIP_RG11B10 chains too).
 //   PASS_COMPOSITE   out = base_scale * color + glow_scale * tent3x3(U_1) at full resolution,
-//                    32x32 pixels per workgroup. It builds its own tile of U_1 = D_1 +
-//                    tent3x3(U_2) (FUSE_UP: U_2, or D_2 with two levels; without FUSE_UP,
-//                    one level, U_1 = D_1) in shared memory and evaluates both tents
-//                    separably there (the 3x3 tent of bilinear samples is the outer product
-//                    of two 4-tap 1D kernels). IN_PLACE: the color is bound read_write and
-//                    loaded at the pixel written; otherwise it is read from the copy.
+//                    one invocation per pixel (4 bilinear samples of U_1, or of D_1 with one
+//                    level). IN_PLACE: the color is bound read_write and loaded at the pixel
+//                    written; otherwise it is read from the copy.
 // FIRST_BOX (max_mip_dimension): level 1 is the target reduced by first_factor = f > 2 (a power
 // of two) instead of 2. PASS_DOWN_FIRST then takes its means over f x f blocks of the target
 // (tile texels are (f/2)x(f/2) block means; each texel sanitized and prefiltered before the
@@ -76,11 +74,12 @@ fn tent_weights(fr: f32) -> vec4<f32> {
     return vec4<f32>(0.25 * g, 0.25 * fr + 0.5 * g, 0.5 * fr + 0.25 * g, 0.25 * fr);
 }
 
-/// The 4 bilinear samples that evaluate the tent of bilinear samples at texel-centre coordinate
-/// q (q = i + fr, i = floor(q)): each pair of the 4 1D texel weights is one linear sample at
-/// the pair's weighted position. Returns (uv of sample a, uv of sample b) per axis as
-/// (xa, xb, ya, yb) in texel units (texel t's centre is t + 0.5) and the pair weights
-/// (ax, bx, ay, by).
+/// The 4 bilinear samples that evaluate the 3x3 tent of bilinear samples around texel-centre
+/// coordinate q (q = i + fr, i = floor(q)): each pair of the 4 1D texel weights (tent_weights)
+/// is one linear sample at the pair's weighted position (clamp-to-edge addressing clamps each
+/// texel as the 9 samples would). `pos` = (xa, xb, ya, yb) in texel units (texel t's centre at
+/// t + 0.5), `w` = (ax, bx, ay, by) the pair weights (each >= 1/4). Hardware sample positions
+/// are quantised (8 fractional bits on most GPUs), so the pair split is exact only to ~2^-9.
 struct TentPairs {
     pos: vec4<f32>,
     w: vec4<f32>,
@@ -453,37 +452,26 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
 @group(0) @binding(5) var samp: sampler;
 @group(0) @binding(6) var add: texture_2d<f32>;
 
-fn tap(p: vec2<f32>, dx: f32, dy: f32) -> vec3<f32> {
-    return textureSampleLevel(src, samp, (p + vec2<f32>(dx, dy)) * params.inv_src, 0.0).rgb;
-}
-
 @compute @workgroup_size(16, 16, 1)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     if (any(id.xy >= params.dst_size)) {
         return;
     }
     let p = (vec2<f32>(id.xy) + vec2<f32>(0.5)) * 0.5;
-#ifdef UP_PAIRS
-    // the same tent as 4 bilinear samples (probe, see tent_pairs)
+    // the tent of 9 bilinear samples at p + {-1, 0, 1}^2 as 4 bilinear samples (tent_pairs)
     let t = tent_pairs(p - vec2<f32>(0.5));
     let s = params.inv_src;
     let tent = t.w.z * (t.w.x * textureSampleLevel(src, samp, t.pos.xz * s, 0.0).rgb
         + t.w.y * textureSampleLevel(src, samp, t.pos.yz * s, 0.0).rgb)
         + t.w.w * (t.w.x * textureSampleLevel(src, samp, t.pos.xw * s, 0.0).rgb
         + t.w.y * textureSampleLevel(src, samp, t.pos.yw * s, 0.0).rgb);
-#else
-    let edges = tap(p, 0.0, -1.0) + tap(p, -1.0, 0.0) + tap(p, 1.0, 0.0) + tap(p, 0.0, 1.0);
-    let corners = tap(p, -1.0, -1.0) + tap(p, 1.0, -1.0) + tap(p, -1.0, 1.0) + tap(p, 1.0, 1.0);
-    let tent = 0.25 * tap(p, 0.0, 0.0) + 0.125 * edges + 0.0625 * corners;
-#endif
     let base = textureLoad(add, vec2<i32>(id.xy), 0).rgb;
     write_mip(id.xy, base + tent);
 }
 #endif
 
-// ---------------------------------------------------------------- composites
-// COMPOSITING: PASS_COMPOSITE or PASS_BLEND (the node sets it for both).
-#ifdef COMPOSITING
+// ---------------------------------------------------------------- composite
+#ifdef PASS_COMPOSITE
 #ifdef IN_PLACE
 #ifdef OUT_RGBA32F
 @group(0) @binding(4) var out_tex: texture_storage_2d<rgba32float, read_write>;
@@ -499,21 +487,18 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
 #endif
 #endif
 
-/// Tile-relative level-1 coordinate minus 0.5 of pixel coordinate `x` (pixel centers at x + 0.5).
-fn level1_q(x: u32, base: i32) -> f32 {
+/// Level-1 texel-centre coordinate of pixel coordinate `x` (pixel centres at x + 0.5; level-1
+/// texel t's centre at t): (x + 0.5) / f - 0.5.
+fn level1_q(x: u32) -> f32 {
 #ifdef FIRST_BOX
-    return ldexp(f32(x) + 0.5, -i32(countTrailingZeros(params.first_factor))) - f32(base) - 0.5;
+    return ldexp(f32(x) + 0.5, -i32(countTrailingZeros(params.first_factor))) - 0.5;
 #else
-    return (f32(x) + 0.5) * 0.5 - f32(base) - 0.5;
+    return (f32(x) + 0.5) * 0.5 - 0.5;
 #endif
 }
 
 /// The color at `x` as the composite passes it through.
 fn load_base(x: vec2<i32>) -> vec4<f32> {
-#ifdef PROBE_NO_BASE
-    // measurement probe: no color load (wrong pixels)
-    return vec4<f32>(0.0, 0.0, 0.0, 1.0);
-#endif
 #ifdef IN_PLACE
     return sanitize_base(textureLoad(out_tex, x));
 #else
@@ -528,23 +513,13 @@ fn composite_store(x: vec2<u32>, base: vec4<f32>, bloom: vec3<f32>) {
     }
     let rgb = base.rgb * params.base_scale + bloom * params.glow_scale;
     let out = vec4<f32>(clamp(rgb, vec3<f32>(-F16_MAX), vec3<f32>(F16_MAX)), base.a);
-#ifdef PROBE_NO_STORE
-    // measurement probe: (almost) no stores, the work kept alive by a test the compiler cannot
-    // decide
-    if (out.x != -1.2345e-30) {
-        return;
-    }
-#endif
     textureStore(out_tex, vec2<i32>(x), out);
 }
-#endif
 
-#ifdef PASS_BLEND
-// The blend composite (probe): U_1 built by its own up1 dispatch, its tent of bilinear samples
-// evaluated per pixel as 4 bilinear samples (each pair of the 4 1D texel weights is one linear
-// sample at the pair's weighted position; clamp-to-edge addressing clamps texels as the
-// shared-memory composite does). Hardware sample positions are quantised (8 fractional bits
-// on most GPUs), so the pair weights are exact only to ~2^-9.
+// U_1 (D_1 with one level), its tent of bilinear samples evaluated per pixel as 4 bilinear
+// samples (tent_pairs). One invocation per pixel, no workgroup memory: on an H100 this took
+// 0.012 ms at 1920x1080 where a 32x32-pixel workgroup building the U_1 tile in shared memory
+// took 0.050.
 @group(0) @binding(2) var u1: texture_2d<f32>;
 @group(0) @binding(5) var samp: sampler;
 
@@ -558,194 +533,9 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         return;
     }
     let base = load_base(vec2<i32>(id.xy));
-    let t = tent_pairs(vec2<f32>(level1_q(id.x, 0), level1_q(id.y, 0)));
+    let t = tent_pairs(vec2<f32>(level1_q(id.x), level1_q(id.y)));
     let bloom = t.w.z * (t.w.x * u1_at(t.pos.x, t.pos.z) + t.w.y * u1_at(t.pos.y, t.pos.z))
         + t.w.w * (t.w.x * u1_at(t.pos.x, t.pos.w) + t.w.y * u1_at(t.pos.y, t.pos.w));
     composite_store(id.xy, base, bloom);
 }
-#endif
-
-#ifdef PASS_COMPOSITE
-@group(0) @binding(2) var d1: texture_2d<f32>;
-#ifdef FUSE_UP
-@group(0) @binding(5) var u2: texture_2d<f32>;
-#endif
-
-// The workgroup covers 32x32 pixels (each thread a 2x2 quad); level-1 tile CT x CT from
-// base_t (f = 2: 16 texels + 2 each side; FIRST_BOX: fewer, 20 cover any f >= 2).
-const CT: u32 = 20u;
-// Two workgroup buffers, one channel per array (12.4 KiB in all, within WebGPU's 16 KiB):
-//   X: the coarser level's tile u2t (FUSE_UP: U_2, or D_2 with two levels; C2 x C2 texels
-//      clamp(base2 + s)), then the U_1 tile ut (CT x CT texels clamp(base_t + t));
-//   Y: u2t filtered horizontally at ut's CT columns (hu, C2 rows x CT), then ut filtered
-//      horizontally at the workgroup's 32 pixel columns (hc, CT rows of HS: the padding keeps
-//      the two rows a warp reads in distinct banks).
-const C2: u32 = 14u;
-const HS: u32 = 33u;
-var<workgroup> x_r: array<f32, 400>;
-var<workgroup> x_g: array<f32, 400>;
-var<workgroup> x_b: array<f32, 400>;
-var<workgroup> y_r: array<f32, 660>;
-var<workgroup> y_g: array<f32, 660>;
-var<workgroup> y_b: array<f32, 660>;
-
-fn x_ld(i: u32) -> vec3<f32> {
-    return vec3<f32>(x_r[i], x_g[i], x_b[i]);
-}
-
-fn x_st(i: u32, v: vec3<f32>) {
-    x_r[i] = v.x;
-    x_g[i] = v.y;
-    x_b[i] = v.z;
-}
-
-fn y_ld(i: u32) -> vec3<f32> {
-    return vec3<f32>(y_r[i], y_g[i], y_b[i]);
-}
-
-fn y_st(i: u32, v: vec3<f32>) {
-    y_r[i] = v.x;
-    y_g[i] = v.y;
-    y_b[i] = v.z;
-}
-
-/// w . (v0, v1, v2, v3) when `shift` is false, w . (v1, v2, v3, v4) when true.
-fn dot5(w: vec4<f32>, shift: bool, v0: vec3<f32>, v1: vec3<f32>, v2: vec3<f32>, v3: vec3<f32>,
-        v4: vec3<f32>) -> vec3<f32> {
-    let a0 = select(v0, v1, shift);
-    let a1 = select(v1, v2, shift);
-    let a2 = select(v2, v3, shift);
-    let a3 = select(v3, v4, shift);
-    return w.x * a0 + w.y * a1 + w.z * a2 + w.w * a3;
-}
-
-@compute @workgroup_size(16, 16, 1)
-fn main(
-    @builtin(workgroup_id) wg: vec3<u32>,
-    @builtin(local_invocation_id) lid: vec3<u32>,
-    @builtin(local_invocation_index) li: u32,
-) {
-    let size1 = vec2<i32>(params.src_size);
-    let origin = wg.xy * 32u;
-    // This thread's 2x2 pixels of the color, loaded before the tile work so their latency
-    // overlaps it (coordinates clamped into the target; pixels outside are not stored).
-    let quad = origin + lid.xy * 2u;
-    let last = vec2<i32>(params.dst_size) - vec2<i32>(1);
-    let b00 = load_base(min(vec2<i32>(quad), last));
-    let b10 = load_base(min(vec2<i32>(quad + vec2<u32>(1u, 0u)), last));
-    let b01 = load_base(min(vec2<i32>(quad + vec2<u32>(0u, 1u)), last));
-    let b11 = load_base(min(vec2<i32>(quad + vec2<u32>(1u, 1u)), last));
-#ifdef FIRST_BOX
-    // First level-1 texel the workgroup's 32 pixels reach, minus 2 (tent + bilinear).
-    let shift = countTrailingZeros(params.first_factor);
-    let base_t = vec2<i32>(origin >> vec2<u32>(shift)) - vec2<i32>(2);
-#else
-    let base_t = vec2<i32>(wg.xy) * 16 - vec2<i32>(2);
-#endif
-    // This thread's (at most 2) texels of the D_1 tile, also loaded up front.
-    var d1_tex: array<vec3<f32>, 2>;
-    for (var k = 0u; k < 2u; k++) {
-        let n = li + 256u * k;
-        let t = vec2<i32>(i32(n % CT), i32(n / CT));
-        let c = clamp(base_t + t, vec2<i32>(0), size1 - vec2<i32>(1));
-        d1_tex[k] = textureLoad(d1, c, 0).rgb;
-    }
-#ifdef FUSE_UP
-    // U_1 = D_1 + tent3x3(U_2) (what PASS_UP computes, with bilinear samples at (c + 0.5) / 2
-    // in U_2 texels), built here for the tile only. The level-2 texels any tile texel reaches
-    // (clamped to the level) lie in [base2, base2 + C2).
-    let size2 = vec2<i32>(textureDimensions(u2));
-    let base2 = (base_t >> vec2<u32>(1u)) - vec2<i32>(2);
-    if (li < C2 * C2) {
-        let s = vec2<i32>(i32(li % C2), i32(li / C2));
-        let q = clamp(base2 + s, vec2<i32>(0), size2 - vec2<i32>(1));
-        x_st(li, textureLoad(u2, q, 0).rgb);
-    }
-    workgroupBarrier();
-    for (var n = li; n < C2 * CT; n += 256u) {
-        let r = n / CT;
-        let cx = clamp(base_t.x + i32(n % CT), 0, size1.x - 1);
-        let q = f32(cx) * 0.5 - 0.25;
-        let i = i32(floor(q));
-        let w = tent_weights(q - f32(i));
-        var acc = vec3<f32>(0.0);
-        for (var j = 0; j < 4; j++) {
-            let k = clamp(i - 1 + j, 0, size2.x - 1) - base2.x;
-            acc += w[j] * x_ld(r * C2 + u32(k));
-        }
-        y_st(n, acc);
-    }
-    workgroupBarrier();
-#endif
-    for (var k = 0u; k < 2u; k++) {
-        let n = li + 256u * k;
-        if (n >= CT * CT) {
-            break;
-        }
-        let t = vec2<i32>(i32(n % CT), i32(n / CT));
-        let c = clamp(base_t + t, vec2<i32>(0), size1 - vec2<i32>(1));
-        var u = d1_tex[k];
-#ifdef FUSE_UP
-        let q = f32(c.y) * 0.5 - 0.25;
-        let i = i32(floor(q));
-        let w = tent_weights(q - f32(i));
-        var acc = vec3<f32>(0.0);
-        for (var j = 0; j < 4; j++) {
-            let k = clamp(i - 1 + j, 0, size2.y - 1) - base2.y;
-            acc += w[j] * y_ld(u32(k) * CT + u32(t.x));
-        }
-        // as PASS_UP stores it (rgba16float storage clamps to [0, F16_MAX])
-        u = clamp(u + acc, vec3<f32>(0.0), vec3<f32>(F16_MAX));
-#endif
-        x_st(n, u);
-    }
-    workgroupBarrier();
-    // Tent of bilinear samples of U_1 at full resolution, separably: rows first, two adjacent
-    // pixel columns per item (their taps span 5 tile texels).
-    for (var n = li; n < CT * 16u; n += 256u) {
-        let r = n / 16u;
-        let px = (n % 16u) * 2u;
-        let q0 = level1_q(origin.x + px, base_t.x);
-        let q1 = level1_q(origin.x + px + 1u, base_t.x);
-        let i0 = i32(floor(q0));
-        let i1 = i32(floor(q1));
-        let row = r * CT + u32(i0 - 1);
-        let v0 = x_ld(row);
-        let v1 = x_ld(row + 1u);
-        let v2 = x_ld(row + 2u);
-        let v3 = x_ld(row + 3u);
-        let v4 = x_ld(min(row + 4u, r * CT + CT - 1u));
-        let w0 = tent_weights(q0 - f32(i0));
-        let w1 = tent_weights(q1 - f32(i1));
-        y_st(r * HS + px, dot5(w0, false, v0, v1, v2, v3, v4));
-        y_st(r * HS + px + 1u, dot5(w1, i1 > i0, v0, v1, v2, v3, v4));
-    }
-    workgroupBarrier();
-    // Columns, one 2x2 quad per thread.
-    let cx = lid.x * 2u;
-    let y0 = origin.y + lid.y * 2u;
-    let q0 = level1_q(y0, base_t.y);
-    let q1 = level1_q(y0 + 1u, base_t.y);
-    let i0 = i32(floor(q0));
-    let i1 = i32(floor(q1));
-    let w0 = tent_weights(q0 - f32(i0));
-    let w1 = tent_weights(q1 - f32(i1));
-    let s1 = i1 > i0;
-    let top = u32(i0 - 1) * HS + cx;
-    let last_row = (CT - 1u) * HS + cx;
-    var top_base = array<vec4<f32>, 2>(b00, b10);
-    var bottom_base = array<vec4<f32>, 2>(b01, b11);
-    for (var k = 0u; k < 2u; k++) {
-        let col = top + k;
-        let v0 = y_ld(col);
-        let v1 = y_ld(col + HS);
-        let v2 = y_ld(col + 2u * HS);
-        let v3 = y_ld(col + 3u * HS);
-        let v4 = y_ld(min(col + 4u * HS, last_row + k));
-        let x = vec2<u32>(origin.x + cx + k, y0);
-        composite_store(x, top_base[k], dot5(w0, false, v0, v1, v2, v3, v4));
-        composite_store(x + vec2<u32>(0u, 1u), bottom_base[k], dot5(w1, s1, v0, v1, v2, v3, v4));
-    }
-}
-
 #endif

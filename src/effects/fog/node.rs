@@ -29,10 +29,12 @@ const SHADER: &str = include_str!("../../../wgsl/fog/fog.wgsl");
 /// per-ray terms in registers). More lights share one variant that reads the storage buffer.
 pub const MAX_LIGHT_SLOTS: usize = 8;
 
-/// Format of the half-resolution march texture (in-scattering rgb + transmittance).
-pub const HALF_MARCH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
-/// Format of the half-resolution segment-length texture.
-pub const HALF_LENGTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
+/// Format of the half-resolution march texture: per 2×2 block the in-scattering rgb and the
+/// transmittance as two f16 pairs (`pack2x16float`) and the ray's segment length (f32 bits),
+/// one texel, so the composite reads each of its 4 samples with one load (with two textures,
+/// Rgba16Float + R32Float, the 4 samples cost 0.016 of the composite's 0.039 ms on an H100 at
+/// 1920×1080: timed against the same composite reading 1 sample).
+pub const HALF_MARCH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Uint;
 
 /// `FogParams.flags`: depth-buffer values grow with distance.
 const FLAG_DEPTH_GROWS: u32 = 1;
@@ -149,7 +151,6 @@ impl Owned {
 /// The half-resolution march's textures (Marched with [`MarchResolution::Half`]).
 struct HalfTextures {
     march: Owned,
-    length: Owned,
 }
 
 struct BindCache {
@@ -211,8 +212,7 @@ struct KeyInputs {
 ///   [`NodeStats::gpu_bytes`];
 /// - then one compute pass `fog/<tier>`: one dispatch, or for Marched with
 ///   [`MarchResolution::Half`] two: the march (one ray per 2×2 block into two node-owned
-///   ⌈w/2⌉×⌈h/2⌉ textures, [`HALF_MARCH_FORMAT`] and [`HALF_LENGTH_FORMAT`], 12 bytes per
-///   block) and the composite (the depth-aware upsample and `out = f·T + S`); wgpu orders the
+///   ⌈w/2⌉×⌈h/2⌉ texture of [`HALF_MARCH_FORMAT`], 16 bytes per block) and the composite (the depth-aware upsample and `out = f·T + S`); wgpu orders the
 ///   march's writes before the composite's reads, and the second pass boundary is saved.
 ///
 /// Both color paths give the same pixels. With 0 lights the pass still runs: it sanitizes the
@@ -323,8 +323,8 @@ impl FogNode {
     }
 
     /// Measurement probes, not for rendering: extra shader defs of every fog pipeline
-    /// (`PROBE_FLAT_NOISE`: a constant density without any noise fetch; `PROBE_ATAN_SELECT`:
-    /// Integrated's atan without branches) and of recording (`PROBE_SKIP_MARCH`: half
+    /// (`PROBE_FLAT_NOISE`: a constant density without any noise fetch; `PROBE_ONE_TAP`: the
+    /// half-resolution composite reads 1 sample of 4) and of recording (`PROBE_SKIP_MARCH`: half
     /// resolution records the composite only). The `overhead` example uses them to split a
     /// pass's time.
     #[doc(hidden)]
@@ -586,11 +586,18 @@ fn create_pipeline(
         PassKind::MarchHalf => {
             let w = wgpu::StorageTextureAccess::WriteOnly;
             entries.push(storage(8, w, HALF_MARCH_FORMAT));
-            entries.push(storage(9, w, HALF_LENGTH_FORMAT));
         }
         PassKind::Composite => {
-            entries.push(texture(8));
-            entries.push(texture(9));
+            entries.push(wgpu::BindGroupLayoutEntry {
+                binding: 8,
+                visibility: cs,
+                ty: wgpu::BindingType::Texture {
+                    sample_type: wgpu::TextureSampleType::Uint,
+                    view_dimension: wgpu::TextureViewDimension::D2,
+                    multisampled: false,
+                },
+                count: None,
+            });
         }
         PassKind::Full => {}
     }
@@ -673,7 +680,6 @@ fn create_bind_group(
     if kind != PassKind::Full {
         let half = r.half.ok_or_else(|| missing(Slot::HdrColor))?;
         entries.push(view(8, &half.march.view));
-        entries.push(view(9, &half.length.view));
     }
     Ok(device.create_bind_group(&wgpu::BindGroupDescriptor {
         label: Some("sfumato fog"),
@@ -884,13 +890,6 @@ impl EffectNode for FogNode {
                         HALF_MARCH_FORMAT,
                         usage,
                     ),
-                    length: Owned::new(
-                        device,
-                        "sfumato fog half length",
-                        hsize,
-                        HALF_LENGTH_FORMAT,
-                        usage,
-                    ),
                 });
                 self.generation += 1;
             }
@@ -1045,10 +1044,7 @@ impl EffectNode for FogNode {
                 + buf(&self.fog_buffer)
                 + buf(&self.light_buffer)
                 + self.scratch.as_ref().map_or(0, |s| s.bytes)
-                + self
-                    .half
-                    .as_ref()
-                    .map_or(0, |h| h.march.bytes + h.length.bytes),
+                + self.half.as_ref().map_or(0, |h| h.march.bytes),
             passes_per_frame: u32::from(!in_place) + 1,
             noise_volume: self.volume.is_some() && self.reads_volume(),
         }
@@ -1108,7 +1104,6 @@ mod tests {
             &["PASS_COMPOSITE"],
             &["PASS_COMPOSITE", "COLOR_RW", "OUT_RGBA32F"],
             &["PASS_COMPOSITE", "PROBE_ONE_TAP"],
-            &["TIER_INTEGRATED", "PROBE_ATAN_SELECT"],
         ] {
             let mut d: ShaderDefs = defs.iter().map(|k| (*k, ShaderDef::Bool(true))).collect();
             c.compose(SHADER_PATH, SHADER, &d).unwrap();

@@ -110,14 +110,11 @@ fn time_glow(
     ctx: &HeadlessContext,
     composer: &mut ShaderComposer,
     glow: Glow,
-    blend: bool,
     target: &Offscreen,
     scene: &Offscreen,
     cfg: &BenchConfig,
 ) -> Result<BTreeMap<String, TimingStats>> {
-    let mut node = GlowNode::new(glow)?;
-    node.set_probe_blend(blend);
-    let mut nodes: Vec<Box<dyn EffectNode>> = vec![Box::new(node)];
+    let mut nodes: Vec<Box<dyn EffectNode>> = vec![Box::new(GlowNode::new(glow)?)];
     let mut timer = FrameTimer::new(&ctx.device, cfg.warmup, cfg.frames)?;
     let view = View::default();
     for i in 0..timer.total() {
@@ -153,13 +150,11 @@ fn glow_only(
     ctx: &HeadlessContext,
     composer: &mut ShaderComposer,
     glow: Glow,
-    blend: bool,
     black: &Offscreen,
     black_bytes: &[u8],
     source: &Offscreen,
 ) -> Result<Vec<[f32; 4]>> {
     let mut node = GlowNode::new(glow)?;
-    node.set_probe_blend(blend);
     node.set_glow_source(Some(&source.color))?;
     let mut nodes: Vec<Box<dyn EffectNode>> = vec![Box::new(node)];
     write_color(ctx, black, black_bytes);
@@ -182,8 +177,7 @@ fn glow_only(
 /// Rgba16Float target. Knobs: `classic_taps` (radius 8), `classic_radius` (13 taps),
 /// `bloom_mips_rgba16f`, `bloom_mips_rg11b10` (the rest as [`Glow::NATURAL`]),
 /// `bloom_firefly_guard` = `off` and `bloom_max_mip_dim` = 256, 512 ([`Glow::NATURAL`] with
-/// `max_mip_dimension: Some(v)`; full sweep only), `bloom_blend_mips` = 3, 6 (the blend
-/// composite probe, [`GlowNode::set_probe_blend`]; full sweep only). The row time is the node scope `glow`
+/// `max_mip_dimension: Some(v)`; full sweep only). The row time is the node scope `glow`
 /// (every pass and copy); the error is that of the glow term alone against the f64 kernel (see
 /// `glow_only`).
 ///
@@ -205,8 +199,7 @@ pub fn bench_glow(
     let source = Offscreen::new(&ctx.device, w, h, fmt, false);
     write_color(ctx, &source, &scene_bytes);
 
-    // (knob, value, settings, blend probe)
-    let mut settings: Vec<(String, String, Glow, bool)> = Vec::new();
+    let mut settings: Vec<(String, String, Glow)> = Vec::new();
     let classic = |taps: u32, radius: f32| Glow {
         taps,
         radius,
@@ -223,15 +216,10 @@ pub fn bench_glow(
         (&[7, 13, 25, 49], &[4.0, 16.0, 32.0], &[3, 4, 5, 6, 7, 8])
     };
     for &t in taps {
-        settings.push(("classic_taps".into(), t.to_string(), classic(t, 8.0), false));
+        settings.push(("classic_taps".into(), t.to_string(), classic(t, 8.0)));
     }
     for &r in radii {
-        settings.push((
-            "classic_radius".into(),
-            r.to_string(),
-            classic(13, r),
-            false,
-        ));
+        settings.push(("classic_radius".into(), r.to_string(), classic(13, r)));
     }
     for f in [MipFormat::Rgba16Float, MipFormat::Rg11b10Ufloat] {
         for &m in mips {
@@ -239,7 +227,6 @@ pub fn bench_glow(
                 format!("bloom_mips_{}", f.name()),
                 m.to_string(),
                 bloom(m, f),
-                false,
             ));
         }
     }
@@ -248,18 +235,13 @@ pub fn bench_glow(
             firefly_guard: false,
             ..Glow::NATURAL
         };
-        settings.push(("bloom_firefly_guard".into(), "off".into(), g, false));
+        settings.push(("bloom_firefly_guard".into(), "off".into(), g));
         for m in [256u32, 512] {
             let g = Glow {
                 max_mip_dimension: Some(m),
                 ..Glow::NATURAL
             };
-            settings.push(("bloom_max_mip_dim".into(), m.to_string(), g, false));
-        }
-        // the blend composite probe (GlowNode::set_probe_blend)
-        for m in [3u32, 6] {
-            let g = bloom(m, MipFormat::Rgba16Float);
-            settings.push(("bloom_blend_mips".into(), m.to_string(), g, true));
+            settings.push(("bloom_max_mip_dim".into(), m.to_string(), g));
         }
     }
 
@@ -279,7 +261,7 @@ pub fn bench_glow(
     let mut refs: BTreeMap<RefKey, Arc<Vec<[f64; 4]>>> = BTreeMap::new();
 
     let mut composer = ShaderComposer::new()?;
-    for (knob, value, glow, blend) in settings {
+    for (knob, value, glow) in settings {
         let factor = first_mip_factor(w, h, glow.max_mip_dimension);
         let rkey = match glow.tier {
             GlowTier::Classic => (0, glow.taps, glow.radius.to_bits(), false, 0),
@@ -319,21 +301,13 @@ pub fn bench_glow(
                 Arc::new(composite(&black_px, &term, &glow))
             })
             .clone();
-        let timing = time_glow(ctx, &mut composer, glow, blend, &target, &source, cfg)?;
-        let output = glow_only(
-            ctx,
-            &mut composer,
-            glow,
-            blend,
-            &black,
-            &black_bytes,
-            &source,
-        )?;
+        let timing = time_glow(ctx, &mut composer, glow, &target, &source, cfg)?;
+        let output = glow_only(ctx, &mut composer, glow, &black, &black_bytes, &source)?;
         emit(BenchCase {
             effect: "glow",
             knob,
             value,
-            is_default: glow == Glow::default() && !blend,
+            is_default: glow == Glow::default(),
             output,
             reference,
             channels: 3,

@@ -26,7 +26,7 @@
 //! `radius` px, equal weights, clamp-to-edge. Cost: 1 full-res read + `taps` bilinear fetches
 //! (cached) + 1 write per pixel; it is fetch-bound for large `taps`.
 //!
-//! # Bloom: one compute pass of `2n` dispatches (Rgba16Float mips)
+//! # Bloom: one compute pass of `2n` dispatches (Rgba16Float mips, n ≥ 2; 2 for one level)
 //! An exact 2× pyramid with clamp-to-edge (texel `X` of level `k` covers texels `2X`, `2X+1` of
 //! level `k−1`), so every level of every size is ≥ 1×1 and odd sizes need no special case.
 //! All dispatches sit in one compute pass `bloom` (wgpu orders each dispatch's storage writes
@@ -42,21 +42,25 @@
 //!   texels to the copy. Cost ≈ 1 full-res read (+ 1 full-res write through a copy) + ¼
 //!   (level-1) write.
 //! - `down2..n` (the same 13 taps as bilinear samples at texel corners, exact 2×2 means), then
-//!   `up(n−1)..2` (`U_k = D_k + tent3×3(U_{k+1})`, 9 bilinear samples of the coarser level;
-//!   `U_n = D_n`): `2n − 3` small dispatches.
-//! - `composite`: 32×32-pixel workgroups load their color first (its latency overlaps the tile
-//!   work), build a 20×20 tile of `U_1 = D_1 + tent3×3(U_2)` in shared memory (from a 14×14
-//!   tile of `U_2`), evaluate the tent of bilinear samples at full resolution from it
-//!   separably (no texture fetches beyond the tiles), and write
-//!   `base_scale · color + (intensity / n) · tent(U_1)`. Cost ≈ 1 full-res read + 1 write.
+//!   `up(n−1)..1` (`U_k = D_k + tent3×3(U_{k+1})`, `U_n = D_n`): `2n − 2` small dispatches.
+//!   The tent of 9 bilinear samples of the coarser level is evaluated as 4: its 1D texel
+//!   weights are the outer product of two 4-tap kernels, and each pair of taps is one linear
+//!   sample at the pair's weighted position (hardware sample positions carry 8 fractional bits
+//!   on most GPUs, so the split is exact to ~2⁻⁹; the H100 bench row moved from 0.40 % to
+//!   0.45 % rel RMSE). `U_1` is Rgba16Float in every chain.
+//! - `composite`: one invocation per pixel, `base_scale · color + (intensity / n) ·
+//!   tent(U_1)` with the tent as the same 4 bilinear samples of `U_1` (of `D_1` with one
+//!   level), no workgroup memory. Cost ≈ 1 full-res read + 1 write + 4 cached samples. (On an
+//!   H100 at 1920×1080 it takes ≈ 0.012 ms; the previous composite, 32×32-pixel workgroups
+//!   building a tile of `U_1` from `D_1` and `U_2` in shared memory, took ≈ 0.050.)
 //!
 //! Full-resolution traffic is therefore ≈ 2 reads + 1 write in place (2 + 2 through the copy;
-//! the floor is 1 + 1); the levels add writes of ≈ 0.42 of a full-res image at the mip format
-//! (`D_1..D_n` ≈ ⅓, `U_2..U_{n−1}` ≈ 1/12) and about as much in reads. `U_1` is never stored,
-//! so it is not rounded to the mip format. `Rg11b10Ufloat` chains halve the chain
-//! memory; core wgpu cannot storage-write that format, so each level is packed into a staging
-//! buffer and copied into the mip (one extra copy per level), so every dispatch runs as its own
-//! pass (`down1..n`, `up(n−1)..up2`, `composite`: `2n − 1` passes in all, 2 for one level).
+//! the floor is 1 + 1); the levels add writes of ≈ 0.58 of a full-res image at the mip format
+//! (`D_1..D_n` ≈ ⅓, `U_1..U_{n−1}` ≈ ¼) and about as much in reads. `Rg11b10Ufloat` chains
+//! halve the memory of `D_1..D_n` and `U_2..U_{n−1}`; core wgpu cannot storage-write that
+//! format, so each of those levels is packed into a staging buffer and copied into the mip
+//! (one extra copy per level), so every dispatch runs as its own pass (`down1..n`,
+//! `up(n−1)..up1`, `composite`: `2n` passes in all, 2 for one level).
 //!
 //! ## `max_mip_dimension`
 //! [`Glow::max_mip_dimension`] (default `None` in every preset; `Some` in `[1, 16384]`, else
@@ -71,7 +75,7 @@
 //! and Karis weights (one per group of four taps) to that tile: the f = 2 filter with every step
 //! scaled by `f/2`, so level-1 texel `X` covers target texels `f·X .. f·X + f − 1` and f = 2 is
 //! exactly the default path. The composite maps pixel `x` to level-1 coordinate `(x + 0.5) / f`
-//! (exact, `ldexp`) with the same 20×20 tile. The bloom keeps its shape with every width
+//! (exact, `ldexp`). The bloom keeps its shape with every width
 //! scaled by `f/2` (`σ_k² = (f/2)² · 4.5 (4^k − 1)/3`, see [`reference`](mod@reference)); the
 //! passes stay the same, the chain memory and level traffic drop by ≈ `4/f²`; full-resolution
 //! traffic is unchanged (down1 still reads every texel, and copies it without `read_write`;

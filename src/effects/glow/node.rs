@@ -126,7 +126,8 @@ struct ResKey {
     /// Whether the node keeps a full-resolution copy of the color: Classic always, Bloom only
     /// when the color cannot be bound `read_write` ([`FrameTargets::color_read_write`]).
     copy: bool,
-    /// Whether the chain also builds U_1 (a texture of level 1's size) for the blend composite.
+    /// Whether the chain builds U_1 (an Rgba16Float texture of level 1's size, read by the
+    /// composite): Bloom with two or more levels.
     u1: bool,
 }
 
@@ -236,10 +237,6 @@ pub struct GlowNode {
     classic_table: Option<Box<ClassicTable>>,
     /// This frame's [`ResKey`], rebuilt in place (its `levels` keep their capacity).
     res_scratch: ResKey,
-    /// Probe: the blend composite (see [`GlowNode::set_probe_blend`]).
-    blend: bool,
-    /// Probe defs of the composite (see [`GlowNode::set_probe_defs`]).
-    probe_defs: Vec<&'static str>,
 }
 
 impl GlowNode {
@@ -268,8 +265,6 @@ impl GlowNode {
                 copy: true,
                 u1: false,
             },
-            blend: false,
-            probe_defs: Vec::new(),
         })
     }
 
@@ -338,27 +333,6 @@ impl GlowNode {
     #[doc(hidden)]
     pub fn plan_builds(&self) -> u64 {
         self.plan_builds
-    }
-
-    /// Measurement probe, not for rendering defaults: Rgba16Float blooms with two or more levels
-    /// build U_1 = D_1 + tent(U_2) in a dispatch of its own (`up1`) and composite with
-    /// `PASS_BLEND` (per pixel: the tent of bilinear samples as 4 bilinear samples of U_1, no
-    /// workgroup memory) instead of the fused shared-memory composite; every up dispatch takes
-    /// the same 4 samples instead of 9 (`UP_PAIRS`). Default false.
-    #[doc(hidden)]
-    pub fn set_probe_blend(&mut self, on: bool) {
-        self.blend = on;
-        self.res = None;
-        self.plans.clear();
-    }
-
-    /// Measurement probes, not for rendering: extra shader defs of the composite
-    /// (`PROBE_NO_BASE`: no color load; `PROBE_NO_STORE`: no store). Wrong pixels; the
-    /// `overhead` example splits the composite's time with them.
-    #[doc(hidden)]
-    pub fn set_probe_defs(&mut self, defs: &[&'static str]) {
-        self.probe_defs = defs.to_vec();
-        self.plans.clear();
     }
 
     /// The passes the node records with its current plan: (label, dispatches) in order; empty
@@ -483,11 +457,25 @@ impl GlowNode {
                 bytes += chain_bytes(mid);
             }
             if key.u1 {
-                let first = &key.levels[..1];
-                let (t, v) = make("sfumato glow up level 1", first);
-                up.extend(t);
-                up_views.extend(v);
-                bytes += chain_bytes(first);
+                // U_1, Rgba16Float whatever the mip format (the composite's only input)
+                let [lw, lh] = key.levels[0];
+                let t = device.create_texture(&wgpu::TextureDescriptor {
+                    label: Some("sfumato glow up level 1"),
+                    size: wgpu::Extent3d {
+                        width: lw,
+                        height: lh,
+                        depth_or_array_layers: 1,
+                    },
+                    mip_level_count: 1,
+                    sample_count: 1,
+                    dimension: wgpu::TextureDimension::D2,
+                    format: wgpu::TextureFormat::Rgba16Float,
+                    usage,
+                    view_formats: &[],
+                });
+                up_views.push(t.create_view(&Default::default()));
+                up.push(t);
+                bytes += u64::from(lw) * u64::from(lh) * 8;
             }
             if key.mip_format == MipFormat::Rg11b10Ufloat {
                 let [lw, lh] = key.levels[0];
@@ -500,7 +488,7 @@ impl GlowNode {
                 }));
                 bytes += size;
             }
-            slots = bloom_slots(n as usize) + u64::from(key.u1);
+            slots = bloom_slots(n as usize);
         } else {
             slots = (std::mem::size_of::<ClassicParams>() as u64).div_ceil(SLOT);
         }
@@ -530,7 +518,6 @@ impl GlowNode {
         format: wgpu::TextureFormat,
         base: &ShaderDefs,
         pass: &'static str,
-        extra: &[&'static str],
     ) -> Result<wgpu::ComputePipeline> {
         let mut defs = base.clone();
         defs.insert(pass, ShaderDef::Bool(true));
@@ -546,30 +533,21 @@ impl GlowNode {
             );
             (CLASSIC_PATH, CLASSIC_SRC)
         } else {
-            if pass != "PASS_COMPOSITE" && pass != "PASS_BLEND" {
+            if pass != "PASS_COMPOSITE" {
                 defs.insert("MIP_OUT", ShaderDef::Bool(true));
             }
             (BLOOM_PATH, BLOOM_SRC)
         };
-        for d in extra {
-            defs.insert(*d, ShaderDef::Bool(true));
-        }
-        if pass == "PASS_COMPOSITE" || pass == "PASS_BLEND" {
-            defs.insert("COMPOSITING", ShaderDef::Bool(true));
-            for d in &self.probe_defs {
-                defs.insert(*d, ShaderDef::Bool(true));
-            }
-        }
         // Keep only the defs a pass reads, so equal passes share one pipeline.
         if pass != "PASS_DOWN_FIRST" {
             defs.remove("KARIS");
             defs.remove("THRESHOLD");
             defs.remove("SEPARATE_SOURCE");
         }
-        if pass == "PASS_COMPOSITE" || pass == "PASS_BLEND" {
+        if pass == "PASS_COMPOSITE" {
             defs.remove("MIP_RG11B10");
         }
-        if pass != "PASS_DOWN_FIRST" && pass != "PASS_COMPOSITE" && pass != "PASS_BLEND" {
+        if pass != "PASS_DOWN_FIRST" && pass != "PASS_COMPOSITE" {
             defs.remove("FIRST_BOX");
             defs.remove("IN_PLACE");
         }
@@ -643,23 +621,23 @@ impl GlowNode {
         // Pipelines first (they borrow self mutably); only those the plan records.
         let pipes: Vec<wgpu::ComputePipeline> = if tier == GlowTier::Classic {
             vec![
-                self.pipeline(cx, format, &base, "PASS_CLASSIC_COPY", &[])?,
-                self.pipeline(cx, format, &base, "PASS_CLASSIC_BLUR", &[])?,
+                self.pipeline(cx, format, &base, "PASS_CLASSIC_COPY")?,
+                self.pipeline(cx, format, &base, "PASS_CLASSIC_BLUR")?,
             ]
         } else {
-            let mut v = vec![self.pipeline(cx, format, &base, "PASS_DOWN_FIRST", &[])?];
-            if u1 {
-                v.push(self.pipeline(cx, format, &base, "PASS_BLEND", &[])?);
-            } else {
-                let fuse: &[&'static str] = if n > 1 { &["FUSE_UP"] } else { &[] };
-                v.push(self.pipeline(cx, format, &base, "PASS_COMPOSITE", fuse)?);
-            }
+            let mut v = vec![
+                self.pipeline(cx, format, &base, "PASS_DOWN_FIRST")?,
+                self.pipeline(cx, format, &base, "PASS_COMPOSITE")?,
+            ];
             if n > 1 {
-                v.push(self.pipeline(cx, format, &base, "PASS_DOWN", &[])?);
+                v.push(self.pipeline(cx, format, &base, "PASS_DOWN")?);
+                // U_1 is Rgba16Float in every chain: up1 stores it directly
+                let mut direct = base.clone();
+                direct.remove("MIP_RG11B10");
+                v.push(self.pipeline(cx, format, &direct, "PASS_UP")?);
             }
-            if n > 2 || u1 {
-                let pairs: &[&'static str] = if u1 { &["UP_PAIRS"] } else { &[] };
-                v.push(self.pipeline(cx, format, &base, "PASS_UP", pairs)?);
+            if n > 2 {
+                v.push(self.pipeline(cx, format, &base, "PASS_UP")?);
             }
             v
         };
@@ -810,7 +788,7 @@ impl GlowNode {
                     label.clone(),
                     dispatch(
                         &label,
-                        &pipes[3],
+                        &pipes[4],
                         &e,
                         workgroups_2d(levels[k][0], levels[k][1]),
                     ),
@@ -819,7 +797,7 @@ impl GlowNode {
                 slot_i += 1;
             }
             if u1 {
-                // U_1 = D_1 + tent(U_2) (the last of `up`), for the blend composite
+                // U_1 = D_1 + tent(U_2) (the last of `up`), the composite's input
                 let u1_view = res.up_views.last().ok_or_else(not_prepared)?;
                 let e = [
                     entry(0, slot(slot_i, psize)),
@@ -853,32 +831,24 @@ impl GlowNode {
                     copy_to: None,
                 });
             }
-            // composite, building U_1 = D_1 + tent(U_2) in shared memory (blend: reading U_1)
-            let mut e = vec![entry(0, slot(slot_i, psize)), entry(4, tv(&key.color))];
-            if u1 {
-                e.push(entry(2, tv(res.up_views.last().ok_or_else(not_prepared)?)));
-                e.push(entry(5, wgpu::BindingResource::Sampler(&sampler)));
+            // composite: tent(U_1) (D_1 with one level) onto the color
+            let composite_src = if u1 {
+                res.up_views.last().ok_or_else(not_prepared)?
             } else {
-                e.push(entry(2, tv(&res.down_views[0])));
-                if n > 1 {
-                    e.push(entry(5, tv(up_view(1)?)));
-                }
-            }
+                &res.down_views[0]
+            };
+            let mut e = vec![
+                entry(0, slot(slot_i, psize)),
+                entry(2, tv(composite_src)),
+                entry(4, tv(&key.color)),
+                entry(5, wgpu::BindingResource::Sampler(&sampler)),
+            ];
             if let Some(c) = copy_view {
                 e.push(entry(3, tv(c)));
             }
             passes.push(single(
                 "composite",
-                dispatch(
-                    "composite",
-                    &pipes[1],
-                    &e,
-                    if u1 {
-                        workgroups_2d(w, h)
-                    } else {
-                        [w.div_ceil(32), h.div_ceil(32), 1]
-                    },
-                ),
+                dispatch("composite", &pipes[1], &e, workgroups_2d(w, h)),
                 None,
             ));
             if !rg {
@@ -963,9 +933,9 @@ impl GlowNode {
     }
 }
 
-/// Uniform slots of an `n`-level bloom: down1..n, up(n−1)..up2 and the composite.
+/// Uniform slots of an `n`-level bloom: down1..n, up(n−1)..up1 and the composite.
 fn bloom_slots(n: usize) -> u64 {
-    (n + n.saturating_sub(2) + 1) as u64
+    (n + n.saturating_sub(1) + 1) as u64
 }
 
 /// The binding a mip-writing pass stores into: the mip's view, or the Rg11b10 staging buffer.
@@ -1049,10 +1019,7 @@ impl EffectNode for GlowNode {
         if p.tier == GlowTier::Bloom {
             mip_sizes_into(&mut k.levels, size[0], size[1], p.mips, p.max_mip_dimension);
         }
-        k.u1 = self.blend
-            && p.tier == GlowTier::Bloom
-            && p.mip_format == MipFormat::Rgba16Float
-            && k.levels.len() > 1;
+        k.u1 = p.tier == GlowTier::Bloom && k.levels.len() > 1;
         if !matches!(&self.res, Some(r) if r.key == self.res_scratch) {
             self.ensure_resources(cx.device, self.res_scratch.clone());
         }
