@@ -374,12 +374,6 @@ fn main() -> sfumato::Result<()> {
     let probes: Vec<Probe<'_>> = vec![
         ("classic_l4", classic, 4, &[]),
         ("integrated_l4", Fog::INTEGRATED, 4, &[]),
-        (
-            "integrated_l4_atansel",
-            Fog::INTEGRATED,
-            4,
-            &["PROBE_ATAN_SELECT"],
-        ),
         ("integrated_l1", Fog::INTEGRATED, 1, &[]),
         ("march_l4", Fog::MARCHED, 4, &[]),
         ("march_l4_vol128", m128, 4, &[]),

@@ -88,12 +88,7 @@ impl ShaderComposer {
     /// # Errors
     /// [`Error::Shader`] if a shared module fails to parse (a bug in the crate).
     pub fn new() -> Result<Self> {
-        // pack2x16float / unpack2x16float (core WGSL; naga gates them behind a capability that
-        // wgpu grants from the downlevel flag SHADER_F16_IN_F32, present on every Vulkan, Metal
-        // and DX12 device)
-        let caps = wgpu::naga::valid::Capabilities::default()
-            | wgpu::naga::valid::Capabilities::SHADER_FLOAT16_IN_FLOAT32;
-        let mut composer = Composer::default().with_capabilities(caps);
+        let mut composer = Composer::default();
         for (_, path, source) in COMMON_MODULES {
             let added = composer
                 .add_composable_module(ComposableModuleDescriptor {

@@ -345,12 +345,12 @@ fn only_marched_creates_and_binds_the_noise_volume() {
             assert_eq!(has_volume_slot, wants);
             // view uniform + fog uniform (80 + 8 light slots of 48 bytes) + 4-light buffer (48 bytes
             // a light)
-            // (+ Rgba16Float scratch on the copy path) (+ the half-resolution texture,
-            // Rgba32Uint at ceil(W/2) x ceil(H/2)) (+ the volume)
+            // (+ Rgba16Float scratch on the copy path) (+ the half-resolution textures,
+            // Rgba16Float + R32Float at ceil(W/2) x ceil(H/2)) (+ the volume)
             let view_bytes = std::mem::size_of::<sfumato::view::ViewUniform>() as u64;
             let scratch = if in_place { 0 } else { u64::from(W * H) * 8 };
             let half_bytes = if half {
-                u64::from(W.div_ceil(2) * H.div_ceil(2)) * 16
+                u64::from(W.div_ceil(2) * H.div_ceil(2)) * 12
             } else {
                 0
             };
@@ -572,7 +572,7 @@ fn pipeline_cache_and_allocations_stable() {
         assert_eq!(node.stats().pipelines, before + 2);
         // the march and the composite are two dispatches of one compute pass
         assert_eq!(node.stats().passes_per_frame, 1 + u32::from(!in_place));
-        let half_bytes = 8u64 * 6 * 16;
+        let half_bytes = 8u64 * 6 * 12;
         assert_eq!(node.stats().gpu_bytes, b8 + half_bytes);
         node.set_params(marched(MarchResolution::Full)).unwrap();
         render(&mut node, f16);

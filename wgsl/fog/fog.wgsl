@@ -5,7 +5,7 @@
 //   PASS_MARCH_HALF Marched at half resolution, pass A: one ray per 2x2 block (through its
 //                   centre, to the depth of its farthest / nearest pixel in a checkerboard
 //                   over the blocks), in-scattering rgb + transmittance to
-//                   `half_out` (rgba32uint: two f16 pairs and the ray's segment length);
+//                   `half_out` (rgba16float) and the ray's segment length to `half_len_out`;
 //   PASS_COMPOSITE  pass B: depth-aware (joint bilateral) upsample of pass A's samples and the
 //                   composite out = f T + S at full resolution.
 // Color defs: COLOR_RW (the host color is bound read_write: the pass loads its own pixel and
@@ -113,11 +113,12 @@ const FLAG_WRAP_NOISE: u32 = 2u;
 @group(0) @binding(7) var noise_sampler: sampler;
 #endif
 #ifdef PASS_MARCH_HALF
-// per block: (S.rg, S.b | T) as two f16 pairs, the segment length (f32 bits), 0
-@group(0) @binding(8) var half_out: texture_storage_2d<rgba32uint, write>;
+@group(0) @binding(8) var half_out: texture_storage_2d<rgba16float, write>;
+@group(0) @binding(9) var half_len_out: texture_storage_2d<r32float, write>;
 #endif
 #ifdef PASS_COMPOSITE
-@group(0) @binding(8) var half_in: texture_2d<u32>;
+@group(0) @binding(8) var half_in: texture_2d<f32>;
+@group(0) @binding(9) var half_len_in: texture_2d<f32>;
 #endif
 
 #ifndef PASS_COMPOSITE
@@ -509,9 +510,8 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let end = segment_end_at(vec2<f32>(base) + vec2<f32>(1.0), best_depth);
     let m = march(end, best);
     let v = vec4<f32>(sanitize(m.s.x), sanitize(m.s.y), sanitize(m.s.z), clamp(select(m.tr, 0.0, is_nan_f32(m.tr)), 0.0, 1.0));
-    // one texel per block, so the composite reads each tap with one load
-    let packed = vec4<u32>(pack2x16float(v.xy), pack2x16float(v.zw), bitcast<u32>(length(end)), 0u);
-    textureStore(half_out, vec2<i32>(gid.xy), packed);
+    textureStore(half_out, vec2<i32>(gid.xy), v);
+    textureStore(half_len_out, vec2<i32>(gid.xy), vec4<f32>(length(end), 0.0, 0.0, 0.0));
 }
 #else
 #ifdef PASS_COMPOSITE
@@ -546,9 +546,8 @@ fn shade(id: vec2<u32>, f: vec4<f32>, depth: f32) -> vec4<f32> {
     let taps = 4u;
 #endif
     for (var k = 0u; k < taps; k++) {
-        let h = textureLoad(half_in, coords[k], 0);
-        let v = vec4<f32>(unpack2x16float(h.x), unpack2x16float(h.y));
-        let dl = abs(bitcast<f32>(h.z) - lp);
+        let v = textureLoad(half_in, coords[k], 0);
+        let dl = abs(textureLoad(half_len_in, coords[k], 0).r - lp);
         let w = bil[k] * max(1.0 - dl * inv_tol, 0.0);
         acc += v * w;
         wsum += w;

@@ -61,7 +61,7 @@
 //! Classic and Integrated never create or bind the noise volume (the shader defs strip that
 //! path); only Marched with [`crate::noise::NoiseSource::Volume`] asks the scene for one
 //! ([`Fog::volume`], default 64³ R8). The node owns two uniforms and the light buffer,
-//! at half resolution one ⌈w/2⌉×⌈h/2⌉ Rgba32Uint texture (`S, T` as f16 pairs and `L` as f32, 16 B per block), and —
+//! at half resolution two ⌈w/2⌉×⌈h/2⌉ textures (Rgba16Float `S, T` and R32Float `L`), and —
 //! only where the host color cannot be bound `read_write`
 //! ([`crate::node::FrameTargets::color_read_write`]) — a scratch copy of the color (one compute
 //! copy per frame, timed as `fog/copy`).

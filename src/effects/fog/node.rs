@@ -29,12 +29,10 @@ const SHADER: &str = include_str!("../../../wgsl/fog/fog.wgsl");
 /// per-ray terms in registers). More lights share one variant that reads the storage buffer.
 pub const MAX_LIGHT_SLOTS: usize = 8;
 
-/// Format of the half-resolution march texture: per 2×2 block the in-scattering rgb and the
-/// transmittance as two f16 pairs (`pack2x16float`) and the ray's segment length (f32 bits),
-/// one texel, so the composite reads each of its 4 samples with one load (with two textures,
-/// Rgba16Float + R32Float, the 4 samples cost 0.016 of the composite's 0.039 ms on an H100 at
-/// 1920×1080: timed against the same composite reading 1 sample).
-pub const HALF_MARCH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Uint;
+/// Format of the half-resolution march texture (in-scattering rgb + transmittance).
+pub const HALF_MARCH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+/// Format of the half-resolution segment-length texture.
+pub const HALF_LENGTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
 
 /// `FogParams.flags`: depth-buffer values grow with distance.
 const FLAG_DEPTH_GROWS: u32 = 1;
@@ -151,6 +149,7 @@ impl Owned {
 /// The half-resolution march's textures (Marched with [`MarchResolution::Half`]).
 struct HalfTextures {
     march: Owned,
+    length: Owned,
 }
 
 struct BindCache {
@@ -212,7 +211,8 @@ struct KeyInputs {
 ///   [`NodeStats::gpu_bytes`];
 /// - then one compute pass `fog/<tier>`: one dispatch, or for Marched with
 ///   [`MarchResolution::Half`] two: the march (one ray per 2×2 block into two node-owned
-///   ⌈w/2⌉×⌈h/2⌉ texture of [`HALF_MARCH_FORMAT`], 16 bytes per block) and the composite (the depth-aware upsample and `out = f·T + S`); wgpu orders the
+///   ⌈w/2⌉×⌈h/2⌉ textures, [`HALF_MARCH_FORMAT`] and [`HALF_LENGTH_FORMAT`], 12 bytes per
+///   block) and the composite (the depth-aware upsample and `out = f·T + S`); wgpu orders the
 ///   march's writes before the composite's reads, and the second pass boundary is saved.
 ///
 /// Both color paths give the same pixels. With 0 lights the pass still runs: it sanitizes the
@@ -586,18 +586,11 @@ fn create_pipeline(
         PassKind::MarchHalf => {
             let w = wgpu::StorageTextureAccess::WriteOnly;
             entries.push(storage(8, w, HALF_MARCH_FORMAT));
+            entries.push(storage(9, w, HALF_LENGTH_FORMAT));
         }
         PassKind::Composite => {
-            entries.push(wgpu::BindGroupLayoutEntry {
-                binding: 8,
-                visibility: cs,
-                ty: wgpu::BindingType::Texture {
-                    sample_type: wgpu::TextureSampleType::Uint,
-                    view_dimension: wgpu::TextureViewDimension::D2,
-                    multisampled: false,
-                },
-                count: None,
-            });
+            entries.push(texture(8));
+            entries.push(texture(9));
         }
         PassKind::Full => {}
     }
@@ -680,6 +673,7 @@ fn create_bind_group(
     if kind != PassKind::Full {
         let half = r.half.ok_or_else(|| missing(Slot::HdrColor))?;
         entries.push(view(8, &half.march.view));
+        entries.push(view(9, &half.length.view));
     }
     Ok(device.create_bind_group(&wgpu::BindGroupDescriptor {
         label: Some("sfumato fog"),
@@ -890,6 +884,13 @@ impl EffectNode for FogNode {
                         HALF_MARCH_FORMAT,
                         usage,
                     ),
+                    length: Owned::new(
+                        device,
+                        "sfumato fog half length",
+                        hsize,
+                        HALF_LENGTH_FORMAT,
+                        usage,
+                    ),
                 });
                 self.generation += 1;
             }
@@ -1044,7 +1045,10 @@ impl EffectNode for FogNode {
                 + buf(&self.fog_buffer)
                 + buf(&self.light_buffer)
                 + self.scratch.as_ref().map_or(0, |s| s.bytes)
-                + self.half.as_ref().map_or(0, |h| h.march.bytes),
+                + self
+                    .half
+                    .as_ref()
+                    .map_or(0, |h| h.march.bytes + h.length.bytes),
             passes_per_frame: u32::from(!in_place) + 1,
             noise_volume: self.volume.is_some() && self.reads_volume(),
         }

@@ -447,8 +447,8 @@ impl GlowNode {
             down = t;
             down_views = v;
             bytes += chain_bytes(&key.levels);
-            // U_k for levels 2..n-1 (1-based; up index k - 2): U_n is D_n, and the composite
-            // builds U_1 in shared memory.
+            // U_k for levels 2..n-1 (1-based; up index k - 2) in the mip format, then U_1
+            // (last): U_n is D_n.
             if n > 2 {
                 let mid = &key.levels[1..n as usize - 1];
                 let (t, v) = make("sfumato glow up level", mid);
@@ -752,7 +752,7 @@ impl GlowNode {
                 rg.then_some((Chain::Down, 0, levels[0])),
             ));
             slot_i += 1;
-            // The small levels: down2..n, then up(n-1)..up2, in one pass (Rgba16Float chains)
+            // The small levels: down2..n, then up(n-1)..up1, in one pass (Rgba16Float chains)
             // or one pass each (Rg11b10: a staging copy follows every level).
             let mut chain: Vec<(String, PlannedDispatch, Option<StagingCopy>)> = Vec::new();
             for k in 1..n {
@@ -871,7 +871,7 @@ impl GlowNode {
     }
 
     /// Fills the per-pass uniforms (no allocation once warm). The slots follow the order of
-    /// [`GlowNode::build_plan`]: down1, down2..n, up(n−1)..up2, composite.
+    /// [`GlowNode::build_plan`]: down1, down2..n, up(n−1)..up2, up1, composite.
     fn write_uniforms(&mut self, queue: &wgpu::Queue, size: [u32; 2]) {
         let Some(res) = &self.res else { return };
         let p = &self.params;
