@@ -211,23 +211,47 @@ fn segment_end(id: vec2<u32>, depth: f32) -> vec3<f32> {
 fn fog_color(f: vec3<f32>, end: vec3<f32>, id: vec2<u32>) -> vec3<f32> {
     let len2 = dot(end, end);
     let inv_len2 = select(0.0, 1.0 / len2, len2 > 0.0);
-    var sum_a = 0.0;
-    var sum_la = vec3<f32>(0.0);
+    var acc = vec4<f32>(0.0);
+#ifdef PROBE_UNROLL
+    // measurement probe: the light loop written out (constant slot indices)
+    let n = light_count();
+    acc += classic_light(light(0u), end, inv_len2);
+    if (n > 1u) { acc += classic_light(light(1u), end, inv_len2); }
+    if (n > 2u) { acc += classic_light(light(2u), end, inv_len2); }
+    if (n > 3u) { acc += classic_light(light(3u), end, inv_len2); }
+    if (n > 4u) { acc += classic_light(light(4u), end, inv_len2); }
+    if (n > 5u) { acc += classic_light(light(5u), end, inv_len2); }
+    if (n > 6u) { acc += classic_light(light(6u), end, inv_len2); }
+    if (n > 7u) { acc += classic_light(light(7u), end, inv_len2); }
+#else
     for (var i = 0u; i < light_count(); i++) {
-        let l = light(i);
-        let t = clamp(dot(l.position, end) * inv_len2, 0.0, 1.0);
-        let r = l.position - end * t;
-        let a = 1.0 / (l.c + l.q * dot(r, r));
-        sum_a += a;
-        sum_la += l.color * a;
+        acc += classic_light(light(i), end, inv_len2);
     }
-    return f * max(1.0 - sum_a, 0.0) + fog.mist_color * sum_la;
+#endif
+    return f * max(1.0 - acc.w, 0.0) + fog.mist_color * acc.xyz;
+}
+
+/// One light's (l a, a) for the segment to `end` (inv_len2 = 1 / |end|^2, 0 at the camera).
+fn classic_light(l: FogLight, end: vec3<f32>, inv_len2: f32) -> vec4<f32> {
+    let t = clamp(dot(l.position, end) * inv_len2, 0.0, 1.0);
+    let r = l.position - end * t;
+    let a = 1.0 / (l.c + l.q * dot(r, r));
+    return vec4<f32>(l.color * a, a);
 }
 #endif
 
 #ifdef TIER_INTEGRATED
 /// atan(r) / r on [0, 1] as a polynomial in r^2 (Chebyshev fit, relative error 1.2e-7).
 fn atanc_poly(r2: f32) -> f32 {
+#ifdef PROBE_POLY5
+    // measurement probe: degree 5 in r^2 (least squares, relative error 5.0e-6)
+    var q = -0.013187235221266747;
+    q = q * r2 + 0.05673525109887123;
+    q = q * r2 - 0.12057935446500778;
+    q = q * r2 + 0.19539514183998108;
+    q = q * r2 - 0.3329635262489319;
+    return q * r2 + 0.9999949932098389;
+#endif
     var p = -0.00455979211255908;
     p = p * r2 + 0.023780519142746925;
     p = p * r2 - 0.05882975459098816;
@@ -266,31 +290,48 @@ fn atan2_over_y(y: f32, x: f32) -> f32 {
 /// needs ab <= -1 with a >= 0 >= b, hence y = a - b >= 2.)
 fn fog_color(f: vec3<f32>, end: vec3<f32>, id: vec2<u32>) -> vec3<f32> {
     let len = length(end);
-    var tau = 0.0;
-    var e = vec3<f32>(0.0);
+    var acc = vec4<f32>(0.0);
     if (len > 0.0) {
         let dir = end * (1.0 / len);
         let sl = fog.density * len;
+#ifdef PROBE_UNROLL
+        // measurement probe: the light loop written out (constant slot indices)
+        let n = light_count();
+        acc += integrated_light(light(0u), dir, len, sl);
+        if (n > 1u) { acc += integrated_light(light(1u), dir, len, sl); }
+        if (n > 2u) { acc += integrated_light(light(2u), dir, len, sl); }
+        if (n > 3u) { acc += integrated_light(light(3u), dir, len, sl); }
+        if (n > 4u) { acc += integrated_light(light(4u), dir, len, sl); }
+        if (n > 5u) { acc += integrated_light(light(5u), dir, len, sl); }
+        if (n > 6u) { acc += integrated_light(light(6u), dir, len, sl); }
+        if (n > 7u) { acc += integrated_light(light(7u), dir, len, sl); }
+#else
         for (var i = 0u; i < light_count(); i++) {
-            let l = light(i);
-            let x0 = dot(l.position, dir);
-            let r = l.position - dir * x0;
-            let area = l.c + l.q * dot(r, r);
-            let ra = inverseSqrt(area);
-            let k = l.sqrt_q * ra;
-            let kx = k * x0;
-            let y = k * len;
-            let x = 1.0 - kx * (y - kx);
-            let t = sl * (ra * ra) * atan2_over_y(y, x);
-            tau += t;
-            e += l.color * t;
+            acc += integrated_light(light(i), dir, len, sl);
         }
+#endif
     }
+    let tau = acc.w;
+    let e = acc.xyz;
     let ex = exp2(-LOG2E * tau);
     // (1 - e^-tau) / tau, 1 at tau = 0 (the series below 0.05)
     let phi_series = 1.0 - tau * (0.5 - tau * (1.0 / 6.0 - tau * (1.0 / 24.0)));
     let phi = select((1.0 - ex) / tau, phi_series, tau < 0.05);
     return f * ex + fog.mist_color * e * phi;
+}
+
+/// One light's (l tau_i, tau_i) along the unit direction `dir` over length `len` (sl = sigma len).
+fn integrated_light(l: FogLight, dir: vec3<f32>, len: f32, sl: f32) -> vec4<f32> {
+    let x0 = dot(l.position, dir);
+    let r = l.position - dir * x0;
+    let area = l.c + l.q * dot(r, r);
+    let ra = inverseSqrt(area);
+    let k = l.sqrt_q * ra;
+    let kx = k * x0;
+    let y = k * len;
+    let x = 1.0 - kx * (y - kx);
+    let t = sl * (ra * ra) * atan2_over_y(y, x);
+    return vec4<f32>(l.color * t, t);
 }
 #endif
 

@@ -1108,6 +1108,9 @@ mod tests {
             &["PASS_COMPOSITE"],
             &["PASS_COMPOSITE", "COLOR_RW", "OUT_RGBA32F"],
             &["PASS_COMPOSITE", "PROBE_ONE_TAP"],
+            &["TIER_INTEGRATED", "PROBE_POLY5"],
+            &["TIER_INTEGRATED", "PROBE_UNROLL"],
+            &["TIER_CLASSIC", "PROBE_UNROLL"],
         ] {
             let mut d: ShaderDefs = defs.iter().map(|k| (*k, ShaderDef::Bool(true))).collect();
             c.compose(SHADER_PATH, SHADER, &d).unwrap();
