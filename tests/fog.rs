@@ -343,18 +343,18 @@ fn only_marched_creates_and_binds_the_noise_volume() {
                 .inputs()
                 .contains(&sfumato::Slot::NoiseVolume);
             assert_eq!(has_volume_slot, wants);
-            // view uniform + fog uniform (80 + 8 light slots of 48 bytes) + 4-light buffer (48 bytes
+            // fog uniform (144 + 8 light slots of 48 bytes; the view reaches the shader through
+            // its ray columns) + 4-light buffer (48 bytes
             // a light)
             // (+ Rgba16Float scratch on the copy path) (+ the half-resolution textures,
             // Rgba16Float + R32Float at ceil(W/2) x ceil(H/2)) (+ the volume)
-            let view_bytes = std::mem::size_of::<sfumato::view::ViewUniform>() as u64;
             let scratch = if in_place { 0 } else { u64::from(W * H) * 8 };
             let half_bytes = if half {
                 u64::from(W.div_ceil(2) * H.div_ceil(2)) * 12
             } else {
                 0
             };
-            let node_bytes = view_bytes + 80 + 8 * 48 + 4 * 48 + scratch + half_bytes;
+            let node_bytes = 144 + 8 * 48 + 4 * 48 + scratch + half_bytes;
             let vol = scene.noise_volume().map_or(0, |v| v.bytes());
             assert_eq!(s.gpu_bytes, node_bytes + vol, "{what}");
         }

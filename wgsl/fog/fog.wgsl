@@ -16,7 +16,6 @@
 // bound; Marched keeps their per-ray terms in the lanes of plain vec4 registers, no arrays;
 // absent: the lights are read from the storage buffer).
 // Formulas: src/effects/fog/mod.rs; the f64 reference is src/effects/fog/reference.rs.
-#import sfumato::view::View
 #import sfumato::math::{is_finite_f32, is_nan_f32, F16_MAX}
 #ifdef TIER_MARCHED
 #import sfumato::noise::pcg_hash
@@ -69,6 +68,13 @@ struct FogParams {
     depth_tolerance: f32,
     /// FLAG_* bits.
     flags: u32,
+    /// The camera-relative world_from_clip with the pixel-to-NDC map folded in (computed in f64
+    /// on the CPU): the homogeneous point of target position pos (pixels) at depth-buffer value
+    /// d is ray_x pos.x + ray_y pos.y + ray_0 + ray_depth d.
+    ray_x: vec4<f32>,
+    ray_y: vec4<f32>,
+    ray_0: vec4<f32>,
+    ray_depth: vec4<f32>,
     /// The first min(light_count, 8) lights (the LIGHT_SLOTS variants read them from here:
     /// with a constant loop bound they become uniform operands, no per-pixel loads).
     slots: array<FogLight, 8>,
@@ -80,8 +86,6 @@ const FLAG_DEPTH_GROWS: u32 = 1u;
 /// to [0, 1) every step.
 const FLAG_WRAP_NOISE: u32 = 2u;
 
-/// A camera-relative view: world_from_clip maps clip space to positions relative to the camera.
-@group(0) @binding(0) var<uniform> view: View;
 @group(0) @binding(1) var<uniform> fog: FogParams;
 #ifndef PASS_COMPOSITE
 @group(0) @binding(2) var<storage, read> lights: array<FogLight>;
@@ -187,12 +191,11 @@ fn load_depth(id: vec2<u32>) -> f32 {
 /// (reverse-Z infinite sky), points behind the camera and points beyond max_distance become the
 /// point at max_distance along the view direction through depth 0.5. (The reconstruction at
 /// depth 0.5 is the one at `depth` plus column 2 of world_from_clip times 0.5 - depth: one
-/// matrix product per ray.)
+/// product per ray, with the pixel-to-NDC map folded into the uniform's ray_* columns.)
 fn segment_end_at(pos: vec2<f32>, depth: f32) -> vec3<f32> {
-    let uv = pos / vec2<f32>(fog.size);
-    let ndc = vec4<f32>(uv.x * 2.0 - 1.0, 1.0 - uv.y * 2.0, depth, 1.0);
-    let h = view.world_from_clip * ndc;
-    let hd = h + view.world_from_clip[2] * (0.5 - depth);
+    let base = fog.ray_x * pos.x + fog.ray_y * pos.y + fog.ray_0;
+    let h = base + fog.ray_depth * depth;
+    let hd = base + fog.ray_depth * 0.5;
     let p = h.xyz / h.w;
     let dir = hd.xyz * (inverseSqrt(dot(hd.xyz, hd.xyz)) * sign(hd.w));
     let len = length(p);
@@ -212,8 +215,9 @@ fn fog_color(f: vec3<f32>, end: vec3<f32>, id: vec2<u32>) -> vec3<f32> {
     let len2 = dot(end, end);
     let inv_len2 = select(0.0, 1.0 / len2, len2 > 0.0);
     var acc = vec4<f32>(0.0);
-#ifdef PROBE_UNROLL
-    // measurement probe: the light loop written out (constant slot indices)
+#ifdef LIGHT_SLOTS
+    // the loop written out: constant slot indices (uniform operands; the loop form measured
+    // 0.0250 against 0.0215 ms for 4 lights at 1920x1080 on an H100)
     let n = light_count();
     acc += classic_light(light(0u), end, inv_len2);
     if (n > 1u) { acc += classic_light(light(1u), end, inv_len2); }
@@ -241,25 +245,16 @@ fn classic_light(l: FogLight, end: vec3<f32>, inv_len2: f32) -> vec4<f32> {
 #endif
 
 #ifdef TIER_INTEGRATED
-/// atan(r) / r on [0, 1] as a polynomial in r^2 (Chebyshev fit, relative error 1.2e-7).
+/// atan(r) / r on [0, 1] as a polynomial of degree 5 in r^2 (relative-error least squares,
+/// max relative error 5.0e-6; the degree-7 fit, 1.2e-7, cost 0.7 us more at 4 lights and
+/// 1920x1080 on an H100, invisible at f16 output whose step is 4.9e-4).
 fn atanc_poly(r2: f32) -> f32 {
-#ifdef PROBE_POLY5
-    // measurement probe: degree 5 in r^2 (least squares, relative error 5.0e-6)
     var q = -0.013187235221266747;
     q = q * r2 + 0.05673525109887123;
     q = q * r2 - 0.12057935446500778;
     q = q * r2 + 0.19539514183998108;
     q = q * r2 - 0.3329635262489319;
     return q * r2 + 0.9999949932098389;
-#endif
-    var p = -0.00455979211255908;
-    p = p * r2 + 0.023780519142746925;
-    p = p * r2 - 0.05882975459098816;
-    p = p * r2 + 0.09868865460157394;
-    p = p * r2 - 0.14003290235996246;
-    p = p * r2 + 0.19966961443424225;
-    p = p * r2 - 0.3333181142807007;
-    return p * r2 + 0.9999998807907104;
 }
 
 /// atan2(y, x) / y for y >= 0 and (x, y) != (0, 0); 1/x as y -> 0 with x > 0. One reciprocal;
@@ -294,8 +289,8 @@ fn fog_color(f: vec3<f32>, end: vec3<f32>, id: vec2<u32>) -> vec3<f32> {
     if (len > 0.0) {
         let dir = end * (1.0 / len);
         let sl = fog.density * len;
-#ifdef PROBE_UNROLL
-        // measurement probe: the light loop written out (constant slot indices)
+#ifdef LIGHT_SLOTS
+        // the loop written out (see Classic; Integrated 4 lights: 0.0348 against 0.0293 ms)
         let n = light_count();
         acc += integrated_light(light(0u), dir, len, sl);
         if (n > 1u) { acc += integrated_light(light(1u), dir, len, sl); }

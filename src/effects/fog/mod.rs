@@ -60,7 +60,8 @@
 //! # Resources
 //! Classic and Integrated never create or bind the noise volume (the shader defs strip that
 //! path); only Marched with [`crate::noise::NoiseSource::Volume`] asks the scene for one
-//! ([`Fog::volume`], default 64³ R8). The node owns two uniforms and the light buffer,
+//! ([`Fog::volume`], default 64³ R8). The node owns one uniform (its parameters, the view as
+//! four ray columns and up to 8 lights) and the light buffer,
 //! at half resolution two ⌈w/2⌉×⌈h/2⌉ textures (Rgba16Float `S, T` and R32Float `L`), and —
 //! only where the host color cannot be bound `read_write`
 //! ([`crate::node::FrameTargets::color_read_write`]) — a scratch copy of the color (one compute

@@ -18,7 +18,7 @@ use crate::node::{
 };
 use crate::noise::{NoiseSource, NoiseVolume};
 use crate::shader::{ShaderDef, ShaderDefs};
-use crate::view::{wrap_time, View, ViewUniform};
+use crate::view::{wrap_time, View};
 
 const LABEL: &str = "fog";
 const SHADER_PATH: &str = "wgsl/fog/fog.wgsl";
@@ -61,6 +61,12 @@ pub(crate) struct FogUniform {
     half_size: [u32; 2],
     depth_tolerance: f32,
     flags: u32,
+    /// The camera-relative `world_from_clip` with the pixel → NDC map folded in (see
+    /// [`ray_columns`]).
+    ray_x: [f32; 4],
+    ray_y: [f32; 4],
+    ray_0: [f32; 4],
+    ray_depth: [f32; 4],
     /// The first `min(light_count, MAX_LIGHT_SLOTS)` lights (what the `LIGHT_SLOTS` variants
     /// read: uniform operands instead of per-pixel buffer loads).
     slots: [LightGpu; MAX_LIGHT_SLOTS],
@@ -228,7 +234,6 @@ pub struct FogNode {
     lights: Vec<FogLight>,
     volume: Option<Arc<NoiseVolume>>,
     pipelines: PipelineCache<FogPipeline>,
-    view_buffer: Option<wgpu::Buffer>,
     fog_buffer: Option<wgpu::Buffer>,
     light_buffer: Option<wgpu::Buffer>,
     light_staging: Vec<LightGpu>,
@@ -267,7 +272,6 @@ impl FogNode {
             lights: lights.to_vec(),
             volume,
             pipelines: PipelineCache::default(),
-            view_buffer: None,
             fog_buffer: None,
             light_buffer: None,
             light_staging: Vec::new(),
@@ -441,20 +445,26 @@ impl FogNode {
     }
 }
 
-/// A camera-relative copy of the view: `world_from_clip` maps clip space to world positions
-/// minus the camera position, computed in f64 (so 1e6 world coordinates keep their precision).
-fn relative_view_uniform(view: &View) -> ViewUniform {
-    let mut u = view.uniform();
+/// The view matrix without its translation (camera-relative world space), in f64.
+fn relative_view_from_world(view: &View) -> glam::DMat4 {
     let mut v = view.view_from_world.as_dmat4();
     v.w_axis = DVec4::new(0.0, 0.0, 0.0, 1.0);
-    let clip = view.clip_from_view.as_dmat4() * v;
-    let f = |m: glam::DMat4| m.as_mat4().to_cols_array_2d();
-    u.view_from_world = f(v);
-    u.clip_from_world = f(clip);
-    u.world_from_view = f(v.inverse());
-    u.world_from_clip = f(clip.inverse());
-    u.camera_position = [0.0, 0.0, 0.0, 1.0];
-    u
+    v
+}
+
+/// The columns `(ray_x, ray_y, ray_0, ray_depth)` of the camera-relative `world_from_clip` M
+/// with the map from target position `(x, y)` (pixels, `w × h`) to NDC `(2x/w − 1, 1 − 2y/h)`
+/// folded in, in f64: `M·(ndc, d, 1) = ray_x·x + ray_y·y + ray_0 + ray_depth·d`.
+fn ray_columns(view: &View, w: u32, h: u32) -> [[f32; 4]; 4] {
+    let m = (view.clip_from_view.as_dmat4() * relative_view_from_world(view)).inverse();
+    let (w, h) = (f64::from(w.max(1)), f64::from(h.max(1)));
+    let f = |v: DVec4| v.as_vec4().to_array();
+    [
+        f(m.x_axis * (2.0 / w)),
+        f(m.y_axis * (-2.0 / h)),
+        f(m.w_axis - m.x_axis + m.y_axis),
+        f(m.z_axis),
+    ]
 }
 
 /// Whether depth-buffer values grow with distance for `view`'s projection (standard depth:
@@ -530,7 +540,7 @@ fn create_pipeline(
         },
         count: None,
     };
-    let mut entries = vec![uniform(0), uniform(1)];
+    let mut entries = vec![uniform(1)];
     if kind != PassKind::Composite {
         entries.push(wgpu::BindGroupLayoutEntry {
             binding: 2,
@@ -616,7 +626,6 @@ fn create_pipeline(
 
 /// The resources a bind group of this node may use.
 struct BindResources<'a> {
-    view: &'a wgpu::Buffer,
     fog: &'a wgpu::Buffer,
     lights: &'a wgpu::Buffer,
     /// The scratch copy of the color (copy path).
@@ -639,16 +648,10 @@ fn create_bind_group(
         binding,
         resource: wgpu::BindingResource::TextureView(v),
     };
-    let mut entries = vec![
-        wgpu::BindGroupEntry {
-            binding: 0,
-            resource: r.view.as_entire_binding(),
-        },
-        wgpu::BindGroupEntry {
-            binding: 1,
-            resource: r.fog.as_entire_binding(),
-        },
-    ];
+    let mut entries = vec![wgpu::BindGroupEntry {
+        binding: 1,
+        resource: r.fog.as_entire_binding(),
+    }];
     if kind != PassKind::Composite {
         entries.push(wgpu::BindGroupEntry {
             binding: 2,
@@ -741,18 +744,7 @@ impl EffectNode for FogNode {
             })?;
         }
 
-        // uniforms
-        let view_u = relative_view_uniform(cx.view);
-        let view_buffer = self.view_buffer.get_or_insert_with(|| {
-            device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("sfumato fog view"),
-                size: std::mem::size_of::<ViewUniform>() as u64,
-                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            })
-        });
-        cx.queue
-            .write_buffer(view_buffer, 0, bytemuck::bytes_of(&view_u));
+        // uniforms (the view reaches the shader through the ray columns of FogParams)
         let (width, height) = (targets.width(), targets.height());
         let half = [width.div_ceil(2), height.div_ceil(2)];
         let p = &self.params;
@@ -776,6 +768,7 @@ impl EffectNode for FogNode {
                 sqrt_q: l.attenuation.q.sqrt(),
                 pad: [0.0; 3],
             }));
+        let rays = ray_columns(cx.view, width, height);
         let mut fog_u = FogUniform {
             mist_color: p.mist_color.to_array(),
             density: p.density,
@@ -791,6 +784,10 @@ impl EffectNode for FogNode {
             half_size: half,
             depth_tolerance: UPSAMPLE_DEPTH_TOLERANCE,
             flags,
+            ray_x: rays[0],
+            ray_y: rays[1],
+            ray_0: rays[2],
+            ray_depth: rays[3],
             slots: [LightGpu::default(); MAX_LIGHT_SLOTS],
         };
         for (slot, l) in fog_u.slots.iter_mut().zip(&self.light_staging) {
@@ -912,7 +909,6 @@ impl EffectNode for FogNode {
             self.bind.push(b);
         } else {
             let res = BindResources {
-                view: view_buffer,
                 fog: fog_buffer,
                 lights: light_buffer,
                 scratch: self.scratch.as_ref().map(|s| &s.view),
@@ -1041,8 +1037,7 @@ impl EffectNode for FogNode {
         let in_place = self.plan.as_ref().is_some_and(|p| p.in_place);
         NodeStats {
             pipelines: self.pipelines.len() + self.copy.pipelines(),
-            gpu_bytes: buf(&self.view_buffer)
-                + buf(&self.fog_buffer)
+            gpu_bytes: buf(&self.fog_buffer)
                 + buf(&self.light_buffer)
                 + self.scratch.as_ref().map_or(0, |s| s.bytes)
                 + self
@@ -1108,9 +1103,6 @@ mod tests {
             &["PASS_COMPOSITE"],
             &["PASS_COMPOSITE", "COLOR_RW", "OUT_RGBA32F"],
             &["PASS_COMPOSITE", "PROBE_ONE_TAP"],
-            &["TIER_INTEGRATED", "PROBE_POLY5"],
-            &["TIER_INTEGRATED", "PROBE_UNROLL"],
-            &["TIER_CLASSIC", "PROBE_UNROLL"],
         ] {
             let mut d: ShaderDefs = defs.iter().map(|k| (*k, ShaderDef::Bool(true))).collect();
             c.compose(SHADER_PATH, SHADER, &d).unwrap();
