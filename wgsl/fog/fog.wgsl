@@ -186,13 +186,19 @@ fn load_depth(id: vec2<u32>) -> f32 {
     return textureLoad(scene_depth, vec2<i32>(id), 0);
 }
 
-/// End point of the segment through the target point `pos` (pixel units: a pixel's centre is
+/// The segment (end point and length) through the target point `pos` (pixel units: a pixel's centre is
 /// id + 0.5) with depth-buffer value `depth`, relative to the camera. Non-finite reconstructions
 /// (reverse-Z infinite sky), points behind the camera and points beyond max_distance become the
 /// point at max_distance along the view direction through depth 0.5. (The reconstruction at
 /// depth 0.5 is the one at `depth` plus column 2 of world_from_clip times 0.5 - depth: one
 /// product per ray, with the pixel-to-NDC map folded into the uniform's ray_* columns.)
-fn segment_end_at(pos: vec2<f32>, depth: f32) -> vec3<f32> {
+/// A segment camera -> end (camera-relative) and its length.
+struct Segment {
+    end: vec3<f32>,
+    len: f32,
+}
+
+fn segment_at(pos: vec2<f32>, depth: f32) -> Segment {
     let base = fog.ray_x * pos.x + fog.ray_y * pos.y + fog.ray_0;
     let h = base + fog.ray_depth * depth;
     let hd = base + fog.ray_depth * 0.5;
@@ -200,19 +206,20 @@ fn segment_end_at(pos: vec2<f32>, depth: f32) -> vec3<f32> {
     let dir = hd.xyz * (inverseSqrt(dot(hd.xyz, hd.xyz)) * sign(hd.w));
     let len = length(p);
     let sky = !is_finite_f32(len) || !(len <= fog.max_distance) || dot(p, dir) < 0.0;
-    return select(p, dir * fog.max_distance, sky);
+    return Segment(select(p, dir * fog.max_distance, sky), select(len, fog.max_distance, sky));
 }
 
-/// The segment end of pixel `id`.
-fn segment_end(id: vec2<u32>, depth: f32) -> vec3<f32> {
-    return segment_end_at(vec2<f32>(id) + vec2<f32>(0.5), depth);
+/// The segment of pixel `id`.
+fn segment(id: vec2<u32>, depth: f32) -> Segment {
+    return segment_at(vec2<f32>(id) + vec2<f32>(0.5), depth);
 }
 
 #ifdef TIER_CLASSIC
 /// The seed: a_i = 1 / (c + q d^2), d from the light to the closest point of the segment
 /// (t clamped to [0, 1]); out = f max(0, 1 - sum a) + m sum l a.
-fn fog_color(f: vec3<f32>, end: vec3<f32>, id: vec2<u32>) -> vec3<f32> {
-    let len2 = dot(end, end);
+fn fog_color(f: vec3<f32>, seg: Segment, id: vec2<u32>) -> vec3<f32> {
+    let end = seg.end;
+    let len2 = seg.len * seg.len;
     let inv_len2 = select(0.0, 1.0 / len2, len2 > 0.0);
     var acc = vec4<f32>(0.0);
 #ifdef LIGHT_SLOTS
@@ -249,6 +256,14 @@ fn classic_light(l: FogLight, end: vec3<f32>, inv_len2: f32) -> vec4<f32> {
 /// max relative error 5.0e-6; the degree-7 fit, 1.2e-7, cost 0.7 us more at 4 lights and
 /// 1920x1080 on an H100, invisible at f16 output whose step is 4.9e-4).
 fn atanc_poly(r2: f32) -> f32 {
+#ifdef PROBE_POLY4
+    // measurement probe: degree 4 (least squares, max relative error 3.4e-5)
+    var d = 0.023372147232294083;
+    d = d * r2 - 0.09092891961336136;
+    d = d * r2 + 0.18457837402820587;
+    d = d * r2 - 0.33156895637512207;
+    return d * r2 + 0.9999656677246094;
+#endif
     var q = -0.013187235221266747;
     q = q * r2 + 0.05673525109887123;
     q = q * r2 - 0.12057935446500778;
@@ -265,6 +280,17 @@ fn atan2_over_y(y: f32, x: f32) -> f32 {
     let inv = 1.0 / big;
     let r = min(ax, y) * inv;
     let p = atanc_poly(r * r);
+#ifdef PROBE_ATAN_RARE
+    // measurement probe: selects for the two cases with one reciprocal, a branch for the rare
+    // x <= 0, y <= |x| (there y >= 2)
+    let rp = r * p;
+    let shallow = y <= ax;
+    var res = select((HALF_PI + select(-rp, rp, x < 0.0)) * inv, p * inv, shallow);
+    if (shallow && x <= 0.0) {
+        res = (PI - rp) / y;
+    }
+    return res;
+#endif
     if (y <= ax) {
         if (x > 0.0) {
             // atan(y/x) / y = p / x
@@ -283,31 +309,33 @@ fn atan2_over_y(y: f32, x: f32) -> f32 {
 /// cancellation, whatever the signs of a and b), so
 /// W = L atan2(y, x) / y with y = kL, x = 1 - (k x0)(k (L - x0)); never divides by k. (x <= 0
 /// needs ab <= -1 with a >= 0 >= b, hence y = a - b >= 2.)
-fn fog_color(f: vec3<f32>, end: vec3<f32>, id: vec2<u32>) -> vec3<f32> {
-    let len = length(end);
+fn fog_color(f: vec3<f32>, seg: Segment, id: vec2<u32>) -> vec3<f32> {
+    let end = seg.end;
+    let len = seg.len;
     var acc = vec4<f32>(0.0);
+    // sigma L multiplies every light's term: once, after the sum
+    let sl = fog.density * len;
     if (len > 0.0) {
         let dir = end * (1.0 / len);
-        let sl = fog.density * len;
 #ifdef LIGHT_SLOTS
         // the loop written out (see Classic; Integrated 4 lights: 0.0348 against 0.0293 ms)
         let n = light_count();
-        acc += integrated_light(light(0u), dir, len, sl);
-        if (n > 1u) { acc += integrated_light(light(1u), dir, len, sl); }
-        if (n > 2u) { acc += integrated_light(light(2u), dir, len, sl); }
-        if (n > 3u) { acc += integrated_light(light(3u), dir, len, sl); }
-        if (n > 4u) { acc += integrated_light(light(4u), dir, len, sl); }
-        if (n > 5u) { acc += integrated_light(light(5u), dir, len, sl); }
-        if (n > 6u) { acc += integrated_light(light(6u), dir, len, sl); }
-        if (n > 7u) { acc += integrated_light(light(7u), dir, len, sl); }
+        acc += integrated_light(light(0u), dir, len);
+        if (n > 1u) { acc += integrated_light(light(1u), dir, len); }
+        if (n > 2u) { acc += integrated_light(light(2u), dir, len); }
+        if (n > 3u) { acc += integrated_light(light(3u), dir, len); }
+        if (n > 4u) { acc += integrated_light(light(4u), dir, len); }
+        if (n > 5u) { acc += integrated_light(light(5u), dir, len); }
+        if (n > 6u) { acc += integrated_light(light(6u), dir, len); }
+        if (n > 7u) { acc += integrated_light(light(7u), dir, len); }
 #else
         for (var i = 0u; i < light_count(); i++) {
-            acc += integrated_light(light(i), dir, len, sl);
+            acc += integrated_light(light(i), dir, len);
         }
 #endif
     }
-    let tau = acc.w;
-    let e = acc.xyz;
+    let tau = acc.w * sl;
+    let e = acc.xyz * sl;
     let ex = exp2(-LOG2E * tau);
     // (1 - e^-tau) / tau, 1 at tau = 0 (the series below 0.05)
     let phi_series = 1.0 - tau * (0.5 - tau * (1.0 / 6.0 - tau * (1.0 / 24.0)));
@@ -315,8 +343,9 @@ fn fog_color(f: vec3<f32>, end: vec3<f32>, id: vec2<u32>) -> vec3<f32> {
     return f * ex + fog.mist_color * e * phi;
 }
 
-/// One light's (l tau_i, tau_i) along the unit direction `dir` over length `len` (sl = sigma len).
-fn integrated_light(l: FogLight, dir: vec3<f32>, len: f32, sl: f32) -> vec4<f32> {
+/// One light's (l u_i, u_i), u_i = tau_i / (sigma len), along the unit direction `dir` over
+/// length `len`.
+fn integrated_light(l: FogLight, dir: vec3<f32>, len: f32) -> vec4<f32> {
     let x0 = dot(l.position, dir);
     let r = l.position - dir * x0;
     let area = l.c + l.q * dot(r, r);
@@ -325,8 +354,8 @@ fn integrated_light(l: FogLight, dir: vec3<f32>, len: f32, sl: f32) -> vec4<f32>
     let kx = k * x0;
     let y = k * len;
     let x = 1.0 - kx * (y - kx);
-    let t = sl * (ra * ra) * atan2_over_y(y, x);
-    return vec4<f32>(l.color * t, t);
+    let u = (ra * ra) * atan2_over_y(y, x);
+    return vec4<f32>(l.color * u, u);
 }
 #endif
 
@@ -378,12 +407,13 @@ fn light_terms(i: u32, dir: vec3<f32>, s0: f32, delta: f32) -> vec4<f32> {
 /// are precomputed per ray: r_i^2 = (s - x0_i)^2 + h_i^2, so c + q r^2 = A_i + t_i(j)^2 with
 /// A_i = c + q h_i^2 and t_i(j) = sqrt(q) (s_j - x0_i) linear in j (one FMA), and each light
 /// accumulates its own scalar sum of T (1 - e^-o) rho_i / rho (colors applied once per ray).
-fn march(end: vec3<f32>, id: vec2<u32>) -> March {
+fn march(seg: Segment, id: vec2<u32>) -> March {
+    let end = seg.end;
     var out = March(vec3<f32>(0.0), 1.0);
     let n = max(fog.steps, 1u);
     let nf = f32(n);
     let inv_n = 1.0 / nf;
-    let len = length(end);
+    let len = seg.len;
     let delta = len * inv_n;
     if (!(delta > 0.0) || fog.light_count == 0u) {
         return out;
@@ -508,8 +538,8 @@ fn march(end: vec3<f32>, id: vec2<u32>) -> March {
     return out;
 }
 
-fn fog_color(f: vec3<f32>, end: vec3<f32>, id: vec2<u32>) -> vec3<f32> {
-    let m = march(end, id);
+fn fog_color(f: vec3<f32>, seg: Segment, id: vec2<u32>) -> vec3<f32> {
+    let m = march(seg, id);
     return f * m.tr + m.s;
 }
 #endif
@@ -543,11 +573,11 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
             }
         }
     }
-    let end = segment_end_at(vec2<f32>(base) + vec2<f32>(1.0), best_depth);
-    let m = march(end, best);
+    let seg = segment_at(vec2<f32>(base) + vec2<f32>(1.0), best_depth);
+    let m = march(seg, best);
     let v = vec4<f32>(sanitize(m.s.x), sanitize(m.s.y), sanitize(m.s.z), clamp(select(m.tr, 0.0, is_nan_f32(m.tr)), 0.0, 1.0));
     textureStore(half_out, vec2<i32>(gid.xy), v);
-    textureStore(half_len_out, vec2<i32>(gid.xy), vec4<f32>(length(end), 0.0, 0.0, 0.0));
+    textureStore(half_len_out, vec2<i32>(gid.xy), vec4<f32>(seg.len, 0.0, 0.0, 0.0));
 }
 #else
 #ifdef PASS_COMPOSITE
@@ -555,8 +585,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
 /// coordinates 2b + 1), each weighted bilinearly times max(0, 1 - |L_i - L| / (tol L)); the
 /// nearest-length sample when every weight vanishes. out = f T + S.
 fn shade(id: vec2<u32>, f: vec4<f32>, depth: f32) -> vec4<f32> {
-    let end = segment_end(id, depth);
-    let lp = length(end);
+    let lp = segment(id, depth).len;
     // half-resolution coordinates of the pixel centre: (x + 0.5) / 2 - 0.5
     let hc = vec2<f32>(id) * 0.5 - vec2<f32>(0.25);
     let fl = floor(hc);
@@ -599,7 +628,7 @@ fn shade(id: vec2<u32>, f: vec4<f32>, depth: f32) -> vec4<f32> {
 #else
 /// The fogged, sanitized color of pixel `id` with color `f` and depth-buffer value `depth`.
 fn shade(id: vec2<u32>, f: vec4<f32>, depth: f32) -> vec4<f32> {
-    let c = fog_color(f.xyz, segment_end(id, depth), id);
+    let c = fog_color(f.xyz, segment(id, depth), id);
     return vec4<f32>(sanitize(c.x), sanitize(c.y), sanitize(c.z), f.w);
 }
 #endif

@@ -1103,6 +1103,7 @@ mod tests {
             &["PASS_COMPOSITE"],
             &["PASS_COMPOSITE", "COLOR_RW", "OUT_RGBA32F"],
             &["PASS_COMPOSITE", "PROBE_ONE_TAP"],
+            &["TIER_INTEGRATED", "PROBE_POLY4", "PROBE_ATAN_RARE"],
         ] {
             let mut d: ShaderDefs = defs.iter().map(|k| (*k, ShaderDef::Bool(true))).collect();
             c.compose(SHADER_PATH, SHADER, &d).unwrap();
