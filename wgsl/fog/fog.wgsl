@@ -221,29 +221,15 @@ fn fog_color(f: vec3<f32>, seg: Segment, id: vec2<u32>) -> vec3<f32> {
     let end = seg.end;
     let len2 = seg.len * seg.len;
     let inv_len2 = select(0.0, 1.0 / len2, len2 > 0.0);
-    var acc = vec4<f32>(0.0);
-#ifdef LIGHT_SLOTS
-    // the loop written out: constant slot indices (uniform operands; the loop form measured
-    // 0.0250 against 0.0215 ms for 4 lights at 1920x1080 on an H100)
-    let n = light_count();
-    acc += classic_light(light(0u), end, inv_len2);
-    if (n > 1u) { acc += classic_light(light(1u), end, inv_len2); }
-    if (n > 2u) { acc += classic_light(light(2u), end, inv_len2); }
-    if (n > 3u) { acc += classic_light(light(3u), end, inv_len2); }
-    if (n > 4u) { acc += classic_light(light(4u), end, inv_len2); }
-    if (n > 5u) { acc += classic_light(light(5u), end, inv_len2); }
-    if (n > 6u) { acc += classic_light(light(6u), end, inv_len2); }
-    if (n > 7u) { acc += classic_light(light(7u), end, inv_len2); }
-#else
-    for (var i = 0u; i < light_count(); i++) {
-        acc += classic_light(light(i), end, inv_len2);
-    }
-#endif
+    let acc = sum_lights(vec4<f32>(end, inv_len2));
     return f * max(1.0 - acc.w, 0.0) + fog.mist_color * acc.xyz;
 }
 
-/// One light's (l a, a) for the segment to `end` (inv_len2 = 1 / |end|^2, 0 at the camera).
-fn classic_light(l: FogLight, end: vec3<f32>, inv_len2: f32) -> vec4<f32> {
+/// One light's (l a, a) for the segment to ray.xyz = end (ray.w = 1 / |end|^2, 0 at the
+/// camera).
+fn tier_light(l: FogLight, ray: vec4<f32>) -> vec4<f32> {
+    let end = ray.xyz;
+    let inv_len2 = ray.w;
     let t = clamp(dot(l.position, end) * inv_len2, 0.0, 1.0);
     let r = l.position - end * t;
     let a = 1.0 / (l.c + l.q * dot(r, r));
@@ -316,23 +302,7 @@ fn fog_color(f: vec3<f32>, seg: Segment, id: vec2<u32>) -> vec3<f32> {
     // sigma L multiplies every light's term: once, after the sum
     let sl = fog.density * len;
     if (len > 0.0) {
-        let dir = end * (1.0 / len);
-#ifdef LIGHT_SLOTS
-        // the loop written out (see Classic; Integrated 4 lights: 0.0348 against 0.0293 ms)
-        let n = light_count();
-        acc += integrated_light(light(0u), dir, len);
-        if (n > 1u) { acc += integrated_light(light(1u), dir, len); }
-        if (n > 2u) { acc += integrated_light(light(2u), dir, len); }
-        if (n > 3u) { acc += integrated_light(light(3u), dir, len); }
-        if (n > 4u) { acc += integrated_light(light(4u), dir, len); }
-        if (n > 5u) { acc += integrated_light(light(5u), dir, len); }
-        if (n > 6u) { acc += integrated_light(light(6u), dir, len); }
-        if (n > 7u) { acc += integrated_light(light(7u), dir, len); }
-#else
-        for (var i = 0u; i < light_count(); i++) {
-            acc += integrated_light(light(i), dir, len);
-        }
-#endif
+        acc = sum_lights(vec4<f32>(end * (1.0 / len), len));
     }
     let tau = acc.w * sl;
     let e = acc.xyz * sl;
@@ -343,9 +313,11 @@ fn fog_color(f: vec3<f32>, seg: Segment, id: vec2<u32>) -> vec3<f32> {
     return f * ex + fog.mist_color * e * phi;
 }
 
-/// One light's (l u_i, u_i), u_i = tau_i / (sigma len), along the unit direction `dir` over
-/// length `len`.
-fn integrated_light(l: FogLight, dir: vec3<f32>, len: f32) -> vec4<f32> {
+/// One light's (l u_i, u_i), u_i = tau_i / (sigma len), along the unit direction ray.xyz over
+/// length ray.w.
+fn tier_light(l: FogLight, ray: vec4<f32>) -> vec4<f32> {
+    let dir = ray.xyz;
+    let len = ray.w;
     let x0 = dot(l.position, dir);
     let r = l.position - dir * x0;
     let area = l.c + l.q * dot(r, r);
@@ -357,6 +329,34 @@ fn integrated_light(l: FogLight, dir: vec3<f32>, len: f32) -> vec4<f32> {
     let u = (ra * ra) * atan2_over_y(y, x);
     return vec4<f32>(l.color * u, u);
 }
+#endif
+
+#ifndef TIER_MARCHED
+#ifndef PASS_COMPOSITE
+/// Classic and Integrated: the sum of the tier's tier_light(l, ray) over the lights. With 1..8
+/// lights (LIGHT_SLOTS) the loop is written out: constant slot indices make the lights uniform
+/// operands (as a loop with a constant bound, Classic 4 lights took 0.0250 against 0.0215 ms
+/// and Integrated 0.0348 against 0.0293 ms at 1920x1080 on an H100).
+fn sum_lights(ray: vec4<f32>) -> vec4<f32> {
+    var acc = vec4<f32>(0.0);
+#ifdef LIGHT_SLOTS
+    let n = light_count();
+    acc += tier_light(light(0u), ray);
+    if (n > 1u) { acc += tier_light(light(1u), ray); }
+    if (n > 2u) { acc += tier_light(light(2u), ray); }
+    if (n > 3u) { acc += tier_light(light(3u), ray); }
+    if (n > 4u) { acc += tier_light(light(4u), ray); }
+    if (n > 5u) { acc += tier_light(light(5u), ray); }
+    if (n > 6u) { acc += tier_light(light(6u), ray); }
+    if (n > 7u) { acc += tier_light(light(7u), ray); }
+#else
+    for (var i = 0u; i < light_count(); i++) {
+        acc += tier_light(light(i), ray);
+    }
+#endif
+    return acc;
+}
+#endif
 #endif
 
 #ifdef TIER_MARCHED

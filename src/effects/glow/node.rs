@@ -420,7 +420,10 @@ impl GlowNode {
             };
             // One texture per level: the levels halve with ceil (every level ≥ 1×1), which a
             // mip chain (floor) cannot hold.
-            let make = |label: &'static str, levels: &[[u32; 2]]| {
+            let make = |label: &'static str,
+                        levels: &[[u32; 2]],
+                        format: wgpu::TextureFormat,
+                        usage: wgpu::TextureUsages| {
                 levels
                     .iter()
                     .map(|&[lw, lh]| {
@@ -434,8 +437,8 @@ impl GlowNode {
                             mip_level_count: 1,
                             sample_count: 1,
                             dimension: wgpu::TextureDimension::D2,
-                            format: key.mip_format.texture_format(),
-                            usage: mip_usage,
+                            format,
+                            usage,
                             view_formats: &[],
                         });
                         let v = t.create_view(&Default::default());
@@ -443,7 +446,8 @@ impl GlowNode {
                     })
                     .unzip::<_, _, Vec<_>, Vec<_>>()
             };
-            let (t, v) = make("sfumato glow down level", &key.levels);
+            let mip = key.mip_format.texture_format();
+            let (t, v) = make("sfumato glow down level", &key.levels, mip, mip_usage);
             down = t;
             down_views = v;
             bytes += chain_bytes(&key.levels);
@@ -451,31 +455,19 @@ impl GlowNode {
             // (last): U_n is D_n.
             if n > 2 {
                 let mid = &key.levels[1..n as usize - 1];
-                let (t, v) = make("sfumato glow up level", mid);
+                let (t, v) = make("sfumato glow up level", mid, mip, mip_usage);
                 up = t;
                 up_views = v;
                 bytes += chain_bytes(mid);
             }
             if key.u1 {
                 // U_1, Rgba16Float whatever the mip format (the composite's only input)
-                let [lw, lh] = key.levels[0];
-                let t = device.create_texture(&wgpu::TextureDescriptor {
-                    label: Some("sfumato glow up level 1"),
-                    size: wgpu::Extent3d {
-                        width: lw,
-                        height: lh,
-                        depth_or_array_layers: 1,
-                    },
-                    mip_level_count: 1,
-                    sample_count: 1,
-                    dimension: wgpu::TextureDimension::D2,
-                    format: wgpu::TextureFormat::Rgba16Float,
-                    usage,
-                    view_formats: &[],
-                });
-                up_views.push(t.create_view(&Default::default()));
-                up.push(t);
-                bytes += u64::from(lw) * u64::from(lh) * 8;
+                let first = &key.levels[..1];
+                let f16 = wgpu::TextureFormat::Rgba16Float;
+                let (t, v) = make("sfumato glow up level 1", first, f16, usage);
+                up.extend(t);
+                up_views.extend(v);
+                bytes += u64::from(first[0][0]) * u64::from(first[0][1]) * 8;
             }
             if key.mip_format == MipFormat::Rg11b10Ufloat {
                 let [lw, lh] = key.levels[0];
