@@ -328,9 +328,10 @@ impl FogNode {
 
     /// Measurement probes, not for rendering: extra shader defs of every fog pipeline
     /// (`PROBE_FLAT_NOISE`: a constant density without any noise fetch; `PROBE_ONE_TAP`: the
-    /// half-resolution composite reads 1 sample of 4) and of recording (`PROBE_SKIP_MARCH`: half
-    /// resolution records the composite only). The `overhead` example uses them to split a
-    /// pass's time.
+    /// half-resolution composite reads 1 sample of 4; `PROBE_POLY4`: Integrated's atan as a
+    /// degree-4 polynomial; `PROBE_ATAN_RARE`: its two common cases as selects) and of
+    /// recording (`PROBE_SKIP_MARCH`: half resolution records the composite only). The
+    /// `overhead` example uses them to split a pass's time.
     #[doc(hidden)]
     pub fn set_probe_defs(&mut self, defs: &[&'static str]) {
         self.probe_defs = defs.to_vec();
