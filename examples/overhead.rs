@@ -38,15 +38,14 @@ struct Rig<'a> {
     pristine: &'a Offscreen,
     target: &'a Offscreen,
     view: &'a View,
-    /// Timestamps around every dispatch (see `FrameTargets::with_dispatch_timing`).
-    dispatch_timing: bool,
 }
 
 type Warm<'w> = dyn FnMut(bool, bool, &mut wgpu::CommandEncoder) -> sfumato::Result<()> + 'w;
 
 impl Rig<'_> {
     /// Times `nodes` over WARMUP + FRAMES pipelined frames (the clock warmer's load before each
-    /// frame when `hot`; per-pass timestamps when `per_pass`).
+    /// frame when `hot`; per-pass timestamps when `per_pass`; timestamps around every dispatch
+    /// when `per_dispatch`, see `FrameTargets::with_dispatch_timing`).
     fn time(
         &self,
         composer: &mut ShaderComposer,
@@ -54,6 +53,7 @@ impl Rig<'_> {
         warm: &mut Warm<'_>,
         hot: bool,
         per_pass: bool,
+        per_dispatch: bool,
     ) -> sfumato::Result<BTreeMap<String, TimingStats>> {
         let ctx = self.ctx;
         let mut timer = GpuTimer::new(&ctx.device)?;
@@ -72,7 +72,7 @@ impl Rig<'_> {
                     .targets()?
                     .with_profiler(timer.profiler())
                     .with_pass_timing(per_pass)
-                    .with_dispatch_timing(self.dispatch_timing);
+                    .with_dispatch_timing(per_dispatch);
                 let mut cx = PrepareContext {
                     device: &ctx.device,
                     queue: &ctx.queue,
@@ -320,6 +320,13 @@ fn main() -> sfumato::Result<()> {
     let mut frame = SyntheticFrame::street(w, h, DVec3::ZERO, Projection::Standard);
     frame.view.time = 0.0;
     write_depth(&ctx, &mut composer, &target, &frame.depth)?;
+    // every node case: the input restored from `pristine` into `target` before each frame
+    let rig = Rig {
+        ctx: &ctx,
+        pristine: &pristine,
+        target: &target,
+        view: &frame.view,
+    };
     let cases: [(&str, bool, bool); 4] = [
         ("perpass_warm", true, true),
         ("nodeonly_warm", false, true),
@@ -344,14 +351,7 @@ fn main() -> sfumato::Result<()> {
             // the input lives in `pristine`; each frame restores it with a GPU copy (no CPU
             // upload that would idle the GPU between frames)
             pristine.upload(&ctx.queue, input);
-            let rig = Rig {
-                ctx: &ctx,
-                pristine: &pristine,
-                target: &target,
-                view: &frame.view,
-                dispatch_timing: false,
-            };
-            let stats = rig.time(&mut composer, &mut nodes, &mut warm, hot, per_pass)?;
+            let stats = rig.time(&mut composer, &mut nodes, &mut warm, hot, per_pass, false)?;
             print(&format!("{effect}_{name}"), &stats);
         }
     }
@@ -413,14 +413,7 @@ fn main() -> sfumato::Result<()> {
         let mut node = FogNode::new(fog, &street_lights(lights, DVec3::ZERO), volume)?;
         node.set_probe_defs(defs);
         let mut nodes: Vec<Box<dyn EffectNode>> = vec![Box::new(node)];
-        let rig = Rig {
-            ctx: &ctx,
-            pristine: &pristine,
-            target: &target,
-            view: &frame.view,
-            dispatch_timing: false,
-        };
-        let stats = rig.time(&mut composer, &mut nodes, &mut warm, true, true)?;
+        let stats = rig.time(&mut composer, &mut nodes, &mut warm, true, true, false)?;
         print(name, &stats);
     }
 
@@ -434,14 +427,14 @@ fn main() -> sfumato::Result<()> {
     for (kind, g) in [("natural", Glow::NATURAL), ("mips3", three)] {
         for dispatch_timing in [false, true] {
             let mut nodes: Vec<Box<dyn EffectNode>> = vec![Box::new(GlowNode::new(g)?)];
-            let rig = Rig {
-                ctx: &ctx,
-                pristine: &pristine,
-                target: &target,
-                view: &frame.view,
+            let stats = rig.time(
+                &mut composer,
+                &mut nodes,
+                &mut warm,
+                true,
+                false,
                 dispatch_timing,
-            };
-            let stats = rig.time(&mut composer, &mut nodes, &mut warm, true, false)?;
+            )?;
             let what = if dispatch_timing {
                 "dispatches"
             } else {

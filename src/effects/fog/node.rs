@@ -446,18 +446,14 @@ impl FogNode {
     }
 }
 
-/// The view matrix without its translation (camera-relative world space), in f64.
-fn relative_view_from_world(view: &View) -> glam::DMat4 {
-    let mut v = view.view_from_world.as_dmat4();
-    v.w_axis = DVec4::new(0.0, 0.0, 0.0, 1.0);
-    v
-}
-
 /// The columns `(ray_x, ray_y, ray_0, ray_depth)` of the camera-relative `world_from_clip` M
 /// with the map from target position `(x, y)` (pixels, `w × h`) to NDC `(2x/w − 1, 1 − 2y/h)`
 /// folded in, in f64: `M·(ndc, d, 1) = ray_x·x + ray_y·y + ray_0 + ray_depth·d`.
 fn ray_columns(view: &View, w: u32, h: u32) -> [[f32; 4]; 4] {
-    let m = (view.clip_from_view.as_dmat4() * relative_view_from_world(view)).inverse();
+    // camera-relative: the view matrix without its translation
+    let mut v = view.view_from_world.as_dmat4();
+    v.w_axis = DVec4::new(0.0, 0.0, 0.0, 1.0);
+    let m = (view.clip_from_view.as_dmat4() * v).inverse();
     let (w, h) = (f64::from(w.max(1)), f64::from(h.max(1)));
     let f = |v: DVec4| v.as_vec4().to_array();
     [

@@ -657,8 +657,9 @@ impl GlowNode {
             }),
             groups,
         };
-        let single = |label: &str, d: PlannedDispatch, copy_to| PlannedPass {
-            label: label.into(),
+        // a pass of one dispatch, named as the dispatch
+        let single = |d: PlannedDispatch, copy_to| PlannedPass {
+            label: d.label.clone(),
             dispatches: vec![d],
             copy_to,
         };
@@ -675,7 +676,7 @@ impl GlowNode {
                 ],
                 workgroups_2d(w, h),
             );
-            passes.push(single("copy", copy, None));
+            passes.push(single(copy, None));
             let src = key.source.as_ref().unwrap_or(copy_view);
             let manual = base.contains_key("MANUAL_BILINEAR");
             let mut e = vec![
@@ -688,7 +689,6 @@ impl GlowNode {
                 e.push(entry(3, wgpu::BindingResource::Sampler(&sampler)));
             }
             passes.push(single(
-                "blur",
                 dispatch("blur", &pipes[1], &e, workgroups_2d(w, h)),
                 None,
             ));
@@ -729,7 +729,6 @@ impl GlowNode {
                 e.push(entry(5, wgpu::BindingResource::Sampler(&sampler)));
             }
             passes.push(single(
-                "down1",
                 dispatch(
                     "down1",
                     &pipes[0],
@@ -746,7 +745,7 @@ impl GlowNode {
             slot_i += 1;
             // The small levels: down2..n, then up(n-1)..up1, in one pass (Rgba16Float chains)
             // or one pass each (Rg11b10: a staging copy follows every level).
-            let mut chain: Vec<(String, PlannedDispatch, Option<StagingCopy>)> = Vec::new();
+            let mut chain: Vec<(PlannedDispatch, Option<StagingCopy>)> = Vec::new();
             for k in 1..n {
                 let e = [
                     entry(0, slot(slot_i, psize)),
@@ -754,11 +753,9 @@ impl GlowNode {
                     entry(2, tv(&res.down_views[k - 1])),
                     entry(5, wgpu::BindingResource::Sampler(&sampler)),
                 ];
-                let label = format!("down{}", k + 1);
                 chain.push((
-                    label.clone(),
                     dispatch(
-                        &label,
+                        &format!("down{}", k + 1),
                         &pipes[2],
                         &e,
                         workgroups_2d(levels[k][0], levels[k][1]),
@@ -775,11 +772,9 @@ impl GlowNode {
                     entry(5, wgpu::BindingResource::Sampler(&sampler)),
                     entry(6, tv(&res.down_views[k])),
                 ];
-                let label = format!("up{}", k + 1);
                 chain.push((
-                    label.clone(),
                     dispatch(
-                        &label,
+                        &format!("up{}", k + 1),
                         &pipes[4],
                         &e,
                         workgroups_2d(levels[k][0], levels[k][1]),
@@ -799,7 +794,6 @@ impl GlowNode {
                     entry(6, tv(&res.down_views[0])),
                 ];
                 chain.push((
-                    "up1".into(),
                     dispatch(
                         "up1",
                         &pipes[3],
@@ -811,15 +805,11 @@ impl GlowNode {
                 slot_i += 1;
             }
             if rg {
-                passes.extend(
-                    chain
-                        .into_iter()
-                        .map(|(label, d, copy_to)| single(&label, d, copy_to)),
-                );
+                passes.extend(chain.into_iter().map(|(d, copy_to)| single(d, copy_to)));
             } else if !chain.is_empty() {
                 passes.push(PlannedPass {
                     label: "chain".into(),
-                    dispatches: chain.into_iter().map(|c| c.1).collect(),
+                    dispatches: chain.into_iter().map(|c| c.0).collect(),
                     copy_to: None,
                 });
             }
@@ -839,7 +829,6 @@ impl GlowNode {
                 e.push(entry(3, tv(c)));
             }
             passes.push(single(
-                "composite",
                 dispatch("composite", &pipes[1], &e, workgroups_2d(w, h)),
                 None,
             ));
