@@ -418,15 +418,23 @@ fn main() -> sfumato::Result<()> {
     }
 
     // 4. the bloom: node time (no per-pass timestamps) and each dispatch between its own
-    // timestamps (serialised: their sum exceeds the node time), 6 and 3 levels
+    // timestamps (serialised: their sum exceeds the node time), 6 and 3 levels, the fused
+    // chain (default) and one dispatch per level and direction
     pristine.upload(&ctx.queue, &scene);
     let three = Glow {
         mips: 3,
         ..Glow::NATURAL
     };
-    for (kind, g) in [("natural", Glow::NATURAL), ("mips3", three)] {
+    for (kind, g, fuse) in [
+        ("natural", Glow::NATURAL, true),
+        ("natural_unfused", Glow::NATURAL, false),
+        ("mips3", three, true),
+        ("mips3_unfused", three, false),
+    ] {
         for dispatch_timing in [false, true] {
-            let mut nodes: Vec<Box<dyn EffectNode>> = vec![Box::new(GlowNode::new(g)?)];
+            let mut node = GlowNode::new(g)?;
+            node.set_fuse_levels(fuse);
+            let mut nodes: Vec<Box<dyn EffectNode>> = vec![Box::new(node)];
             let stats = rig.time(
                 &mut composer,
                 &mut nodes,

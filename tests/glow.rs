@@ -36,22 +36,30 @@ fn bloom_passes(n: usize, rg11b10: bool) -> u32 {
     }
 }
 
-/// Bytes of the up levels 1..n−1 (1-based; U_n is D_n) at 8 bytes per texel (U_1 is
-/// Rgba16Float in every chain).
-fn up_bytes(levels: &[[u32; 2]]) -> u64 {
-    let n = levels.len();
-    if n < 2 {
-        return 0;
-    }
-    levels[..n - 1]
-        .iter()
-        .map(|l| u64::from(l[0] * l[1]) * 8)
-        .sum()
+/// Dispatches of an `n`-level Rgba16Float bloom (n ≥ 3) as the node documents its fused
+/// chain: down1, the levels 2..n−2 two per dispatch, the tail (levels n−1, n and U_{n−1}),
+/// the n−2 up steps two per dispatch, the composite.
+fn fused_dispatches(n: usize) -> usize {
+    1 + (n - 3).div_ceil(2) + 1 + (n - 2).div_ceil(2) + 1
 }
 
-/// Uniform bytes of an `n`-level bloom (down1..n, up(n−1)..up1, composite; 256 B slots).
-fn uniform_bytes(n: usize) -> u64 {
-    (n + n.saturating_sub(1) + 1) as u64 * 256
+/// Texture bytes of the fused `n`-level Rgba16Float chain (n ≥ 3), 8 bytes per texel: the
+/// down levels 1..n−2 (1-based; n−1 and n live in the tail's shared memory), the up levels
+/// the up steps write: U_{n−1} (the tail), then every second level down to 1 or 2, and U_1.
+fn fused_chain_bytes(levels: &[[u32; 2]]) -> u64 {
+    let n = levels.len();
+    let texel = |k: usize| u64::from(levels[k - 1][0] * levels[k - 1][1]) * 8;
+    let down: u64 = (1..=n - 2).map(texel).sum();
+    let mut ups: Vec<usize> = (1..=n - 1).rev().step_by(2).collect();
+    if !ups.contains(&1) {
+        ups.push(1);
+    }
+    down + ups.into_iter().map(texel).sum::<u64>()
+}
+
+/// Uniform bytes of a bloom of `dispatches` dispatches (one 256 B slot each).
+fn uniform_bytes(dispatches: usize) -> u64 {
+    dispatches as u64 * 256
 }
 
 /// The glow term alone: black color, `scene` as a separate source; returns (gpu, f64 ref).
@@ -218,20 +226,17 @@ fn scene_with_only_glow_has_no_noise_volume() {
     let levels = mip_sizes(w, h, 6);
     assert_eq!(levels.len(), 6);
     assert_eq!(s.passes_per_frame, bloom_passes(6, false));
-    assert_eq!(s.pipelines, 4);
-    // [copy, only without read_write] + down chain (levels 1..6) + up levels 2..5 (Rgba16Float)
-    // + uniforms
-    let chain: u64 = levels.iter().map(|l| u64::from(l[0] * l[1]) * 8).sum();
+    // down1, a down pair, down, the tail, an up pair, the composite
+    assert_eq!(s.pipelines, 6);
+    // [copy, only without read_write] + the fused chain's textures + uniforms
+    let chain = fused_chain_bytes(&levels);
+    assert_eq!(fused_dispatches(6), 7);
     let copy = if target.read_write {
         0
     } else {
         u64::from(w * h) * 8
     };
-    assert_eq!(
-        s.gpu_bytes,
-        copy + chain + up_bytes(&levels) + uniform_bytes(6),
-        "{s:?}"
-    );
+    assert_eq!(s.gpu_bytes, copy + chain + uniform_bytes(7), "{s:?}");
     // no glow resource: no node
     let mut world = World::new();
     let scene = Scene::build(&mut world, &ctx.device, &ctx.queue).unwrap();
@@ -498,9 +503,9 @@ fn pipelines_and_memory_stable_over_frames() {
     for _ in 0..3 {
         assert_eq!(frame(&a, &mut nodes), s1);
     }
-    assert_eq!(s1.pipelines, 4);
+    assert_eq!(s1.pipelines, 6);
     let s2 = frame(&b, &mut nodes);
-    assert_eq!(s2.pipelines, 4, "a size change builds no pipeline");
+    assert_eq!(s2.pipelines, 6, "a size change builds no pipeline");
     assert_ne!(s2.gpu_bytes, s1.gpu_bytes, "textures follow the size");
     assert_eq!(frame(&b, &mut nodes), s2);
 }
@@ -660,7 +665,7 @@ fn bloom_max_mip_dimension_matches_its_kernel() {
     }
     // the whole node and its stats (both composite paths): 3 passes, the smaller chain in
     // gpu_bytes
-    let chain: u64 = levels.iter().map(|l| u64::from(l[0] * l[1]) * 8).sum();
+    let chain = fused_chain_bytes(&levels);
     for in_place in [true, false] {
         if in_place && !ctx.color_read_write(F16) {
             continue;
@@ -671,11 +676,11 @@ fn bloom_max_mip_dimension_matches_its_kernel() {
         println!("bloom max 64 full node (in place {in_place}): {mf:?}");
         assert!(mf.rel_rmse < 2e-3, "{mf:?}"); // 7.2e-4 (the color passes through)
         assert_eq!(stats.passes_per_frame, bloom_passes(levels.len(), false));
-        assert_eq!(stats.pipelines, 4);
+        assert_eq!(stats.pipelines, 6);
         let copy = if in_place { 0 } else { u64::from(w * h) * 8 };
         assert_eq!(
             stats.gpu_bytes,
-            copy + chain + up_bytes(&levels) + uniform_bytes(6),
+            copy + chain + uniform_bytes(fused_dispatches(6)),
             "{stats:?}"
         );
     }
@@ -943,8 +948,9 @@ fn node_frame(
     out
 }
 
-/// The default Bloom records one compute pass `bloom` holding down1, down2..n, up(n−1)..up2 and
-/// up1 and the composite as dispatches; Rg11b10 keeps one pass per dispatch.
+/// The default Bloom records one compute pass `bloom` holding its dispatches (fused: 7 for 6
+/// levels, named by the levels they cover); unfused and Rg11b10 chains have `2n` (Rg11b10:
+/// one pass each).
 #[test]
 fn bloom_records_one_pass_of_dispatches() {
     let ctx = ctx();
@@ -958,7 +964,28 @@ fn bloom_records_one_pass_of_dispatches() {
         let mut t = Offscreen::new(&ctx.device, w, h, F16, false);
         t.read_write = rw && ctx.color_read_write(F16);
         for (g, want) in [
-            (Glow::NATURAL, p(&[("bloom", 12)])),
+            (Glow::NATURAL, p(&[("bloom", 7)])),
+            (
+                Glow {
+                    mips: 3,
+                    ..Glow::NATURAL
+                },
+                p(&[("bloom", 4)]),
+            ),
+            (
+                Glow {
+                    mips: 4,
+                    ..Glow::NATURAL
+                },
+                p(&[("bloom", 5)]),
+            ),
+            (
+                Glow {
+                    mips: 5,
+                    ..Glow::NATURAL
+                },
+                p(&[("bloom", 6)]),
+            ),
             (
                 Glow {
                     mips: 2,
@@ -997,7 +1024,80 @@ fn bloom_records_one_pass_of_dispatches() {
             assert_eq!(node.planned_passes(), want, "{g:?} rw {}", t.read_write);
             assert_eq!(node.stats().passes_per_frame, want.len() as u32);
         }
+        let mut node = GlowNode::new(Glow::NATURAL).unwrap();
+        node_frame(&ctx, &mut composer, &mut node, &t, &scene);
+        assert_eq!(
+            node.planned_dispatches(),
+            [
+                "down1",
+                "down2-3",
+                "down4",
+                "tail5-6",
+                "up4-3",
+                "up2-1",
+                "composite"
+            ]
+        );
+        node.set_fuse_levels(false);
+        node_frame(&ctx, &mut composer, &mut node, &t, &scene);
+        assert_eq!(node.planned_passes(), p(&[("bloom", 12)]));
     }
+}
+
+/// The fused chain (halos computed in each workgroup, clamped to each level's extent) gives
+/// the unfused chain's pixels (each level a dispatch, clamp-to-edge by the sampler) on odd,
+/// thin and tiny targets, for every level count from 3: they differ only by the unfused
+/// chain's f16 rounding of each level and the sampler's 8-bit sample positions. (Both are
+/// checked against the f64 kernel by the tests above; this pins the halos and edges.)
+#[test]
+fn fused_chain_matches_the_unfused_chain() {
+    let ctx = ctx();
+    let mut composer = ShaderComposer::new().unwrap();
+    let mut worst = 0.0f64;
+    for (w, h) in [
+        (1, 1),
+        (1, 9),
+        (13, 1),
+        (37, 21),
+        (67, 35),
+        (131, 7),
+        (96, 64),
+    ] {
+        let scene = bench_scene(w, h);
+        let mut t = Offscreen::new(&ctx.device, w, h, F16, false);
+        t.read_write = ctx.color_read_write(F16);
+        for mips in [3, 4, 5, 6, 7] {
+            let g = Glow {
+                mips,
+                intensity: 1.0,
+                ..Glow::NATURAL
+            };
+            let mut out = Vec::new();
+            for fuse in [true, false] {
+                let mut node = GlowNode::new(g).unwrap();
+                node.set_fuse_levels(fuse);
+                out.push(node_frame(&ctx, &mut composer, &mut node, &t, &scene));
+            }
+            // max |a − b| relative to the largest glow value of the frame
+            let peak = out[1]
+                .iter()
+                .flat_map(|p| p[..3].iter().map(|&v| f64::from(v).abs()))
+                .fold(1e-6, f64::max);
+            let diff = out[0]
+                .iter()
+                .zip(&out[1])
+                .flat_map(|(a, b)| (0..3).map(move |c| f64::from(a[c] - b[c]).abs()))
+                .fold(0.0, f64::max);
+            assert!(out[0].iter().all(|p| p.iter().all(|v| v.is_finite())));
+            let rel = diff / peak;
+            worst = worst.max(rel);
+            assert!(
+                rel < 4e-3,
+                "{w}x{h} mips {mips}: max diff {diff} of peak {peak}"
+            );
+        }
+    }
+    println!("fused against unfused: worst max diff / peak {worst:.2e}");
 }
 
 /// Hosts that alternate two color textures (Bevy's main textures) keep both plans: after the
@@ -1091,6 +1191,9 @@ fn bloom_workgroup_storage_fits_webgpu_default() {
             &["MIP_OUT", "SEPARATE_SOURCE", "IN_PLACE"][..],
         ),
         ("PASS_DOWN", &["MIP_OUT"][..]),
+        ("PASS_DOWN_PAIR", &["MIP_OUT"][..]),
+        ("PASS_TAIL", &["MIP_OUT"][..]),
+        ("PASS_UP_PAIR", &["MIP_OUT"][..]),
         ("PASS_UP", &["MIP_OUT", "MIP_RG11B10"][..]),
         ("PASS_COMPOSITE", &["FIRST_BOX"][..]),
         ("PASS_COMPOSITE", &["IN_PLACE", "OUT_RGBA32F"][..]),

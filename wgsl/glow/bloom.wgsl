@@ -1,5 +1,6 @@
-// HDR bloom: one file, one entry point per def (PASS_DOWN_FIRST, PASS_DOWN, PASS_UP,
-// PASS_COMPOSITE); the node records them as dispatches of one compute pass.
+// HDR bloom: one file, one entry point per def (PASS_DOWN_FIRST, PASS_DOWN, PASS_DOWN_PAIR,
+// PASS_TAIL, PASS_UP, PASS_UP_PAIR, PASS_COMPOSITE); the node records them as dispatches of one
+// compute pass.
 //
 // The chain is an exact 2x pyramid with clamp-to-edge: texel X of level k covers texels 2X and
 // 2X+1 of level k-1 (clamped), so odd sizes need no special case.
@@ -13,9 +14,22 @@
 //                    also writes its target texels to the node's copy of the color.
 //   PASS_DOWN        level k-1 -> level k: the same 13 taps, as bilinear samples at texel
 //                    corners (exact 2x2 means).
+//   PASS_DOWN_PAIR   level k-1 -> levels k and k+1 in one dispatch: a workgroup computes the
+//                    36x36 level-k texels under its 16x16 level-(k+1) outputs (its 32x32 own
+//                    texels plus a 2-texel halo, each as PASS_DOWN) into shared memory,
+//                    stores its own ones, then the 13 taps of level k+1 from shared memory.
+//   PASS_TAIL        the last two levels and the first up step in one dispatch: level t-1 ->
+//                    U_t = D_t + tent3x3(D_{t+1}) (t + 1 = n), D_t and D_{t+1} only in shared
+//                    memory (28x28 and 12x12 texels under 16x16 outputs).
 //   PASS_UP          U_k = D_k + tent3x3(U_{k+1}) (bilinear samples of the coarser level, as
 //                    4 bilinear samples: tent_pairs), for k >= 1 (U_n = D_n); U_1 is always
 //                    rgba16float (MIP_RG11B10 chains too).
+//   PASS_UP_PAIR     U_k from U_{k+2} in one dispatch: the 12x12 texels of U_{k+1} under 16x16
+//                    outputs (as PASS_UP) into shared memory, then U_k = D_k + tent3x3(U_{k+1})
+//                    with the tent's 4x4 texel weights read from there.
+// The fused passes (Rgba16Float chains) clamp every level's coordinates to its extent before
+// they compute a texel, which is what the sampler's clamp-to-edge does in the unfused chain;
+// their intermediate levels stay f32 (the unfused chain rounds each level to f16).
 //   PASS_COMPOSITE   out = base_scale * color + glow_scale * tent3x3(U_1) at full resolution,
 //                    one invocation per pixel (4 bilinear samples of U_1, or of D_1 with one
 //                    level). IN_PLACE: the color is bound read_write and loaded at the pixel
@@ -42,6 +56,8 @@ struct Params {
     knee: f32,
     row_words: u32,
     first_factor: u32,
+    aux_size: vec2<u32>,
+    _pad: vec2<u32>,
 }
 
 @group(0) @binding(0) var<uniform> params: Params;
@@ -424,7 +440,12 @@ fn taps13(p: vec2<u32>) -> vec3<f32> {
 #endif
 
 // ---------------------------------------------------------------- downsample k >= 2
-#ifdef PASS_DOWN
+// The 13 taps of a level from the texture of the level below.
+// DOWN_TEX: PASS_DOWN or PASS_DOWN_PAIR or PASS_TAIL (the exactly-one pass def excludes the others)
+#ifndef PASS_DOWN_FIRST
+#ifndef PASS_UP
+#ifndef PASS_UP_PAIR
+#ifndef PASS_COMPOSITE
 @group(0) @binding(2) var src: texture_2d<f32>;
 @group(0) @binding(5) var samp: sampler;
 
@@ -432,41 +453,266 @@ fn tap(c: vec2<f32>, dx: f32, dy: f32) -> vec3<f32> {
     return textureSampleLevel(src, samp, (c + vec2<f32>(dx, dy)) * params.inv_src, 0.0).rgb;
 }
 
+/// Texel `x` of the level above `src`: the 13 taps as bilinear samples at the corners of
+/// `src`'s texels (exact 2x2 means; clamp-to-edge addressing clamps each texel).
+fn down13_tex(x: vec2<u32>) -> vec3<f32> {
+    let c = vec2<f32>(x) * 2.0 + vec2<f32>(1.0);
+    let inner = tap(c, -1.0, -1.0) + tap(c, 1.0, -1.0) + tap(c, -1.0, 1.0) + tap(c, 1.0, 1.0);
+    let cross = tap(c, 0.0, -2.0) + tap(c, -2.0, 0.0) + tap(c, 2.0, 0.0) + tap(c, 0.0, 2.0);
+    let diag = tap(c, -2.0, -2.0) + tap(c, 2.0, -2.0) + tap(c, -2.0, 2.0) + tap(c, 2.0, 2.0);
+    return 0.125 * (tap(c, 0.0, 0.0) + inner) + 0.0625 * cross + 0.03125 * diag;
+}
+#endif
+#endif
+#endif
+#endif
+
+/// Coordinate `c` of a level of size `size`, clamped to its extent (as clamp-to-edge).
+fn clamp_to(c: vec2<i32>, size: vec2<u32>) -> vec2<u32> {
+    return vec2<u32>(clamp(c, vec2<i32>(0), vec2<i32>(size) - vec2<i32>(1)));
+}
+
+// A square region of the finer level, FINE_W texels a side, one array per channel; down6x6
+// applies the 13 taps to it.
+// FINE_REGION: PASS_DOWN_PAIR or PASS_TAIL (the exactly-one pass def excludes the others)
+#ifndef PASS_DOWN_FIRST
+#ifndef PASS_DOWN
+#ifndef PASS_UP
+#ifndef PASS_UP_PAIR
+#ifndef PASS_COMPOSITE
+fn fine_ld(i: u32) -> vec3<f32> {
+    return vec3<f32>(fine_r[i], fine_g[i], fine_b[i]);
+}
+
+fn fine_st(i: u32, v: vec3<f32>) {
+    fine_r[i] = v.x;
+    fine_g[i] = v.y;
+    fine_b[i] = v.z;
+}
+
+/// The 13 taps over the 6x6 region texels from index `o` (top-left): texel X of the coarser
+/// level reads texels 2X-2..2X+3. As texel weights the 13 taps are separable sums,
+/// W = (a a^T + b b^T) / 8 with a = (1, 1, 2, 2, 1, 1) / 4 (the 3x3 corner grid, weights 1/2,
+/// 1, 1/2, each corner the mean of 2 texels) and b = (0, 1, 1, 1, 1, 0) / 2 (the 4 inner
+/// corners).
+fn down6x6(o: u32) -> vec3<f32> {
+    var acc = vec3<f32>(0.0);
+    for (var j = 0u; j < 6u; j++) {
+        let r = o + j * FINE_W;
+        let x0 = fine_ld(r);
+        let x1 = fine_ld(r + 1u);
+        let x2 = fine_ld(r + 2u);
+        let x3 = fine_ld(r + 3u);
+        let x4 = fine_ld(r + 4u);
+        let x5 = fine_ld(r + 5u);
+        let ra = 0.25 * (x0 + x1 + x4 + x5) + 0.5 * (x2 + x3);
+        let rb = 0.5 * (x1 + x2 + x3 + x4);
+        let aj = select(0.25, 0.5, j == 2u || j == 3u);
+        let bj = select(0.5, 0.0, j == 0u || j == 5u);
+        acc += aj * ra + bj * rb;
+    }
+    return 0.125 * acc;
+}
+#endif
+#endif
+#endif
+#endif
+#endif
+
+// A 12x12 region of the coarser level under 16x16 outputs, and the tent of bilinear samples
+// evaluated from it with exact texel weights.
+// COARSE_REGION: PASS_TAIL or PASS_UP_PAIR (the exactly-one pass def excludes the others)
+#ifndef PASS_DOWN_FIRST
+#ifndef PASS_DOWN
+#ifndef PASS_DOWN_PAIR
+#ifndef PASS_UP
+#ifndef PASS_COMPOSITE
+const COARSE_W: u32 = 12u;
+var<workgroup> coarse_r: array<f32, 144>;
+var<workgroup> coarse_g: array<f32, 144>;
+var<workgroup> coarse_b: array<f32, 144>;
+
+fn coarse_ld(i: u32) -> vec3<f32> {
+    return vec3<f32>(coarse_r[i], coarse_g[i], coarse_b[i]);
+}
+
+fn coarse_st(i: u32, v: vec3<f32>) {
+    coarse_r[i] = v.x;
+    coarse_g[i] = v.y;
+    coarse_b[i] = v.z;
+}
+
+/// tent3x3 of the coarser level at texel `x` of the finer one (x in the workgroup's 16x16
+/// tile from `a`; the region starts at coarser texel a / 2 - 2): the 4x4 texels i-1..i+2
+/// around i = floor(q), q = (x + 0.5) / 2 - 0.5, with the weights of tent_weights.
+fn tent_from_coarse(x: vec2<u32>, a: vec2<u32>) -> vec3<f32> {
+    let q = (vec2<f32>(x) + vec2<f32>(0.5)) * 0.5 - vec2<f32>(0.5);
+    let i = floor(q);
+    let wx = tent_weights(q.x - i.x);
+    let wy = tent_weights(q.y - i.y);
+    // region index of texel i - 1: i - 1 - (a / 2 - 2)
+    let o = vec2<u32>(vec2<i32>(i) + vec2<i32>(1) - vec2<i32>(a / 2u));
+    var acc = vec3<f32>(0.0);
+    for (var j = 0u; j < 4u; j++) {
+        let r = (o.y + j) * COARSE_W + o.x;
+        let row = wx.x * coarse_ld(r) + wx.y * coarse_ld(r + 1u) + wx.z * coarse_ld(r + 2u)
+            + wx.w * coarse_ld(r + 3u);
+        acc += wy[j] * row;
+    }
+    return acc;
+}
+#endif
+#endif
+#endif
+#endif
+#endif
+
+#ifdef PASS_DOWN
 @compute @workgroup_size(16, 16, 1)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     if (any(id.xy >= params.dst_size)) {
         return;
     }
-    let c = vec2<f32>(id.xy) * 2.0 + vec2<f32>(1.0);
-    let inner = tap(c, -1.0, -1.0) + tap(c, 1.0, -1.0) + tap(c, -1.0, 1.0) + tap(c, 1.0, 1.0);
-    let cross = tap(c, 0.0, -2.0) + tap(c, -2.0, 0.0) + tap(c, 2.0, 0.0) + tap(c, 0.0, 2.0);
-    let diag = tap(c, -2.0, -2.0) + tap(c, 2.0, -2.0) + tap(c, -2.0, 2.0) + tap(c, 2.0, 2.0);
-    let out = 0.125 * (tap(c, 0.0, 0.0) + inner) + 0.0625 * cross + 0.03125 * diag;
-    write_mip(id.xy, out);
+    write_mip(id.xy, down13_tex(id.xy));
+}
+#endif
+
+#ifdef PASS_DOWN_PAIR
+// dst_size: level k (written from the region), aux_size: level k+1 (mip_out2)
+const FINE_W: u32 = 36u;
+var<workgroup> fine_r: array<f32, 1296>;
+var<workgroup> fine_g: array<f32, 1296>;
+var<workgroup> fine_b: array<f32, 1296>;
+@group(0) @binding(7) var mip_out2: texture_storage_2d<rgba16float, write>;
+
+@compute @workgroup_size(16, 16, 1)
+fn main(
+    @builtin(workgroup_id) wg: vec3<u32>,
+    @builtin(local_invocation_id) lid: vec3<u32>,
+    @builtin(local_invocation_index) li: u32,
+) {
+    // level-k texels 32 wg - 2 .. 32 wg + 33 (the 13 taps of outputs 16 wg .. 16 wg + 15)
+    let origin = vec2<i32>(wg.xy) * 32 - vec2<i32>(2);
+    for (var i = li; i < FINE_W * FINE_W; i += 256u) {
+        let r = vec2<u32>(i % FINE_W, i / FINE_W);
+        let c = origin + vec2<i32>(r);
+        let v = down13_tex(clamp_to(c, params.dst_size));
+        fine_st(i, v);
+        if (all(r >= vec2<u32>(2u)) && all(r < vec2<u32>(34u)) && all(c < vec2<i32>(params.dst_size))) {
+            write_mip(vec2<u32>(c), v);
+        }
+    }
+    workgroupBarrier();
+    let x = wg.xy * 16u + lid.xy;
+    if (any(x >= params.aux_size)) {
+        return;
+    }
+    let v = down6x6(2u * lid.y * FINE_W + 2u * lid.x);
+    textureStore(mip_out2, vec2<i32>(x), vec4<f32>(clamp(v, vec3<f32>(0.0), vec3<f32>(F16_MAX)), 1.0));
+}
+#endif
+
+#ifdef PASS_TAIL
+// src: level t-1, dst_size: level t (= U_t, written), aux_size: level t+1 = n
+const FINE_W: u32 = 28u;
+var<workgroup> fine_r: array<f32, 784>;
+var<workgroup> fine_g: array<f32, 784>;
+var<workgroup> fine_b: array<f32, 784>;
+
+@compute @workgroup_size(16, 16, 1)
+fn main(
+    @builtin(workgroup_id) wg: vec3<u32>,
+    @builtin(local_invocation_id) lid: vec3<u32>,
+    @builtin(local_invocation_index) li: u32,
+) {
+    let a = wg.xy * 16u;
+    // D_t over texels a - 6 .. a + 21: the 13 taps of D_{t+1}'s region a / 2 - 2 .. a / 2 + 9
+    let f0 = vec2<i32>(a) - vec2<i32>(6);
+    for (var i = li; i < FINE_W * FINE_W; i += 256u) {
+        let r = vec2<i32>(i32(i % FINE_W), i32(i / FINE_W));
+        fine_st(i, down13_tex(clamp_to(f0 + r, params.dst_size)));
+    }
+    workgroupBarrier();
+    if (li < COARSE_W * COARSE_W) {
+        let r = vec2<i32>(i32(li % COARSE_W), i32(li / COARSE_W));
+        let cx = clamp_to(vec2<i32>(a / 2u) - vec2<i32>(2) + r, params.aux_size);
+        // its 6x6 texels of D_t start at 2 cx - 2
+        let o = vec2<u32>(2 * vec2<i32>(cx) - vec2<i32>(2) - f0);
+        coarse_st(li, down6x6(o.y * FINE_W + o.x));
+    }
+    workgroupBarrier();
+    let x = a + lid.xy;
+    if (any(x >= params.dst_size)) {
+        return;
+    }
+    let d = fine_ld((lid.y + 6u) * FINE_W + lid.x + 6u);
+    write_mip(x, d + tent_from_coarse(x, a));
 }
 #endif
 
 // ---------------------------------------------------------------- upsample
-#ifdef PASS_UP
+// U of a level from the texture of the level above.
+// UP_TEX: PASS_UP or PASS_UP_PAIR (the exactly-one pass def excludes the others)
+#ifndef PASS_DOWN_FIRST
+#ifndef PASS_DOWN
+#ifndef PASS_DOWN_PAIR
+#ifndef PASS_TAIL
+#ifndef PASS_COMPOSITE
 @group(0) @binding(2) var src: texture_2d<f32>;
 @group(0) @binding(5) var samp: sampler;
 @group(0) @binding(6) var add: texture_2d<f32>;
 
+/// tent3x3 of `src` (the coarser level) at texel `x` of the finer level: the tent of 9
+/// bilinear samples at p + {-1, 0, 1}^2 as 4 bilinear samples (tent_pairs).
+fn up_tex(x: vec2<u32>) -> vec3<f32> {
+    let p = (vec2<f32>(x) + vec2<f32>(0.5)) * 0.5;
+    let t = tent_pairs(p - vec2<f32>(0.5));
+    let s = params.inv_src;
+    return t.w.z * (t.w.x * textureSampleLevel(src, samp, t.pos.xz * s, 0.0).rgb
+        + t.w.y * textureSampleLevel(src, samp, t.pos.yz * s, 0.0).rgb)
+        + t.w.w * (t.w.x * textureSampleLevel(src, samp, t.pos.xw * s, 0.0).rgb
+        + t.w.y * textureSampleLevel(src, samp, t.pos.yw * s, 0.0).rgb);
+}
+#endif
+#endif
+#endif
+#endif
+#endif
+
+#ifdef PASS_UP
 @compute @workgroup_size(16, 16, 1)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     if (any(id.xy >= params.dst_size)) {
         return;
     }
-    let p = (vec2<f32>(id.xy) + vec2<f32>(0.5)) * 0.5;
-    // the tent of 9 bilinear samples at p + {-1, 0, 1}^2 as 4 bilinear samples (tent_pairs)
-    let t = tent_pairs(p - vec2<f32>(0.5));
-    let s = params.inv_src;
-    let tent = t.w.z * (t.w.x * textureSampleLevel(src, samp, t.pos.xz * s, 0.0).rgb
-        + t.w.y * textureSampleLevel(src, samp, t.pos.yz * s, 0.0).rgb)
-        + t.w.w * (t.w.x * textureSampleLevel(src, samp, t.pos.xw * s, 0.0).rgb
-        + t.w.y * textureSampleLevel(src, samp, t.pos.yw * s, 0.0).rgb);
     let base = textureLoad(add, vec2<i32>(id.xy), 0).rgb;
-    write_mip(id.xy, base + tent);
+    write_mip(id.xy, base + up_tex(id.xy));
+}
+#endif
+
+#ifdef PASS_UP_PAIR
+// src: U_{k+2}, add: D_k, add2: D_{k+1}; dst_size: level k, aux_size: level k+1
+@group(0) @binding(8) var add2: texture_2d<f32>;
+
+@compute @workgroup_size(16, 16, 1)
+fn main(
+    @builtin(workgroup_id) wg: vec3<u32>,
+    @builtin(local_invocation_id) lid: vec3<u32>,
+    @builtin(local_invocation_index) li: u32,
+) {
+    let a = wg.xy * 16u;
+    if (li < COARSE_W * COARSE_W) {
+        let r = vec2<i32>(i32(li % COARSE_W), i32(li / COARSE_W));
+        let cx = clamp_to(vec2<i32>(a / 2u) - vec2<i32>(2) + r, params.aux_size);
+        coarse_st(li, textureLoad(add2, vec2<i32>(cx), 0).rgb + up_tex(cx));
+    }
+    workgroupBarrier();
+    let x = a + lid.xy;
+    if (any(x >= params.dst_size)) {
+        return;
+    }
+    let base = textureLoad(add, vec2<i32>(x), 0).rgb;
+    write_mip(x, base + tent_from_coarse(x, a));
 }
 #endif
 

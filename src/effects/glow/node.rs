@@ -41,6 +41,11 @@ pub struct BloomParams {
     /// [`crate::effects::glow::first_mip_factor`]); read by `down1` and the composite only when
     /// `f > 2` (def `FIRST_BOX`).
     pub first_factor: u32,
+    /// The fused dispatches' second level (texels): the coarser level they compute in shared
+    /// memory (`tail`, `up` pairs) or write (`down` pairs); 0 elsewhere.
+    pub aux_size: [u32; 2],
+    /// Padding (0).
+    pub _pad: [u32; 2],
 }
 
 /// Uniform of the classic passes. Must be kept in sync with `Params` in
@@ -126,19 +131,21 @@ struct ResKey {
     /// Whether the node keeps a full-resolution copy of the color: Classic always, Bloom only
     /// when the color cannot be bound `read_write` ([`FrameTargets::color_read_write`]).
     copy: bool,
-    /// Whether the chain builds U_1 (an Rgba16Float texture of level 1's size, read by the
-    /// composite): Bloom with two or more levels.
-    u1: bool,
+    /// Whether the chain fuses levels (Rgba16Float mips; see [`bloom_steps`]).
+    fused: bool,
 }
 
 /// Node-owned textures, (re)allocated only when [`ResKey`] changes.
 struct Resources {
     key: ResKey,
+    /// The chain's dispatches (Bloom; empty for Classic).
+    steps: Vec<Step>,
     copy_view: Option<wgpu::TextureView>,
-    down_views: Vec<wgpu::TextureView>,
-    up_views: Vec<wgpu::TextureView>,
-    down: Vec<wgpu::Texture>,
-    up: Vec<wgpu::Texture>,
+    /// `D_k` and `U_k` by 0-based level, where a step writes them.
+    down_views: Vec<Option<wgpu::TextureView>>,
+    up_views: Vec<Option<wgpu::TextureView>>,
+    down: Vec<Option<wgpu::Texture>>,
+    up: Vec<Option<wgpu::Texture>>,
     staging: Option<wgpu::Buffer>,
     uniform: wgpu::Buffer,
     bytes: u64,
@@ -153,6 +160,97 @@ enum Chain {
 
 /// A staging copy after a pass (Rg11b10): into level `.1` of chain `.0`, of size `.2`.
 type StagingCopy = (Chain, u32, [u32; 2]);
+
+/// One dispatch of the bloom chain. Levels are 0-based (`k` is `levels[k]`, 1-based level
+/// `k + 1`); `D_k` is the downsample, `U_k` the upsampled sum (`U` of the last level is its `D`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Step {
+    /// `D_0` from the target (prefilter, Karis, the fused copy).
+    Down1,
+    /// `D_k` from `D_{k−1}`.
+    Down(usize),
+    /// `D_k` and `D_{k+1}` from `D_{k−1}`.
+    DownPair(usize),
+    /// `U_k` from `D_{k−1}`, with `D_k` and `D_{k+1}` (the last level) in shared memory.
+    Tail(usize),
+    /// `U_k` from `U_{k+1}` and `D_k`.
+    Up(usize),
+    /// `U_k` from `U_{k+2}`, `D_{k+1}` and `D_k`, with `U_{k+1}` in shared memory.
+    UpPair(usize),
+    /// The color plus `tent(U_0)` (`D_0` with one level).
+    Composite,
+}
+
+impl Step {
+    /// Its name in dispatch timing and pass labels (1-based levels).
+    fn label(self) -> String {
+        match self {
+            Step::Down1 => "down1".into(),
+            Step::Down(k) => format!("down{}", k + 1),
+            Step::DownPair(k) => format!("down{}-{}", k + 1, k + 2),
+            Step::Tail(k) => format!("tail{}-{}", k + 1, k + 2),
+            Step::Up(k) => format!("up{}", k + 1),
+            Step::UpPair(k) => format!("up{}-{}", k + 2, k + 1),
+            Step::Composite => "composite".into(),
+        }
+    }
+
+    /// The level whose `D` it writes to a texture (`DownPair` also writes the next one).
+    fn writes_down(self) -> Option<usize> {
+        match self {
+            Step::Down1 => Some(0),
+            Step::Down(k) | Step::DownPair(k) => Some(k),
+            _ => None,
+        }
+    }
+
+    /// The level whose `U` it writes.
+    fn writes_up(self) -> Option<usize> {
+        match self {
+            Step::Tail(k) | Step::Up(k) | Step::UpPair(k) => Some(k),
+            _ => None,
+        }
+    }
+}
+
+/// The dispatches of an `n`-level bloom, in order. Unfused (`fused == false`, the Rg11b10
+/// chains): `down1..n`, `up(n−1)..1`, `composite` (`2n`). Fused (Rgba16Float, n ≥ 3): `down1`,
+/// the levels 2..n−2 two per dispatch (`down2-3`, ...; one alone if their count is odd),
+/// `tail(n−1)-n`, then the up steps two per dispatch (`up(n−1)-(n−2)` writes `U_{n−2}` ...;
+/// one alone if their count is odd), `composite`: 7 dispatches for 6 levels instead of 12.
+/// Each dependent dispatch costs about 2.7 µs on an H100 (BENCHMARKS.md), more than the
+/// halos the fused ones compute twice.
+fn bloom_steps(n: usize, fused: bool) -> Vec<Step> {
+    let mut v = vec![Step::Down1];
+    if fused && n >= 3 {
+        let mut k = 1;
+        while k + 2 < n {
+            if k + 3 < n {
+                v.push(Step::DownPair(k));
+                k += 2;
+            } else {
+                v.push(Step::Down(k));
+                k += 1;
+            }
+        }
+        v.push(Step::Tail(n - 2));
+        let mut k = n - 2;
+        while k > 0 {
+            if k >= 2 {
+                v.push(Step::UpPair(k - 2));
+                k -= 2;
+            } else {
+                v.push(Step::Up(k - 1));
+                k -= 1;
+            }
+        }
+    } else {
+        v.extend((1..n).map(Step::Down));
+        v.extend((0..n.saturating_sub(1)).rev().map(Step::Up));
+    }
+    v.push(Step::Composite);
+    v
+}
 
 /// One dispatch of a planned pass.
 struct PlannedDispatch {
@@ -237,6 +335,8 @@ pub struct GlowNode {
     classic_table: Option<Box<ClassicTable>>,
     /// This frame's [`ResKey`], rebuilt in place (its `levels` keep their capacity).
     res_scratch: ResKey,
+    /// Whether Rgba16Float chains fuse levels (default true; [`GlowNode::set_fuse_levels`]).
+    fuse_levels: bool,
 }
 
 impl GlowNode {
@@ -263,8 +363,9 @@ impl GlowNode {
                 levels: Vec::with_capacity(MAX_MIPS as usize),
                 mip_format: MipFormat::Rgba16Float,
                 copy: true,
-                u1: false,
+                fused: false,
             },
+            fuse_levels: true,
         })
     }
 
@@ -335,6 +436,27 @@ impl GlowNode {
         self.plan_builds
     }
 
+    /// Measurement only: `false` records the unfused chain (one dispatch per level and
+    /// direction, as Rg11b10 chains do) for Rgba16Float mips too. Default true.
+    #[doc(hidden)]
+    pub fn set_fuse_levels(&mut self, fuse: bool) {
+        self.fuse_levels = fuse;
+    }
+
+    /// The dispatches of the current plan by label, in order (see [`GlowNode::planned_passes`]).
+    #[doc(hidden)]
+    pub fn planned_dispatches(&self) -> Vec<String> {
+        if !self.params.is_active() {
+            return Vec::new();
+        }
+        self.plans.last().map_or_else(Vec::new, |p| {
+            p.passes
+                .iter()
+                .flat_map(|q| q.dispatches.iter().map(|d| d.label.clone()))
+                .collect()
+        })
+    }
+
     /// The passes the node records with its current plan: (label, dispatches) in order; empty
     /// before the first `prepare` or while `intensity == 0`.
     #[doc(hidden)]
@@ -403,71 +525,66 @@ impl GlowNode {
         });
         let (mut down, mut up, mut staging) = (Vec::new(), Vec::new(), None);
         let (mut down_views, mut up_views) = (Vec::new(), Vec::new());
+        let mut steps = Vec::new();
         let slots;
         if key.tier == GlowTier::Bloom {
-            let n = key.levels.len() as u32;
+            let n = key.levels.len();
+            steps = bloom_steps(n, key.fused);
             let mip_usage = match key.mip_format {
                 MipFormat::Rgba16Float => usage,
                 MipFormat::Rg11b10Ufloat => {
                     wgpu::TextureUsages::COPY_DST | wgpu::TextureUsages::TEXTURE_BINDING
                 }
             };
-            let chain_bytes = |levels: &[[u32; 2]]| -> u64 {
-                levels
-                    .iter()
-                    .map(|l| u64::from(l[0]) * u64::from(l[1]) * key.mip_format.bytes_per_texel())
-                    .sum()
+            // One texture per level a step writes: the levels halve with ceil (every level
+            // ≥ 1×1), which a mip chain (floor) cannot hold.
+            let mut make = |label: &'static str, [lw, lh]: [u32; 2], f16: bool| {
+                let (format, usage, texel) = if f16 {
+                    (wgpu::TextureFormat::Rgba16Float, usage, 8)
+                } else {
+                    (
+                        key.mip_format.texture_format(),
+                        mip_usage,
+                        key.mip_format.bytes_per_texel(),
+                    )
+                };
+                let t = device.create_texture(&wgpu::TextureDescriptor {
+                    label: Some(label),
+                    size: wgpu::Extent3d {
+                        width: lw,
+                        height: lh,
+                        depth_or_array_layers: 1,
+                    },
+                    mip_level_count: 1,
+                    sample_count: 1,
+                    dimension: wgpu::TextureDimension::D2,
+                    format,
+                    usage,
+                    view_formats: &[],
+                });
+                bytes += u64::from(lw) * u64::from(lh) * texel;
+                let v = t.create_view(&Default::default());
+                (Some(t), Some(v))
             };
-            // One texture per level: the levels halve with ceil (every level ≥ 1×1), which a
-            // mip chain (floor) cannot hold.
-            let make = |label: &'static str,
-                        levels: &[[u32; 2]],
-                        format: wgpu::TextureFormat,
-                        usage: wgpu::TextureUsages| {
-                levels
-                    .iter()
-                    .map(|&[lw, lh]| {
-                        let t = device.create_texture(&wgpu::TextureDescriptor {
-                            label: Some(label),
-                            size: wgpu::Extent3d {
-                                width: lw,
-                                height: lh,
-                                depth_or_array_layers: 1,
-                            },
-                            mip_level_count: 1,
-                            sample_count: 1,
-                            dimension: wgpu::TextureDimension::D2,
-                            format,
-                            usage,
-                            view_formats: &[],
-                        });
-                        let v = t.create_view(&Default::default());
-                        (t, v)
-                    })
-                    .unzip::<_, _, Vec<_>, Vec<_>>()
-            };
-            let mip = key.mip_format.texture_format();
-            let (t, v) = make("sfumato glow down level", &key.levels, mip, mip_usage);
-            down = t;
-            down_views = v;
-            bytes += chain_bytes(&key.levels);
-            // U_k for levels 2..n-1 (1-based; up index k - 2) in the mip format, then U_1
-            // (last): U_n is D_n.
-            if n > 2 {
-                let mid = &key.levels[1..n as usize - 1];
-                let (t, v) = make("sfumato glow up level", mid, mip, mip_usage);
-                up = t;
-                up_views = v;
-                bytes += chain_bytes(mid);
-            }
-            if key.u1 {
-                // U_1, Rgba16Float whatever the mip format (the composite's only input)
-                let first = &key.levels[..1];
-                let f16 = wgpu::TextureFormat::Rgba16Float;
-                let (t, v) = make("sfumato glow up level 1", first, f16, usage);
-                up.extend(t);
-                up_views.extend(v);
-                bytes += u64::from(first[0][0]) * u64::from(first[0][1]) * 8;
+            for (k, &size) in key.levels.iter().enumerate() {
+                let d = steps.iter().any(|s| {
+                    s.writes_down() == Some(k) || (*s == Step::DownPair(k.wrapping_sub(1)))
+                });
+                let (t, v) = if d {
+                    make("sfumato glow down level", size, false)
+                } else {
+                    (None, None)
+                };
+                down.push(t);
+                down_views.push(v);
+                // U_0 is Rgba16Float whatever the mip format (the composite's only input)
+                let (t, v) = if steps.iter().any(|s| s.writes_up() == Some(k)) {
+                    make("sfumato glow up level", size, k == 0)
+                } else {
+                    (None, None)
+                };
+                up.push(t);
+                up_views.push(v);
             }
             if key.mip_format == MipFormat::Rg11b10Ufloat {
                 let [lw, lh] = key.levels[0];
@@ -480,7 +597,7 @@ impl GlowNode {
                 }));
                 bytes += size;
             }
-            slots = bloom_slots(n as usize);
+            slots = steps.len() as u64;
         } else {
             slots = (std::mem::size_of::<ClassicParams>() as u64).div_ceil(SLOT);
         }
@@ -493,6 +610,7 @@ impl GlowNode {
         bytes += uniform.size();
         self.res = Some(Resources {
             key,
+            steps,
             copy_view,
             down_views,
             up_views,
@@ -604,8 +722,8 @@ impl GlowNode {
                 })
             })
             .clone();
-        let (tier, levels, u1) = match &self.res {
-            Some(r) => (r.key.tier, r.key.levels.clone(), r.key.u1),
+        let (tier, levels, steps) = match &self.res {
+            Some(r) => (r.key.tier, r.key.levels.clone(), r.steps.clone()),
             None => return Err(not_prepared()),
         };
         let n = levels.len();
@@ -617,21 +735,30 @@ impl GlowNode {
                 self.pipeline(cx, format, &base, "PASS_CLASSIC_BLUR")?,
             ]
         } else {
-            let mut v = vec![
-                self.pipeline(cx, format, &base, "PASS_DOWN_FIRST")?,
-                self.pipeline(cx, format, &base, "PASS_COMPOSITE")?,
-            ];
-            if n > 1 {
-                v.push(self.pipeline(cx, format, &base, "PASS_DOWN")?);
-                // U_1 is Rgba16Float in every chain: up1 stores it directly
-                let mut direct = base.clone();
-                direct.remove("MIP_RG11B10");
-                v.push(self.pipeline(cx, format, &direct, "PASS_UP")?);
-            }
-            if n > 2 {
-                v.push(self.pipeline(cx, format, &base, "PASS_UP")?);
-            }
-            v
+            // U_0 is Rgba16Float in every chain: the steps writing it store it directly
+            let mut direct = base.clone();
+            direct.remove("MIP_RG11B10");
+            steps
+                .iter()
+                .map(|&s| match s {
+                    Step::Down1 => self.pipeline(cx, format, &base, "PASS_DOWN_FIRST"),
+                    Step::Down(_) => self.pipeline(cx, format, &base, "PASS_DOWN"),
+                    Step::DownPair(_) => self.pipeline(cx, format, &base, "PASS_DOWN_PAIR"),
+                    Step::Tail(k) => {
+                        let defs = if k == 0 { &direct } else { &base };
+                        self.pipeline(cx, format, defs, "PASS_TAIL")
+                    }
+                    Step::Up(k) => {
+                        let defs = if k == 0 { &direct } else { &base };
+                        self.pipeline(cx, format, defs, "PASS_UP")
+                    }
+                    Step::UpPair(k) => {
+                        let defs = if k == 0 { &direct } else { &base };
+                        self.pipeline(cx, format, defs, "PASS_UP_PAIR")
+                    }
+                    Step::Composite => self.pipeline(cx, format, &base, "PASS_COMPOSITE"),
+                })
+                .collect::<Result<_>>()?
         };
         let res = self.res.as_ref().ok_or_else(not_prepared)?;
         let slot = |i: u64, size: u64| {
@@ -644,11 +771,11 @@ impl GlowNode {
         let tv = wgpu::BindingResource::TextureView;
         let entry = |binding: u32, resource| wgpu::BindGroupEntry { binding, resource };
         let source_view = key.source.as_ref().unwrap_or(&key.color);
-        let dispatch = |label: &str,
+        let dispatch = |label: String,
                         p: &wgpu::ComputePipeline,
                         entries: &[wgpu::BindGroupEntry<'_>],
                         groups: [u32; 3]| PlannedDispatch {
-            label: label.into(),
+            label,
             pipeline: p.clone(),
             bind: cx.device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("sfumato glow"),
@@ -667,7 +794,7 @@ impl GlowNode {
             let copy_view = res.copy_view.as_ref().ok_or_else(not_prepared)?;
             let size = std::mem::size_of::<ClassicParams>() as u64;
             let copy = dispatch(
-                "copy",
+                "copy".into(),
                 &pipes[0],
                 &[
                     entry(0, slot(0, size)),
@@ -689,7 +816,7 @@ impl GlowNode {
                 e.push(entry(3, wgpu::BindingResource::Sampler(&sampler)));
             }
             passes.push(single(
-                dispatch("blur", &pipes[1], &e, workgroups_2d(w, h)),
+                dispatch("blur".into(), &pipes[1], &e, workgroups_2d(w, h)),
                 None,
             ));
         } else {
@@ -702,139 +829,132 @@ impl GlowNode {
             } else {
                 Some(res.copy_view.as_ref().ok_or_else(not_prepared)?)
             };
-            // U_k of 0-based level k in 1..n-1 (U_{n-1} is D_{n-1}).
-            let up_view = |k: usize| -> Result<&wgpu::TextureView> {
-                if k + 1 == n {
-                    res.down_views.get(k)
-                } else {
-                    res.up_views.get(k.wrapping_sub(1))
-                }
-                .ok_or_else(not_prepared)
+            let d_view = |k: usize| -> Result<&wgpu::TextureView> {
+                res.down_views
+                    .get(k)
+                    .and_then(Option::as_ref)
+                    .ok_or_else(not_prepared)
             };
-            let mut slot_i = 0u64;
-            // down 1
-            let mut e = vec![
-                entry(0, slot(slot_i, psize)),
-                entry(1, out_entry(&res.down_views[0])?),
-                entry(2, tv(source_view)),
-            ];
-            if let Some(c) = copy_view {
-                e.push(entry(4, tv(c)));
-                if key.source.is_some() {
-                    e.push(entry(3, tv(&key.color)));
+            // U_k (the last level's is its D)
+            let u_view = |k: usize| -> Result<&wgpu::TextureView> {
+                match res.up_views.get(k).and_then(Option::as_ref) {
+                    Some(v) => Ok(v),
+                    None if k + 1 == n => d_view(k),
+                    None => Err(not_prepared()),
                 }
-            }
-            if !base.contains_key("MANUAL_BILINEAR") && !base.contains_key("FIRST_BOX") {
-                // textureGather of the source
-                e.push(entry(5, wgpu::BindingResource::Sampler(&sampler)));
-            }
-            passes.push(single(
-                dispatch(
-                    "down1",
-                    &pipes[0],
-                    &e,
-                    // 32x8 outputs per workgroup (FIRST_BOX: 16x16)
-                    if base.contains_key("FIRST_BOX") {
-                        [levels[0][0].div_ceil(16), levels[0][1].div_ceil(16), 1]
-                    } else {
-                        [levels[0][0].div_ceil(32), levels[0][1].div_ceil(8), 1]
-                    },
-                ),
-                rg.then_some((Chain::Down, 0, levels[0])),
-            ));
-            slot_i += 1;
-            // The small levels: down2..n, then up(n-1)..up1, in one pass (Rgba16Float chains)
-            // or one pass each (Rg11b10: a staging copy follows every level).
-            let mut chain: Vec<(PlannedDispatch, Option<StagingCopy>)> = Vec::new();
-            for k in 1..n {
-                let e = [
-                    entry(0, slot(slot_i, psize)),
-                    entry(1, out_entry(&res.down_views[k])?),
-                    entry(2, tv(&res.down_views[k - 1])),
-                    entry(5, wgpu::BindingResource::Sampler(&sampler)),
-                ];
-                chain.push((
-                    dispatch(
-                        &format!("down{}", k + 1),
-                        &pipes[2],
-                        &e,
-                        workgroups_2d(levels[k][0], levels[k][1]),
-                    ),
-                    rg.then_some((Chain::Down, k as u32, levels[k])),
-                ));
-                slot_i += 1;
-            }
-            for k in (1..n.saturating_sub(1)).rev() {
-                let e = [
-                    entry(0, slot(slot_i, psize)),
-                    entry(1, out_entry(up_view(k)?)?),
-                    entry(2, tv(up_view(k + 1)?)),
-                    entry(5, wgpu::BindingResource::Sampler(&sampler)),
-                    entry(6, tv(&res.down_views[k])),
-                ];
-                chain.push((
-                    dispatch(
-                        &format!("up{}", k + 1),
-                        &pipes[4],
-                        &e,
-                        workgroups_2d(levels[k][0], levels[k][1]),
-                    ),
-                    rg.then_some((Chain::Up, k as u32 - 1, levels[k])),
-                ));
-                slot_i += 1;
-            }
-            if u1 {
-                // U_1 = D_1 + tent(U_2) (the last of `up`), the composite's input
-                let u1_view = res.up_views.last().ok_or_else(not_prepared)?;
-                let e = [
-                    entry(0, slot(slot_i, psize)),
-                    entry(1, tv(u1_view)),
-                    entry(2, tv(up_view(1)?)),
-                    entry(5, wgpu::BindingResource::Sampler(&sampler)),
-                    entry(6, tv(&res.down_views[0])),
-                ];
-                chain.push((
-                    dispatch(
-                        "up1",
-                        &pipes[3],
-                        &e,
-                        workgroups_2d(levels[0][0], levels[0][1]),
-                    ),
-                    None,
-                ));
-                slot_i += 1;
-            }
-            if rg {
-                passes.extend(chain.into_iter().map(|(d, copy_to)| single(d, copy_to)));
-            } else if !chain.is_empty() {
-                passes.push(PlannedPass {
-                    label: "chain".into(),
-                    dispatches: chain.into_iter().map(|c| c.0).collect(),
-                    copy_to: None,
-                });
-            }
-            // composite: tent(U_1) (D_1 with one level) onto the color
-            let composite_src = if u1 {
-                res.up_views.last().ok_or_else(not_prepared)?
-            } else {
-                &res.down_views[0]
             };
-            let mut e = vec![
-                entry(0, slot(slot_i, psize)),
-                entry(2, tv(composite_src)),
-                entry(4, tv(&key.color)),
-                entry(5, wgpu::BindingResource::Sampler(&sampler)),
-            ];
-            if let Some(c) = copy_view {
-                e.push(entry(3, tv(c)));
+            let sampler_entry = || entry(5, wgpu::BindingResource::Sampler(&sampler));
+            for (i, (&step, pipe)) in steps.iter().zip(&pipes).enumerate() {
+                let u = entry(0, slot(i as u64, psize));
+                let (e, groups, copy_to) = match step {
+                    Step::Down1 => {
+                        let mut e = vec![
+                            u,
+                            entry(1, out_entry(d_view(0)?)?),
+                            entry(2, tv(source_view)),
+                        ];
+                        if let Some(c) = copy_view {
+                            e.push(entry(4, tv(c)));
+                            if key.source.is_some() {
+                                e.push(entry(3, tv(&key.color)));
+                            }
+                        }
+                        if !base.contains_key("MANUAL_BILINEAR") && !base.contains_key("FIRST_BOX")
+                        {
+                            // textureGather of the source
+                            e.push(sampler_entry());
+                        }
+                        // 32x8 outputs per workgroup (FIRST_BOX: 16x16)
+                        let groups = if base.contains_key("FIRST_BOX") {
+                            [levels[0][0].div_ceil(16), levels[0][1].div_ceil(16), 1]
+                        } else {
+                            [levels[0][0].div_ceil(32), levels[0][1].div_ceil(8), 1]
+                        };
+                        (e, groups, rg.then_some((Chain::Down, 0, levels[0])))
+                    }
+                    Step::Down(k) => (
+                        vec![
+                            u,
+                            entry(1, out_entry(d_view(k)?)?),
+                            entry(2, tv(d_view(k - 1)?)),
+                            sampler_entry(),
+                        ],
+                        workgroups_2d(levels[k][0], levels[k][1]),
+                        rg.then_some((Chain::Down, k as u32, levels[k])),
+                    ),
+                    Step::DownPair(k) => (
+                        vec![
+                            u,
+                            entry(1, tv(d_view(k)?)),
+                            entry(7, tv(d_view(k + 1)?)),
+                            entry(2, tv(d_view(k - 1)?)),
+                            sampler_entry(),
+                        ],
+                        workgroups_2d(levels[k + 1][0], levels[k + 1][1]),
+                        None,
+                    ),
+                    Step::Tail(k) => (
+                        vec![
+                            u,
+                            entry(1, tv(u_view(k)?)),
+                            entry(2, tv(d_view(k - 1)?)),
+                            sampler_entry(),
+                        ],
+                        workgroups_2d(levels[k][0], levels[k][1]),
+                        None,
+                    ),
+                    Step::Up(k) => {
+                        // U_0 is stored directly (Rgba16Float), the others in the mip format
+                        let out = if k == 0 {
+                            tv(u_view(0)?)
+                        } else {
+                            out_entry(u_view(k)?)?
+                        };
+                        (
+                            vec![
+                                u,
+                                entry(1, out),
+                                entry(2, tv(u_view(k + 1)?)),
+                                sampler_entry(),
+                                entry(6, tv(d_view(k)?)),
+                            ],
+                            workgroups_2d(levels[k][0], levels[k][1]),
+                            (rg && k > 0).then_some((Chain::Up, k as u32, levels[k])),
+                        )
+                    }
+                    Step::UpPair(k) => (
+                        vec![
+                            u,
+                            entry(1, tv(u_view(k)?)),
+                            entry(2, tv(u_view(k + 2)?)),
+                            sampler_entry(),
+                            entry(6, tv(d_view(k)?)),
+                            entry(8, tv(d_view(k + 1)?)),
+                        ],
+                        workgroups_2d(levels[k][0], levels[k][1]),
+                        None,
+                    ),
+                    Step::Composite => {
+                        // tent(U_0) (D_0 with one level) onto the color
+                        let src = if n > 1 { u_view(0)? } else { d_view(0)? };
+                        let mut e = vec![
+                            u,
+                            entry(2, tv(src)),
+                            entry(4, tv(&key.color)),
+                            sampler_entry(),
+                        ];
+                        if let Some(c) = copy_view {
+                            e.push(entry(3, tv(c)));
+                        }
+                        (e, workgroups_2d(w, h), None)
+                    }
+                };
+                passes.push(single(dispatch(step.label(), pipe, &e, groups), copy_to));
             }
-            passes.push(single(
-                dispatch("composite", &pipes[1], &e, workgroups_2d(w, h)),
-                None,
-            ));
             if !rg {
                 // Rgba16Float mips: every dispatch in one compute pass (a dependent dispatch
-                // costs ~2.7 µs on an H100, a pass boundary ~7.5 µs; see BENCHMARKS.md)
+                // costs ~2.7 µs on an H100, a pass boundary ~7.5 µs; see BENCHMARKS.md).
+                // Rg11b10: one pass per dispatch (a staging copy follows each level).
                 let dispatches = passes.drain(..).flat_map(|p| p.dispatches).collect();
                 passes.push(PlannedPass {
                     label: "bloom".into(),
@@ -851,8 +971,7 @@ impl GlowNode {
         Ok(())
     }
 
-    /// Fills the per-pass uniforms (no allocation once warm). The slots follow the order of
-    /// [`GlowNode::build_plan`]: down1, down2..n, up(n−1)..up2, up1, composite.
+    /// Fills the per-pass uniforms (no allocation once warm): one slot per [`Step`], in order.
     fn write_uniforms(&mut self, queue: &wgpu::Queue, size: [u32; 2]) {
         let Some(res) = &self.res else { return };
         let p = &self.params;
@@ -877,7 +996,7 @@ impl GlowNode {
             let levels = &res.key.levels;
             let n = levels.len();
             let first_factor = first_mip_factor(size[0], size[1], p.max_mip_dimension);
-            let mut push = |src: [u32; 2], dst: [u32; 2], glow: f32, base: f32| {
+            let mut push = |src: [u32; 2], dst: [u32; 2], aux: [u32; 2], glow: f32, base: f32| {
                 let row = if res.key.mip_format == MipFormat::Rg11b10Ufloat {
                     padded_row(dst[0]) / 4
                 } else {
@@ -893,30 +1012,37 @@ impl GlowNode {
                     knee: p.threshold * p.softness,
                     row_words: row,
                     first_factor,
+                    aux_size: aux,
+                    _pad: [0; 2],
                 };
                 let start = buf.len();
                 buf.extend_from_slice(bytemuck::bytes_of(&u));
                 buf.resize(start + SLOT as usize, 0);
             };
-            push(size, levels[0], 0.0, 1.0);
-            for k in 1..n {
-                push(levels[k - 1], levels[k], 0.0, 1.0);
+            for &step in &res.steps {
+                let none = [0; 2];
+                match step {
+                    Step::Down1 => push(size, levels[0], none, 0.0, 1.0),
+                    Step::Down(k) => push(levels[k - 1], levels[k], none, 0.0, 1.0),
+                    Step::DownPair(k) | Step::Tail(k) => {
+                        push(levels[k - 1], levels[k], levels[k + 1], 0.0, 1.0);
+                    }
+                    Step::Up(k) => push(levels[k + 1], levels[k], none, 0.0, 1.0),
+                    Step::UpPair(k) => push(levels[k + 2], levels[k], levels[k + 1], 0.0, 1.0),
+                    Step::Composite => {
+                        push(
+                            levels[0],
+                            size,
+                            none,
+                            p.intensity / n as f32,
+                            p.base_scale(),
+                        );
+                    }
+                }
             }
-            for k in (1..n.saturating_sub(1)).rev() {
-                push(levels[k + 1], levels[k], 0.0, 1.0);
-            }
-            if res.key.u1 {
-                push(levels[1], levels[0], 0.0, 1.0);
-            }
-            push(levels[0], size, p.intensity / n as f32, p.base_scale());
         }
         queue.write_buffer(&res.uniform, 0, buf);
     }
-}
-
-/// Uniform slots of an `n`-level bloom: down1..n, up(n−1)..up1 and the composite.
-fn bloom_slots(n: usize) -> u64 {
-    (n + n.saturating_sub(1) + 1) as u64
 }
 
 /// The binding a mip-writing pass stores into: the mip's view, or the Rg11b10 staging buffer.
@@ -1000,7 +1126,7 @@ impl EffectNode for GlowNode {
         if p.tier == GlowTier::Bloom {
             mip_sizes_into(&mut k.levels, size[0], size[1], p.mips, p.max_mip_dimension);
         }
-        k.u1 = p.tier == GlowTier::Bloom && k.levels.len() > 1;
+        k.fused = self.fuse_levels && p.mip_format == MipFormat::Rgba16Float;
         if !matches!(&self.res, Some(r) if r.key == self.res_scratch) {
             self.ensure_resources(cx.device, self.res_scratch.clone());
         }
@@ -1066,6 +1192,7 @@ impl EffectNode for GlowNode {
                     Chain::Down => res.down.get(level as usize),
                     Chain::Up => res.up.get(level as usize),
                 }
+                .and_then(Option::as_ref)
                 .ok_or_else(not_prepared)?;
                 encoder.copy_buffer_to_texture(
                     wgpu::TexelCopyBufferInfo {
