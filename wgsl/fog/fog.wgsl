@@ -70,10 +70,10 @@ struct FogParams {
     flags: u32,
     /// The camera-relative world_from_clip with the pixel-to-NDC map folded in (computed in f64
     /// on the CPU): the homogeneous point of target position pos (pixels) at depth-buffer value
-    /// d is ray_x pos.x + ray_y pos.y + ray_0 + ray_depth d.
+    /// d is ray_x pos.x + ray_y pos.y + ray_mid + ray_depth (d - 0.5).
     ray_x: vec4<f32>,
     ray_y: vec4<f32>,
-    ray_0: vec4<f32>,
+    ray_mid: vec4<f32>,
     ray_depth: vec4<f32>,
     /// The first min(light_count, 8) lights (the LIGHT_SLOTS variants read them from here:
     /// with a constant loop bound they become uniform operands, no per-pixel loads).
@@ -186,27 +186,29 @@ fn load_depth(id: vec2<u32>) -> f32 {
     return textureLoad(scene_depth, vec2<i32>(id), 0);
 }
 
-/// The segment (end point and length) through the target point `pos` (pixel units: a pixel's centre is
-/// id + 0.5) with depth-buffer value `depth`, relative to the camera. Non-finite reconstructions
-/// (reverse-Z infinite sky), points behind the camera and points beyond max_distance become the
-/// point at max_distance along the view direction through depth 0.5. (The reconstruction at
-/// depth 0.5 is the one at `depth` plus column 2 of world_from_clip times 0.5 - depth: one
-/// product per ray, with the pixel-to-NDC map folded into the uniform's ray_* columns.)
-/// A segment camera -> end (camera-relative) and its length.
+/// A segment camera -> end (camera-relative): its end, length and unit direction.
 struct Segment {
     end: vec3<f32>,
     len: f32,
+    dir: vec3<f32>,
 }
 
+/// The segment through the target point `pos` (pixel units: a pixel's centre is id + 0.5) with
+/// depth-buffer value `depth`. Every point of a pixel's ray lies on one line through the
+/// camera, so the direction comes from the point at depth 0.5 (finite for every projection,
+/// reverse-Z infinite far included; sign(w) orients it forward) and the length is the
+/// reconstruction's distance along it, p . dir. Non-finite reconstructions (the reverse-Z
+/// infinite sky), points behind the camera and points beyond max_distance become the point at
+/// max_distance along the ray.
 fn segment_at(pos: vec2<f32>, depth: f32) -> Segment {
-    let base = fog.ray_x * pos.x + fog.ray_y * pos.y + fog.ray_0;
-    let h = base + fog.ray_depth * depth;
-    let hd = base + fog.ray_depth * 0.5;
+    let hd = fog.ray_x * pos.x + fog.ray_y * pos.y + fog.ray_mid;
+    let h = hd + fog.ray_depth * (depth - 0.5);
     let p = h.xyz / h.w;
     let dir = hd.xyz * (inverseSqrt(dot(hd.xyz, hd.xyz)) * sign(hd.w));
-    let len = length(p);
-    let sky = !is_finite_f32(len) || !(len <= fog.max_distance) || dot(p, dir) < 0.0;
-    return Segment(select(p, dir * fog.max_distance, sky), select(len, fog.max_distance, sky));
+    let d = dot(p, dir);
+    // NaN and +-Inf fail the test
+    let len = select(fog.max_distance, d, d >= 0.0 && d <= fog.max_distance);
+    return Segment(dir * len, len, dir);
 }
 
 /// The segment of pixel `id`.
@@ -296,13 +298,12 @@ fn atan2_over_y(y: f32, x: f32) -> f32 {
 /// W = L atan2(y, x) / y with y = kL, x = 1 - (k x0)(k (L - x0)); never divides by k. (x <= 0
 /// needs ab <= -1 with a >= 0 >= b, hence y = a - b >= 2.)
 fn fog_color(f: vec3<f32>, seg: Segment, id: vec2<u32>) -> vec3<f32> {
-    let end = seg.end;
     let len = seg.len;
     var acc = vec4<f32>(0.0);
     // sigma L multiplies every light's term: once, after the sum
     let sl = fog.density * len;
     if (len > 0.0) {
-        acc = sum_lights(vec4<f32>(end * (1.0 / len), len));
+        acc = sum_lights(vec4<f32>(seg.dir, len));
     }
     let tau = acc.w * sl;
     let e = acc.xyz * sl;
@@ -434,7 +435,7 @@ fn march(seg: Segment, id: vec2<u32>) -> March {
     let dmax = 2.0 * k2;
     var tr = 1.0;
 #ifdef LIGHT_SLOTS
-    let dir = end * (1.0 / len);
+    let dir = seg.dir;
     let s0 = xi * delta;
 #ifdef SINGLE_LIGHT
     let t0 = light_terms(0u, dir, s0, delta);

@@ -65,7 +65,7 @@ pub(crate) struct FogUniform {
     /// [`ray_columns`]).
     ray_x: [f32; 4],
     ray_y: [f32; 4],
-    ray_0: [f32; 4],
+    ray_mid: [f32; 4],
     ray_depth: [f32; 4],
     /// The first `min(light_count, MAX_LIGHT_SLOTS)` lights (what the `LIGHT_SLOTS` variants
     /// read: uniform operands instead of per-pixel buffer loads).
@@ -446,9 +446,11 @@ impl FogNode {
     }
 }
 
-/// The columns `(ray_x, ray_y, ray_0, ray_depth)` of the camera-relative `world_from_clip` M
-/// with the map from target position `(x, y)` (pixels, `w × h`) to NDC `(2x/w − 1, 1 − 2y/h)`
-/// folded in, in f64: `M·(ndc, d, 1) = ray_x·x + ray_y·y + ray_0 + ray_depth·d`.
+/// The columns `(ray_x, ray_y, ray_mid, ray_depth)` of the camera-relative `world_from_clip`
+/// M with the map from target position `(x, y)` (pixels, `w × h`) to NDC
+/// `(2x/w − 1, 1 − 2y/h)` folded in, in f64:
+/// `M·(ndc, d, 1) = ray_x·x + ray_y·y + ray_mid + ray_depth·(d − 0.5)` (`ray_mid`: the point at
+/// depth 0.5, which gives the ray's direction).
 fn ray_columns(view: &View, w: u32, h: u32) -> [[f32; 4]; 4] {
     // camera-relative: the view matrix without its translation
     let mut v = view.view_from_world.as_dmat4();
@@ -459,7 +461,8 @@ fn ray_columns(view: &View, w: u32, h: u32) -> [[f32; 4]; 4] {
     [
         f(m.x_axis * (2.0 / w)),
         f(m.y_axis * (-2.0 / h)),
-        f(m.w_axis - m.x_axis + m.y_axis),
+        // the point at depth 0.5 (the shader adds ray_depth (d − 0.5))
+        f(m.w_axis - m.x_axis + m.y_axis + m.z_axis * 0.5),
         f(m.z_axis),
     ]
 }
@@ -783,7 +786,7 @@ impl EffectNode for FogNode {
             flags,
             ray_x: rays[0],
             ray_y: rays[1],
-            ray_0: rays[2],
+            ray_mid: rays[2],
             ray_depth: rays[3],
             slots: [LightGpu::default(); MAX_LIGHT_SLOTS],
         };
