@@ -425,15 +425,17 @@ fn main() -> sfumato::Result<()> {
         mips: 3,
         ..Glow::NATURAL
     };
-    for (kind, g, fuse) in [
-        ("natural", Glow::NATURAL, true),
-        ("natural_unfused", Glow::NATURAL, false),
-        ("mips3", three, true),
-        ("mips3_unfused", three, false),
+    for (kind, g, fuse, manual) in [
+        ("natural", Glow::NATURAL, true, false),
+        ("natural_unfused", Glow::NATURAL, false, false),
+        ("natural_loads", Glow::NATURAL, true, true),
+        ("mips3", three, true, false),
+        ("mips3_unfused", three, false, false),
     ] {
         for dispatch_timing in [false, true] {
             let mut node = GlowNode::new(g)?;
             node.set_fuse_levels(fuse);
+            node.set_probe_manual_loads(manual);
             let mut nodes: Vec<Box<dyn EffectNode>> = vec![Box::new(node)];
             let stats = rig.time(
                 &mut composer,

@@ -1218,7 +1218,7 @@ fn bloom_workgroup_storage_fits_webgpu_default() {
 }
 
 /// Under a profiler with per-pass timing the default Bloom shows one scope `glow/bloom` (its
-/// twelve dispatches share one pass), and the frames still validate.
+/// seven dispatches share one pass), and the frames still validate.
 #[test]
 fn pass_timing_scope_is_one_bloom_pass() {
     let ctx = ctx();

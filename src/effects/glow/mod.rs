@@ -26,7 +26,7 @@
 //! `radius` px, equal weights, clamp-to-edge. Cost: 1 full-res read + `taps` bilinear fetches
 //! (cached) + 1 write per pixel; it is fetch-bound for large `taps`.
 //!
-//! # Bloom: one compute pass of `2n` dispatches (Rgba16Float mips, n ≥ 2; 2 for one level)
+//! # Bloom: one compute pass of dispatches (Rgba16Float mips: 7 for the default 6 levels)
 //! An exact 2× pyramid with clamp-to-edge (texel `X` of level `k` covers texels `2X`, `2X+1` of
 //! level `k−1`), so every level of every size is ≥ 1×1 and odd sizes need no special case.
 //! All dispatches sit in one compute pass `bloom` (wgpu orders each dispatch's storage writes
@@ -41,8 +41,22 @@
 //!   `1 / (1 + luma)` (Karis). Without `read_write` the workgroup also writes its 64×16 target
 //!   texels to the copy. Cost ≈ 1 full-res read (+ 1 full-res write through a copy) + ¼
 //!   (level-1) write.
-//! - `down2..n` (the same 13 taps as bilinear samples at texel corners, exact 2×2 means), then
-//!   `up(n−1)..1` (`U_k = D_k + tent3×3(U_{k+1})`, `U_n = D_n`): `2n − 2` small dispatches.
+//! - the levels 2..n: `D_k` is the same 13 taps over `D_{k−1}` as bilinear samples at texel
+//!   corners (exact 2×2 means), and `U_k = D_k + tent3×3(U_{k+1})`, `U_n = D_n`, sums the
+//!   levels back up to `U_1`. One dispatch per level and direction would be `2n − 2` small
+//!   dependent dispatches, and on an H100 each dependency costs ≈ 2.7 µs, more than most of
+//!   these levels' work. With Rgba16Float mips and n ≥ 3 the chain fuses them (16×16 outputs
+//!   per workgroup; each workgroup computes the halo it needs of the intermediate level
+//!   itself, every level's coordinates clamped to its extent as clamp-to-edge does, and keeps
+//!   that level in shared memory as f32): `down2-3`, `down4-5`, … write two levels each (the
+//!   36×36 finer texels under the 16×16 coarser ones, 15.2 KiB), one `down` alone if the
+//!   count of levels 2..n−2 is odd; `tail(n−1)-n` computes `D_{n−1}` (28×28) and `D_n`
+//!   (12×12) in shared memory and writes `U_{n−1}`; `up(k+1)-k` writes `U_k` from `U_{k+2}`
+//!   with the 12×12 texels of `U_{k+1}` in shared memory (the tent's 4×4 texel weights read
+//!   from there), one `up` alone if the count is odd. Default 6 levels: `down1`, `down2-3`,
+//!   `down4`, `tail5-6`, `up4-3`, `up2-1`, `composite` (7 dispatches instead of 12); `D_5`,
+//!   `D_6`, `U_4`, `U_2` get no texture. The fused chain gives the unfused one's pixels up to
+//!   the f16 rounding of its levels (a test pins ≤ 4e-3 of the peak on odd and thin sizes).
 //!   The tent of 9 bilinear samples of the coarser level is evaluated as 4: its 1D texel
 //!   weights are the outer product of two 4-tap kernels, and each pair of taps is one linear
 //!   sample at the pair's weighted position (hardware sample positions carry 8 fractional bits

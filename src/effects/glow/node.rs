@@ -337,6 +337,8 @@ pub struct GlowNode {
     res_scratch: ResKey,
     /// Whether Rgba16Float chains fuse levels (default true; [`GlowNode::set_fuse_levels`]).
     fuse_levels: bool,
+    /// Measurement only: `down1` reads Rgba16Float sources with `textureLoad` too.
+    probe_manual: bool,
 }
 
 impl GlowNode {
@@ -366,6 +368,7 @@ impl GlowNode {
                 fused: false,
             },
             fuse_levels: true,
+            probe_manual: false,
         })
     }
 
@@ -436,6 +439,13 @@ impl GlowNode {
         self.plan_builds
     }
 
+    /// Measurement only: `true` makes `down1` read every source with `textureLoad` (the
+    /// `Rgba32Float` path) instead of `textureGather`. Default false.
+    #[doc(hidden)]
+    pub fn set_probe_manual_loads(&mut self, manual: bool) {
+        self.probe_manual = manual;
+    }
+
     /// Measurement only: `false` records the unfused chain (one dispatch per level and
     /// direction, as Rg11b10 chains do) for Rgba16Float mips too. Default true.
     #[doc(hidden)]
@@ -477,10 +487,11 @@ impl GlowNode {
         let p = &self.params;
         let f32_color = color_format == wgpu::TextureFormat::Rgba32Float;
         let bloom = p.tier == GlowTier::Bloom;
-        let manual = match &self.source {
-            Some(s) => s.format == wgpu::TextureFormat::Rgba32Float,
-            None => f32_color,
-        };
+        let manual = self.probe_manual
+            || match &self.source {
+                Some(s) => s.format == wgpu::TextureFormat::Rgba32Float,
+                None => f32_color,
+            };
         [
             f32_color,
             bloom && self.source.is_some(),
