@@ -377,6 +377,18 @@ fn main() -> sfumato::Result<()> {
         ("integrated_l1", Fog::INTEGRATED, 1, &[]),
         ("integrated_l4_poly4", Fog::INTEGRATED, 4, &["PROBE_POLY4"]),
         (
+            "integrated_l4_fastrr",
+            Fog::INTEGRATED,
+            4,
+            &["PROBE_FAST_RR"],
+        ),
+        (
+            "integrated_l4_fastrr_poly4",
+            Fog::INTEGRATED,
+            4,
+            &["PROBE_FAST_RR", "PROBE_POLY4"],
+        ),
+        (
             "integrated_l4_atanrare",
             Fog::INTEGRATED,
             4,

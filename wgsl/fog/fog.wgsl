@@ -36,6 +36,8 @@ struct FogLight {
     q: f32,
     /// sqrt(q), computed on the CPU.
     sqrt_q: f32,
+    /// |position|^2 (measurement probe PROBE_FAST_RR only).
+    pp: f32,
 }
 
 /// Must be kept in sync with `FogUniform` in src/effects/fog/node.rs (a test compares sizes).
@@ -320,8 +322,13 @@ fn tier_light(l: FogLight, ray: vec4<f32>) -> vec4<f32> {
     let dir = ray.xyz;
     let len = ray.w;
     let x0 = dot(l.position, dir);
+#ifdef PROBE_FAST_RR
+    // measurement probe: r^2 = |p|^2 - x0^2 (cancels for far lights near the ray)
+    let area = l.c + l.q * max(l.pp - x0 * x0, 0.0);
+#else
     let r = l.position - dir * x0;
     let area = l.c + l.q * dot(r, r);
+#endif
     let ra = inverseSqrt(area);
     let k = l.sqrt_q * ra;
     let kx = k * x0;

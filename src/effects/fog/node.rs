@@ -81,7 +81,9 @@ pub(crate) struct LightGpu {
     color: [f32; 3],
     q: f32,
     sqrt_q: f32,
-    pad: [f32; 3],
+    /// |position|² (f64 → f32), read only by the `PROBE_FAST_RR` measurement probe.
+    pp: f32,
+    pad: [f32; 2],
 }
 
 /// What a pipeline of this node records.
@@ -329,7 +331,8 @@ impl FogNode {
     /// Measurement probes, not for rendering: extra shader defs of every fog pipeline
     /// (`PROBE_FLAT_NOISE`: a constant density without any noise fetch; `PROBE_ONE_TAP`: the
     /// half-resolution composite reads 1 sample of 4; `PROBE_POLY4`: Integrated's atan as a
-    /// degree-4 polynomial; `PROBE_ATAN_RARE`: its two common cases as selects) and of
+    /// degree-4 polynomial; `PROBE_ATAN_RARE`: its two common cases as selects;
+    /// `PROBE_FAST_RR`: r² as |p|² − x0², which cancels for far lights near the ray) and of
     /// recording (`PROBE_SKIP_MARCH`: half resolution records the composite only). The
     /// `overhead` example uses them to split a pass's time.
     #[doc(hidden)]
@@ -759,15 +762,18 @@ impl EffectNode for FogNode {
         // lights, relative to the camera in f64
         let cam = cx.view.camera_position;
         self.light_staging.clear();
-        self.light_staging
-            .extend(self.lights.iter().map(|l| LightGpu {
-                position: (l.position.as_dvec3() - cam).as_vec3().to_array(),
+        self.light_staging.extend(self.lights.iter().map(|l| {
+            let rel = l.position.as_dvec3() - cam;
+            LightGpu {
+                position: rel.as_vec3().to_array(),
                 c: l.attenuation.c,
                 color: l.color.to_array(),
                 q: l.attenuation.q,
                 sqrt_q: l.attenuation.q.sqrt(),
-                pad: [0.0; 3],
-            }));
+                pp: rel.length_squared() as f32,
+                pad: [0.0; 2],
+            }
+        }));
         let rays = ray_columns(cx.view, width, height);
         let mut fog_u = FogUniform {
             mist_color: p.mist_color.to_array(),
