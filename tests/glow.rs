@@ -38,21 +38,24 @@ fn bloom_passes(n: usize, rg11b10: bool) -> u32 {
 
 /// Dispatches of an `n`-level Rgba16Float bloom (n ≥ 3) as the node documents its fused
 /// chain: down1, the levels 2..n−2 two per dispatch, the tail (levels n−1, n and U_{n−1}),
-/// the n−2 up steps two per dispatch, the composite.
+/// the n−2 up steps up to four per dispatch, the composite.
 fn fused_dispatches(n: usize) -> usize {
-    1 + (n - 3).div_ceil(2) + 1 + (n - 2).div_ceil(2) + 1
+    1 + (n - 3).div_ceil(2) + 1 + (n - 2).div_ceil(4) + 1
 }
 
 /// Texture bytes of the fused `n`-level Rgba16Float chain (n ≥ 3), 8 bytes per texel: the
 /// down levels 1..n−2 (1-based; n−1 and n live in the tail's shared memory), the up levels
-/// the up steps write: U_{n−1} (the tail), then every second level down to 1 or 2, and U_1.
+/// the up steps write: U_{n−1} (the tail), then the end of each chain of up to four steps
+/// down to U_1.
 fn fused_chain_bytes(levels: &[[u32; 2]]) -> u64 {
     let n = levels.len();
     let texel = |k: usize| u64::from(levels[k - 1][0] * levels[k - 1][1]) * 8;
     let down: u64 = (1..=n - 2).map(texel).sum();
-    let mut ups: Vec<usize> = (1..=n - 1).rev().step_by(2).collect();
-    if !ups.contains(&1) {
-        ups.push(1);
+    let mut ups = vec![n - 1];
+    let mut t = n - 1;
+    while t > 1 {
+        t -= (t - 1).min(4);
+        ups.push(t);
     }
     down + ups.into_iter().map(texel).sum::<u64>()
 }
@@ -226,17 +229,17 @@ fn scene_with_only_glow_has_no_noise_volume() {
     let levels = mip_sizes(w, h, 6);
     assert_eq!(levels.len(), 6);
     assert_eq!(s.passes_per_frame, bloom_passes(6, false));
-    // down1, a down pair, down, the tail, an up pair, the composite
+    // down1, a down pair, down, the tail, an up chain, the composite
     assert_eq!(s.pipelines, 6);
     // [copy, only without read_write] + the fused chain's textures + uniforms
     let chain = fused_chain_bytes(&levels);
-    assert_eq!(fused_dispatches(6), 7);
+    assert_eq!(fused_dispatches(6), 6);
     let copy = if target.read_write {
         0
     } else {
         u64::from(w * h) * 8
     };
-    assert_eq!(s.gpu_bytes, copy + chain + uniform_bytes(7), "{s:?}");
+    assert_eq!(s.gpu_bytes, copy + chain + uniform_bytes(6), "{s:?}");
     // no glow resource: no node
     let mut world = World::new();
     let scene = Scene::build(&mut world, &ctx.device, &ctx.queue).unwrap();
@@ -948,7 +951,7 @@ fn node_frame(
     out
 }
 
-/// The default Bloom records one compute pass `bloom` holding its dispatches (fused: 7 for 6
+/// The default Bloom records one compute pass `bloom` holding its dispatches (fused: 6 for 6
 /// levels, named by the levels they cover); unfused and Rg11b10 chains have `2n` (Rg11b10:
 /// one pass each).
 #[test]
@@ -964,7 +967,7 @@ fn bloom_records_one_pass_of_dispatches() {
         let mut t = Offscreen::new(&ctx.device, w, h, F16, false);
         t.read_write = rw && ctx.color_read_write(F16);
         for (g, want) in [
-            (Glow::NATURAL, p(&[("bloom", 7)])),
+            (Glow::NATURAL, p(&[("bloom", 6)])),
             (
                 Glow {
                     mips: 3,
@@ -984,7 +987,7 @@ fn bloom_records_one_pass_of_dispatches() {
                     mips: 5,
                     ..Glow::NATURAL
                 },
-                p(&[("bloom", 6)]),
+                p(&[("bloom", 5)]),
             ),
             (
                 Glow {
@@ -1028,15 +1031,7 @@ fn bloom_records_one_pass_of_dispatches() {
         node_frame(&ctx, &mut composer, &mut node, &t, &scene);
         assert_eq!(
             node.planned_dispatches(),
-            [
-                "down1",
-                "down2-3",
-                "down4",
-                "tail5-6",
-                "up4-3",
-                "up2-1",
-                "composite"
-            ]
+            ["down1", "down2-3", "down4", "tail5-6", "up4-1", "composite"]
         );
         node.set_fuse_levels(false);
         node_frame(&ctx, &mut composer, &mut node, &t, &scene);
@@ -1066,7 +1061,7 @@ fn fused_chain_matches_the_unfused_chain() {
         let scene = bench_scene(w, h);
         let mut t = Offscreen::new(&ctx.device, w, h, F16, false);
         t.read_write = ctx.color_read_write(F16);
-        for mips in [3, 4, 5, 6, 7] {
+        for mips in [3, 4, 5, 6, 7, 8, 11] {
             let g = Glow {
                 mips,
                 intensity: 1.0,
@@ -1193,7 +1188,9 @@ fn bloom_workgroup_storage_fits_webgpu_default() {
         ("PASS_DOWN", &["MIP_OUT"][..]),
         ("PASS_DOWN_PAIR", &["MIP_OUT"][..]),
         ("PASS_TAIL", &["MIP_OUT"][..]),
-        ("PASS_UP_PAIR", &["MIP_OUT"][..]),
+        ("PASS_UP_CHAIN", &["MIP_OUT"][..]),
+        ("PASS_UP_CHAIN", &["MIP_OUT", "UP_CHAIN3"][..]),
+        ("PASS_UP_CHAIN", &["MIP_OUT", "UP_CHAIN4"][..]),
         ("PASS_UP", &["MIP_OUT", "MIP_RG11B10"][..]),
         ("PASS_COMPOSITE", &["FIRST_BOX"][..]),
         ("PASS_COMPOSITE", &["IN_PLACE", "OUT_RGBA32F"][..]),
@@ -1218,7 +1215,7 @@ fn bloom_workgroup_storage_fits_webgpu_default() {
 }
 
 /// Under a profiler with per-pass timing the default Bloom shows one scope `glow/bloom` (its
-/// seven dispatches share one pass), and the frames still validate.
+/// six dispatches share one pass), and the frames still validate.
 #[test]
 fn pass_timing_scope_is_one_bloom_pass() {
     let ctx = ctx();

@@ -1,5 +1,5 @@
 // HDR bloom: one file, one entry point per def (PASS_DOWN_FIRST, PASS_DOWN, PASS_DOWN_PAIR,
-// PASS_TAIL, PASS_UP, PASS_UP_PAIR, PASS_COMPOSITE); the node records them as dispatches of one
+// PASS_TAIL, PASS_UP, PASS_UP_CHAIN, PASS_COMPOSITE); the node records them as dispatches of one
 // compute pass.
 //
 // The chain is an exact 2x pyramid with clamp-to-edge: texel X of level k covers texels 2X and
@@ -24,9 +24,11 @@
 //   PASS_UP          U_k = D_k + tent3x3(U_{k+1}) (bilinear samples of the coarser level, as
 //                    4 bilinear samples: tent_pairs), for k >= 1 (U_n = D_n); U_1 is always
 //                    rgba16float (MIP_RG11B10 chains too).
-//   PASS_UP_PAIR     U_k from U_{k+2} in one dispatch: the 12x12 texels of U_{k+1} under 16x16
-//                    outputs (as PASS_UP) into shared memory, then U_k = D_k + tent3x3(U_{k+1})
-//                    with the tent's 4x4 texel weights read from there.
+//   PASS_UP_CHAIN    U_k from U_{k+m} in one dispatch (m = 2; UP_CHAIN3: 3, UP_CHAIN4: 4): the
+//                    texels of U_{k+m-1} .. U_{k+1} under 16x16 outputs (12x12, 10x10, 8x8:
+//                    the regions shrink toward the coarser levels) into shared memory, the
+//                    coarsest as PASS_UP, each finer one as D + tent3x3 of the one above with
+//                    the tent's 4x4 texel weights read from shared memory, then U_k.
 // The fused passes (Rgba16Float chains) clamp every level's coordinates to its extent before
 // they compute a texel, which is what the sampler's clamp-to-edge does in the unfused chain;
 // their intermediate levels stay f32 (the unfused chain rounds each level to f16).
@@ -57,6 +59,8 @@ struct Params {
     row_words: u32,
     first_factor: u32,
     aux_size: vec2<u32>,
+    aux2_size: vec2<u32>,
+    aux3_size: vec2<u32>,
     _pad: vec2<u32>,
 }
 
@@ -444,7 +448,7 @@ fn taps13(p: vec2<u32>) -> vec3<f32> {
 // DOWN_TEX: PASS_DOWN or PASS_DOWN_PAIR or PASS_TAIL (the exactly-one pass def excludes the others)
 #ifndef PASS_DOWN_FIRST
 #ifndef PASS_UP
-#ifndef PASS_UP_PAIR
+#ifndef PASS_UP_CHAIN
 #ifndef PASS_COMPOSITE
 @group(0) @binding(2) var src: texture_2d<f32>;
 @group(0) @binding(5) var samp: sampler;
@@ -478,7 +482,7 @@ fn clamp_to(c: vec2<i32>, size: vec2<u32>) -> vec2<u32> {
 #ifndef PASS_DOWN_FIRST
 #ifndef PASS_DOWN
 #ifndef PASS_UP
-#ifndef PASS_UP_PAIR
+#ifndef PASS_UP_CHAIN
 #ifndef PASS_COMPOSITE
 fn fine_ld(i: u32) -> vec3<f32> {
     return vec3<f32>(fine_r[i], fine_g[i], fine_b[i]);
@@ -519,44 +523,56 @@ fn down6x6(o: u32) -> vec3<f32> {
 #endif
 #endif
 
-// A 12x12 region of the coarser level under 16x16 outputs, and the tent of bilinear samples
-// evaluated from it with exact texel weights.
-// COARSE_REGION: PASS_TAIL or PASS_UP_PAIR (the exactly-one pass def excludes the others)
+// Regions of coarser levels under a 16x16 tile of outputs, one flat array per channel, and the
+// tent of bilinear samples evaluated from a region with exact texel weights. A region of level
+// j+1 under the region [o, e] of level j is [((2o - 1) >> 2) - 1, ((2e - 1) >> 2) + 2] (the
+// texels i-1..i+2 of the tent at i = floor((x + 0.5) / 2 - 0.5)): from the tile at 16 w,
+// 12 texels from 8 w - 2, then 10 from 4 w - 3, then 8 from 2 w - 3.
+// REGION: PASS_TAIL or PASS_UP_CHAIN (the exactly-one pass def excludes the others)
 #ifndef PASS_DOWN_FIRST
 #ifndef PASS_DOWN
 #ifndef PASS_DOWN_PAIR
 #ifndef PASS_UP
 #ifndef PASS_COMPOSITE
-const COARSE_W: u32 = 12u;
-var<workgroup> coarse_r: array<f32, 144>;
-var<workgroup> coarse_g: array<f32, 144>;
-var<workgroup> coarse_b: array<f32, 144>;
+#ifdef PASS_TAIL
+const REG_LEN: u32 = 144u;
+#endif
+#ifdef PASS_UP_CHAIN
+const REG_LEN: u32 = 308u;
+#endif
+var<workgroup> reg_r: array<f32, REG_LEN>;
+var<workgroup> reg_g: array<f32, REG_LEN>;
+var<workgroup> reg_b: array<f32, REG_LEN>;
 
-fn coarse_ld(i: u32) -> vec3<f32> {
-    return vec3<f32>(coarse_r[i], coarse_g[i], coarse_b[i]);
+fn reg_ld(i: u32) -> vec3<f32> {
+    return vec3<f32>(reg_r[i], reg_g[i], reg_b[i]);
 }
 
-fn coarse_st(i: u32, v: vec3<f32>) {
-    coarse_r[i] = v.x;
-    coarse_g[i] = v.y;
-    coarse_b[i] = v.z;
+fn reg_st(i: u32, v: vec3<f32>) {
+    reg_r[i] = v.x;
+    reg_g[i] = v.y;
+    reg_b[i] = v.z;
 }
 
-/// tent3x3 of the coarser level at texel `x` of the finer one (x in the workgroup's 16x16
-/// tile from `a`; the region starts at coarser texel a / 2 - 2): the 4x4 texels i-1..i+2
-/// around i = floor(q), q = (x + 0.5) / 2 - 0.5, with the weights of tent_weights.
-fn tent_from_coarse(x: vec2<u32>, a: vec2<u32>) -> vec3<f32> {
+/// The origin of the region of the next coarser level under a region from `o`.
+fn next_origin(o: vec2<i32>) -> vec2<i32> {
+    return ((2 * o - vec2<i32>(1)) >> vec2<u32>(2u)) - vec2<i32>(1);
+}
+
+/// tent3x3 of the coarser level at texel `x` of the finer one, from the coarser level's region
+/// at origin `o`, `w` texels a row, from array index `base`: the 4x4 texels i-1..i+2 around
+/// i = floor(q), q = (x + 0.5) / 2 - 0.5, with the weights of tent_weights.
+fn tent_region(x: vec2<u32>, o: vec2<i32>, w: u32, base: u32) -> vec3<f32> {
     let q = (vec2<f32>(x) + vec2<f32>(0.5)) * 0.5 - vec2<f32>(0.5);
     let i = floor(q);
     let wx = tent_weights(q.x - i.x);
     let wy = tent_weights(q.y - i.y);
-    // region index of texel i - 1: i - 1 - (a / 2 - 2)
-    let o = vec2<u32>(vec2<i32>(i) + vec2<i32>(1) - vec2<i32>(a / 2u));
+    let t = vec2<u32>(vec2<i32>(i) - vec2<i32>(1) - o);
     var acc = vec3<f32>(0.0);
     for (var j = 0u; j < 4u; j++) {
-        let r = (o.y + j) * COARSE_W + o.x;
-        let row = wx.x * coarse_ld(r) + wx.y * coarse_ld(r + 1u) + wx.z * coarse_ld(r + 2u)
-            + wx.w * coarse_ld(r + 3u);
+        let r = base + (t.y + j) * w + t.x;
+        let row = wx.x * reg_ld(r) + wx.y * reg_ld(r + 1u) + wx.z * reg_ld(r + 2u)
+            + wx.w * reg_ld(r + 3u);
         acc += wy[j] * row;
     }
     return acc;
@@ -633,12 +649,13 @@ fn main(
         fine_st(i, down13_tex(clamp_to(f0 + r, params.dst_size)));
     }
     workgroupBarrier();
-    if (li < COARSE_W * COARSE_W) {
-        let r = vec2<i32>(i32(li % COARSE_W), i32(li / COARSE_W));
-        let cx = clamp_to(vec2<i32>(a / 2u) - vec2<i32>(2) + r, params.aux_size);
+    // D_{t+1} over its 12x12 region from o1 = a / 2 - 2
+    let o1 = next_origin(vec2<i32>(a));
+    if (li < 144u) {
+        let cx = clamp_to(o1 + vec2<i32>(i32(li % 12u), i32(li / 12u)), params.aux_size);
         // its 6x6 texels of D_t start at 2 cx - 2
         let o = vec2<u32>(2 * vec2<i32>(cx) - vec2<i32>(2) - f0);
-        coarse_st(li, down6x6(o.y * FINE_W + o.x));
+        reg_st(li, down6x6(o.y * FINE_W + o.x));
     }
     workgroupBarrier();
     let x = a + lid.xy;
@@ -646,13 +663,13 @@ fn main(
         return;
     }
     let d = fine_ld((lid.y + 6u) * FINE_W + lid.x + 6u);
-    write_mip(x, d + tent_from_coarse(x, a));
+    write_mip(x, d + tent_region(x, o1, 12u, 0u));
 }
 #endif
 
 // ---------------------------------------------------------------- upsample
 // U of a level from the texture of the level above.
-// UP_TEX: PASS_UP or PASS_UP_PAIR (the exactly-one pass def excludes the others)
+// UP_TEX: PASS_UP or PASS_UP_CHAIN (the exactly-one pass def excludes the others)
 #ifndef PASS_DOWN_FIRST
 #ifndef PASS_DOWN
 #ifndef PASS_DOWN_PAIR
@@ -690,9 +707,24 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
 }
 #endif
 
-#ifdef PASS_UP_PAIR
-// src: U_{k+2}, add: D_k, add2: D_{k+1}; dst_size: level k, aux_size: level k+1
+#ifdef PASS_UP_CHAIN
+// src: U_{k+m}; add: D_k, add2: D_{k+1}, add3: D_{k+2}, add4: D_{k+3}; dst_size: level k,
+// aux_size, aux2_size, aux3_size: levels k+1, k+2, k+3. Regions in reg_*: U_{k+1} 12x12 from
+// index 0, U_{k+2} 10x10 from 144, U_{k+3} 8x8 from 244.
 @group(0) @binding(8) var add2: texture_2d<f32>;
+#ifdef UP_CHAIN3
+@group(0) @binding(9) var add3: texture_2d<f32>;
+#endif
+#ifdef UP_CHAIN4
+@group(0) @binding(9) var add3: texture_2d<f32>;
+@group(0) @binding(10) var add4: texture_2d<f32>;
+#endif
+
+/// Texel `n` (n < w^2) of the w x w region at `o` of a level of size `size`: its coordinate,
+/// clamped to the level.
+fn region_texel(n: u32, w: u32, o: vec2<i32>, size: vec2<u32>) -> vec2<u32> {
+    return clamp_to(o + vec2<i32>(i32(n % w), i32(n / w)), size);
+}
 
 @compute @workgroup_size(16, 16, 1)
 fn main(
@@ -701,18 +733,50 @@ fn main(
     @builtin(local_invocation_index) li: u32,
 ) {
     let a = wg.xy * 16u;
-    if (li < COARSE_W * COARSE_W) {
-        let r = vec2<i32>(i32(li % COARSE_W), i32(li / COARSE_W));
-        let cx = clamp_to(vec2<i32>(a / 2u) - vec2<i32>(2) + r, params.aux_size);
-        coarse_st(li, textureLoad(add2, vec2<i32>(cx), 0).rgb + up_tex(cx));
+    let o1 = next_origin(vec2<i32>(a));
+#ifdef UP_CHAIN4
+    let o2 = next_origin(o1);
+    let o3 = next_origin(o2);
+    if (li < 64u) {
+        let cx = region_texel(li, 8u, o3, params.aux3_size);
+        reg_st(244u + li, textureLoad(add4, vec2<i32>(cx), 0).rgb + up_tex(cx));
     }
+    workgroupBarrier();
+    if (li < 100u) {
+        let cx = region_texel(li, 10u, o2, params.aux2_size);
+        reg_st(144u + li, textureLoad(add3, vec2<i32>(cx), 0).rgb + tent_region(cx, o3, 8u, 244u));
+    }
+    workgroupBarrier();
+    if (li < 144u) {
+        let cx = region_texel(li, 12u, o1, params.aux_size);
+        reg_st(li, textureLoad(add2, vec2<i32>(cx), 0).rgb + tent_region(cx, o2, 10u, 144u));
+    }
+#else
+#ifdef UP_CHAIN3
+    let o2 = next_origin(o1);
+    if (li < 100u) {
+        let cx = region_texel(li, 10u, o2, params.aux2_size);
+        reg_st(144u + li, textureLoad(add3, vec2<i32>(cx), 0).rgb + up_tex(cx));
+    }
+    workgroupBarrier();
+    if (li < 144u) {
+        let cx = region_texel(li, 12u, o1, params.aux_size);
+        reg_st(li, textureLoad(add2, vec2<i32>(cx), 0).rgb + tent_region(cx, o2, 10u, 144u));
+    }
+#else
+    if (li < 144u) {
+        let cx = region_texel(li, 12u, o1, params.aux_size);
+        reg_st(li, textureLoad(add2, vec2<i32>(cx), 0).rgb + up_tex(cx));
+    }
+#endif
+#endif
     workgroupBarrier();
     let x = a + lid.xy;
     if (any(x >= params.dst_size)) {
         return;
     }
     let base = textureLoad(add, vec2<i32>(x), 0).rgb;
-    write_mip(x, base + tent_from_coarse(x, a));
+    write_mip(x, base + tent_region(x, o1, 12u, 0u));
 }
 #endif
 

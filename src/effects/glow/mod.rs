@@ -51,12 +51,14 @@
 //!   that level in shared memory as f32): `down2-3`, `down4-5`, … write two levels each (the
 //!   36×36 finer texels under the 16×16 coarser ones, 15.2 KiB), one `down` alone if the
 //!   count of levels 2..n−2 is odd; `tail(n−1)-n` computes `D_{n−1}` (28×28) and `D_n`
-//!   (12×12) in shared memory and writes `U_{n−1}`; `up(k+1)-k` writes `U_k` from `U_{k+2}`
-//!   with the 12×12 texels of `U_{k+1}` in shared memory (the tent's 4×4 texel weights read
-//!   from there), one `up` alone if the count is odd. Default 6 levels: `down1`, `down2-3`,
-//!   `down4`, `tail5-6`, `up4-3`, `up2-1`, `composite` (7 dispatches instead of 12); `D_5`,
-//!   `D_6`, `U_4`, `U_2` get no texture. The fused chain gives the unfused one's pixels up to
-//!   the f16 rounding of its levels (a test pins ≤ 4e-3 of the peak on odd and thin sizes).
+//!   (12×12) in shared memory and writes `U_{n−1}`; `up(k+m)-(k+1)` writes `U_k` from
+//!   `U_{k+m}` for up to m = 4 steps, with the texels of `U_{k+m−1}..U_{k+1}` under its 16×16
+//!   outputs in shared memory (12×12, 10×10, 8×8: a coarser level's region is about half the
+//!   finer one's plus the tent's reach, so they shrink; the tent's 4×4 texel weights read
+//!   from there). Default 6 levels: `down1`, `down2-3`, `down4`, `tail5-6`, `up4-1`,
+//!   `composite` (6 dispatches instead of 12); `D_5`, `D_6`, `U_2..U_4` get no texture. The
+//!   fused chain gives the unfused one's pixels up to the f16 rounding of its levels (a test
+//!   pins ≤ 4e-3 of the peak on odd and thin sizes).
 //!   The tent of 9 bilinear samples of the coarser level is evaluated as 4: its 1D texel
 //!   weights are the outer product of two 4-tap kernels, and each pair of taps is one linear
 //!   sample at the pair's weighted position (hardware sample positions carry 8 fractional bits

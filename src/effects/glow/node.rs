@@ -42,8 +42,12 @@ pub struct BloomParams {
     /// `f > 2` (def `FIRST_BOX`).
     pub first_factor: u32,
     /// The fused dispatches' second level (texels): the coarser level they compute in shared
-    /// memory (`tail`, `up` pairs) or write (`down` pairs); 0 elsewhere.
+    /// memory (`tail`, `up` chains) or write (`down` pairs); 0 elsewhere.
     pub aux_size: [u32; 2],
+    /// The third and fourth levels of an `up` chain of 3 or 4 steps (texels); 0 elsewhere.
+    pub aux2_size: [u32; 2],
+    /// See `aux2_size`.
+    pub aux3_size: [u32; 2],
     /// Padding (0).
     pub _pad: [u32; 2],
 }
@@ -175,8 +179,9 @@ enum Step {
     Tail(usize),
     /// `U_k` from `U_{k+1}` and `D_k`.
     Up(usize),
-    /// `U_k` from `U_{k+2}`, `D_{k+1}` and `D_k`, with `U_{k+1}` in shared memory.
-    UpPair(usize),
+    /// `U_k` from `U_{k+m}` (`m` in 2..=4, `.1`) and `D_k..D_{k+m−1}`, with
+    /// `U_{k+1}..U_{k+m−1}` in shared memory.
+    UpChain(usize, usize),
     /// The color plus `tent(U_0)` (`D_0` with one level).
     Composite,
 }
@@ -190,7 +195,7 @@ impl Step {
             Step::DownPair(k) => format!("down{}-{}", k + 1, k + 2),
             Step::Tail(k) => format!("tail{}-{}", k + 1, k + 2),
             Step::Up(k) => format!("up{}", k + 1),
-            Step::UpPair(k) => format!("up{}-{}", k + 2, k + 1),
+            Step::UpChain(k, m) => format!("up{}-{}", k + m, k + 1),
             Step::Composite => "composite".into(),
         }
     }
@@ -207,7 +212,7 @@ impl Step {
     /// The level whose `U` it writes.
     fn writes_up(self) -> Option<usize> {
         match self {
-            Step::Tail(k) | Step::Up(k) | Step::UpPair(k) => Some(k),
+            Step::Tail(k) | Step::Up(k) | Step::UpChain(k, _) => Some(k),
             _ => None,
         }
     }
@@ -216,8 +221,9 @@ impl Step {
 /// The dispatches of an `n`-level bloom, in order. Unfused (`fused == false`, the Rg11b10
 /// chains): `down1..n`, `up(n−1)..1`, `composite` (`2n`). Fused (Rgba16Float, n ≥ 3): `down1`,
 /// the levels 2..n−2 two per dispatch (`down2-3`, ...; one alone if their count is odd),
-/// `tail(n−1)-n`, then the up steps two per dispatch (`up(n−1)-(n−2)` writes `U_{n−2}` ...;
-/// one alone if their count is odd), `composite`: 7 dispatches for 6 levels instead of 12.
+/// `tail(n−1)-n` (writes `U_{n−1}`), then the up steps up to four per dispatch (`up4-1` writes
+/// `U_1` from `U_5`; one alone where one is left), `composite`: 6 dispatches for 6 levels
+/// instead of 12.
 /// Each dependent dispatch costs about 2.7 µs on an H100 (BENCHMARKS.md), more than the
 /// halos the fused ones compute twice.
 fn bloom_steps(n: usize, fused: bool) -> Vec<Step> {
@@ -237,8 +243,9 @@ fn bloom_steps(n: usize, fused: bool) -> Vec<Step> {
         let mut k = n - 2;
         while k > 0 {
             if k >= 2 {
-                v.push(Step::UpPair(k - 2));
-                k -= 2;
+                let m = k.min(4);
+                v.push(Step::UpChain(k - m, m));
+                k -= m;
             } else {
                 v.push(Step::Up(k - 1));
                 k -= 1;
@@ -763,9 +770,14 @@ impl GlowNode {
                         let defs = if k == 0 { &direct } else { &base };
                         self.pipeline(cx, format, defs, "PASS_UP")
                     }
-                    Step::UpPair(k) => {
-                        let defs = if k == 0 { &direct } else { &base };
-                        self.pipeline(cx, format, defs, "PASS_UP_PAIR")
+                    Step::UpChain(k, m) => {
+                        let mut defs = if k == 0 { direct.clone() } else { base.clone() };
+                        match m {
+                            3 => defs.insert("UP_CHAIN3", ShaderDef::Bool(true)),
+                            4 => defs.insert("UP_CHAIN4", ShaderDef::Bool(true)),
+                            _ => None,
+                        };
+                        self.pipeline(cx, format, &defs, "PASS_UP_CHAIN")
                     }
                     Step::Composite => self.pipeline(cx, format, &base, "PASS_COMPOSITE"),
                 })
@@ -933,18 +945,20 @@ impl GlowNode {
                             (rg && k > 0).then_some((Chain::Up, k as u32, levels[k])),
                         )
                     }
-                    Step::UpPair(k) => (
-                        vec![
+                    Step::UpChain(k, m) => {
+                        let mut e = vec![
                             u,
                             entry(1, tv(u_view(k)?)),
-                            entry(2, tv(u_view(k + 2)?)),
+                            entry(2, tv(u_view(k + m)?)),
                             sampler_entry(),
                             entry(6, tv(d_view(k)?)),
-                            entry(8, tv(d_view(k + 1)?)),
-                        ],
-                        workgroups_2d(levels[k][0], levels[k][1]),
-                        None,
-                    ),
+                        ];
+                        // D_{k+1}..D_{k+m−1} at bindings 8, 9, 10
+                        for j in 1..m {
+                            e.push(entry(7 + j as u32, tv(d_view(k + j)?)));
+                        }
+                        (e, workgroups_2d(levels[k][0], levels[k][1]), None)
+                    }
                     Step::Composite => {
                         // tent(U_0) (D_0 with one level) onto the color
                         let src = if n > 1 { u_view(0)? } else { d_view(0)? };
@@ -1007,39 +1021,52 @@ impl GlowNode {
             let levels = &res.key.levels;
             let n = levels.len();
             let first_factor = first_mip_factor(size[0], size[1], p.max_mip_dimension);
-            let mut push = |src: [u32; 2], dst: [u32; 2], aux: [u32; 2], glow: f32, base: f32| {
-                let row = if res.key.mip_format == MipFormat::Rg11b10Ufloat {
-                    padded_row(dst[0]) / 4
-                } else {
-                    0
+            let mut push =
+                |src: [u32; 2], dst: [u32; 2], aux: [[u32; 2]; 3], glow: f32, base: f32| {
+                    let row = if res.key.mip_format == MipFormat::Rg11b10Ufloat {
+                        padded_row(dst[0]) / 4
+                    } else {
+                        0
+                    };
+                    let u = BloomParams {
+                        src_size: src,
+                        dst_size: dst,
+                        inv_src: [1.0 / src[0] as f32, 1.0 / src[1] as f32],
+                        glow_scale: glow,
+                        base_scale: base,
+                        threshold: p.threshold,
+                        knee: p.threshold * p.softness,
+                        row_words: row,
+                        first_factor,
+                        aux_size: aux[0],
+                        aux2_size: aux[1],
+                        aux3_size: aux[2],
+                        _pad: [0; 2],
+                    };
+                    let start = buf.len();
+                    buf.extend_from_slice(bytemuck::bytes_of(&u));
+                    buf.resize(start + SLOT as usize, 0);
                 };
-                let u = BloomParams {
-                    src_size: src,
-                    dst_size: dst,
-                    inv_src: [1.0 / src[0] as f32, 1.0 / src[1] as f32],
-                    glow_scale: glow,
-                    base_scale: base,
-                    threshold: p.threshold,
-                    knee: p.threshold * p.softness,
-                    row_words: row,
-                    first_factor,
-                    aux_size: aux,
-                    _pad: [0; 2],
-                };
-                let start = buf.len();
-                buf.extend_from_slice(bytemuck::bytes_of(&u));
-                buf.resize(start + SLOT as usize, 0);
+            // the level after k for the fused steps' aux sizes, [0, 0] past `limit`
+            let aux = |k: usize, limit: usize| -> [[u32; 2]; 3] {
+                std::array::from_fn(|j| {
+                    if k + 1 + j < limit {
+                        levels[k + 1 + j]
+                    } else {
+                        [0; 2]
+                    }
+                })
             };
             for &step in &res.steps {
-                let none = [0; 2];
+                let none = [[0; 2]; 3];
                 match step {
                     Step::Down1 => push(size, levels[0], none, 0.0, 1.0),
                     Step::Down(k) => push(levels[k - 1], levels[k], none, 0.0, 1.0),
                     Step::DownPair(k) | Step::Tail(k) => {
-                        push(levels[k - 1], levels[k], levels[k + 1], 0.0, 1.0);
+                        push(levels[k - 1], levels[k], aux(k, k + 2), 0.0, 1.0);
                     }
                     Step::Up(k) => push(levels[k + 1], levels[k], none, 0.0, 1.0),
-                    Step::UpPair(k) => push(levels[k + 2], levels[k], levels[k + 1], 0.0, 1.0),
+                    Step::UpChain(k, m) => push(levels[k + m], levels[k], aux(k, k + m), 0.0, 1.0),
                     Step::Composite => {
                         push(
                             levels[0],
