@@ -21,7 +21,7 @@ use glam::DVec3;
 use sfumato::context::HeadlessContext;
 use sfumato::effects::fog::synthetic::{street_lights, write_depth, Projection, SyntheticFrame};
 use sfumato::effects::fog::{Fog, FogNode};
-use sfumato::effects::glow::{bench_scene, Glow, GlowNode};
+use sfumato::effects::glow::{bench_scene, BloomFusion, Glow, GlowNode, DEFAULT_FUSION};
 use sfumato::harness::{ClockWarmer, GpuTimer, Offscreen, TimingStats};
 use sfumato::node::{compute_pass, run_nodes, EffectNode, FrameTargets, PrepareContext};
 use sfumato::noise::{NoiseVolume, NoiseVolumeDesc};
@@ -437,16 +437,72 @@ fn main() -> sfumato::Result<()> {
         mips: 3,
         ..Glow::NATURAL
     };
-    for (kind, g, fuse, manual) in [
-        ("natural", Glow::NATURAL, true, false),
-        ("natural_unfused", Glow::NATURAL, false, false),
-        ("natural_loads", Glow::NATURAL, true, true),
-        ("mips3", three, true, false),
-        ("mips3_unfused", three, false, false),
-    ] {
+    let f = |down_pairs, tail, small_tiles, max_up_chain, chain_u1| BloomFusion {
+        down_pairs,
+        tail,
+        small_tiles,
+        max_up_chain,
+        chain_u1,
+    };
+    let variants = [
+        ("natural", Glow::NATURAL, DEFAULT_FUSION, false),
+        ("natural_unfused", Glow::NATURAL, BloomFusion::NONE, false),
+        ("natural_loads", Glow::NATURAL, DEFAULT_FUSION, true),
+        (
+            "fuse_all16",
+            Glow::NATURAL,
+            f(true, true, false, 4, true),
+            false,
+        ),
+        (
+            "fuse_all8",
+            Glow::NATURAL,
+            f(true, true, true, 4, true),
+            false,
+        ),
+        (
+            "fuse_tail8_up3",
+            Glow::NATURAL,
+            f(false, true, true, 3, false),
+            false,
+        ),
+        (
+            "fuse_tail8_up4u1",
+            Glow::NATURAL,
+            f(false, true, true, 4, true),
+            false,
+        ),
+        (
+            "fuse_tail8",
+            Glow::NATURAL,
+            f(false, true, true, 1, false),
+            false,
+        ),
+        (
+            "fuse_tail16_up3",
+            Glow::NATURAL,
+            f(false, true, false, 3, false),
+            false,
+        ),
+        (
+            "fuse_up4",
+            Glow::NATURAL,
+            f(false, false, false, 4, false),
+            false,
+        ),
+        (
+            "fuse_pairs8_tail8_up3",
+            Glow::NATURAL,
+            f(true, true, true, 3, false),
+            false,
+        ),
+        ("mips3", three, DEFAULT_FUSION, false),
+        ("mips3_unfused", three, BloomFusion::NONE, false),
+    ];
+    for (kind, g, fusion, manual) in variants {
         for dispatch_timing in [false, true] {
             let mut node = GlowNode::new(g)?;
-            node.set_fuse_levels(fuse);
+            node.set_fusion(fusion);
             node.set_probe_manual_loads(manual);
             let mut nodes: Vec<Box<dyn EffectNode>> = vec![Box::new(node)];
             let stats = rig.time(

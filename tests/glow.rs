@@ -7,7 +7,8 @@ use sfumato::context::HeadlessContext;
 use sfumato::effects::glow::reference::{bloom_sigmas_for, composite, glow_reference, glow_term};
 use sfumato::effects::glow::{
     bench_scene, first_mip_factor, mip_sizes, mip_sizes_max, render_glow, render_glow_in_place,
-    BloomParams, ClassicParams, Glow, GlowComposite, GlowNode, GlowTier, MipFormat, F16_MAX,
+    BloomFusion, BloomParams, ClassicParams, Glow, GlowComposite, GlowNode, GlowTier, MipFormat,
+    F16_MAX,
 };
 use sfumato::harness::{compare, Offscreen};
 use sfumato::node::{run_nodes, EffectNode, PrepareContext};
@@ -1033,7 +1034,7 @@ fn bloom_records_one_pass_of_dispatches() {
             node.planned_dispatches(),
             ["down1", "down2-3", "down4", "tail5-6", "up4-1", "composite"]
         );
-        node.set_fuse_levels(false);
+        node.set_fusion(BloomFusion::NONE);
         node_frame(&ctx, &mut composer, &mut node, &t, &scene);
         assert_eq!(node.planned_passes(), p(&[("bloom", 12)]));
     }
@@ -1068,28 +1069,52 @@ fn fused_chain_matches_the_unfused_chain() {
                 ..Glow::NATURAL
             };
             let mut out = Vec::new();
-            for fuse in [true, false] {
+            let small = BloomFusion {
+                small_tiles: true,
+                ..BloomFusion::ALL
+            };
+            let no_pairs = BloomFusion {
+                down_pairs: false,
+                max_up_chain: 3,
+                chain_u1: false,
+                ..small
+            };
+            let no_tail = BloomFusion {
+                tail: false,
+                chain_u1: false,
+                ..BloomFusion::ALL
+            };
+            for fuse in [
+                BloomFusion::NONE,
+                BloomFusion::ALL,
+                small,
+                no_pairs,
+                no_tail,
+            ] {
                 let mut node = GlowNode::new(g).unwrap();
-                node.set_fuse_levels(fuse);
+                node.set_fusion(fuse);
                 out.push(node_frame(&ctx, &mut composer, &mut node, &t, &scene));
             }
-            // max |a − b| relative to the largest glow value of the frame
-            let peak = out[1]
+            // max |a − b| relative to the largest glow value of the unfused frame
+            let unfused = &out[0];
+            let peak = unfused
                 .iter()
                 .flat_map(|p| p[..3].iter().map(|&v| f64::from(v).abs()))
                 .fold(1e-6, f64::max);
-            let diff = out[0]
-                .iter()
-                .zip(&out[1])
-                .flat_map(|(a, b)| (0..3).map(move |c| f64::from(a[c] - b[c]).abs()))
-                .fold(0.0, f64::max);
-            assert!(out[0].iter().all(|p| p.iter().all(|v| v.is_finite())));
-            let rel = diff / peak;
-            worst = worst.max(rel);
-            assert!(
-                rel < 4e-3,
-                "{w}x{h} mips {mips}: max diff {diff} of peak {peak}"
-            );
+            for (v, fused) in out[1..].iter().enumerate() {
+                let diff = fused
+                    .iter()
+                    .zip(unfused)
+                    .flat_map(|(a, b)| (0..3).map(move |c| f64::from(a[c] - b[c]).abs()))
+                    .fold(0.0, f64::max);
+                assert!(fused.iter().all(|p| p.iter().all(|v| v.is_finite())));
+                let rel = diff / peak;
+                worst = worst.max(rel);
+                assert!(
+                    rel < 4e-3,
+                    "{w}x{h} mips {mips} variant {v}: max diff {diff} of peak {peak}"
+                );
+            }
         }
     }
     println!("fused against unfused: worst max diff / peak {worst:.2e}");

@@ -593,77 +593,99 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
 }
 #endif
 
+// PASS_DOWN_PAIR and PASS_TAIL: OUT_TILE x OUT_TILE outputs per workgroup of 256 invocations (16; with
+// SMALL_TILE 8: four times the workgroups, each with less of its region per invocation).
+// (OUT_TILE is declared for every pass; only these two read it.)
+#ifdef SMALL_TILE
+const OUT_TILE: u32 = 8u;
+#else
+const OUT_TILE: u32 = 16u;
+#endif
+
+/// Output `n` (n < OUT_TILE^2) of the workgroup's tile, relative to the tile.
+fn tile_pos(n: u32) -> vec2<u32> {
+    return vec2<u32>(n % OUT_TILE, n / OUT_TILE);
+}
+
 #ifdef PASS_DOWN_PAIR
-// dst_size: level k (written from the region), aux_size: level k+1 (mip_out2)
-const FINE_W: u32 = 36u;
-var<workgroup> fine_r: array<f32, 1296>;
-var<workgroup> fine_g: array<f32, 1296>;
-var<workgroup> fine_b: array<f32, 1296>;
+// dst_size: level k (written from the region), aux_size: level k+1 (mip_out2). The region of
+// level k under the tile: 2 OUT_TILE + 4 texels a side from 2 OUT_TILE w - 2 (36: 15.2 KiB; 20).
+const FINE_W: u32 = 2u * OUT_TILE + 4u;
+var<workgroup> fine_r: array<f32, FINE_W * FINE_W>;
+var<workgroup> fine_g: array<f32, FINE_W * FINE_W>;
+var<workgroup> fine_b: array<f32, FINE_W * FINE_W>;
 @group(0) @binding(7) var mip_out2: texture_storage_2d<rgba16float, write>;
 
 @compute @workgroup_size(16, 16, 1)
 fn main(
     @builtin(workgroup_id) wg: vec3<u32>,
-    @builtin(local_invocation_id) lid: vec3<u32>,
     @builtin(local_invocation_index) li: u32,
 ) {
-    // level-k texels 32 wg - 2 .. 32 wg + 33 (the 13 taps of outputs 16 wg .. 16 wg + 15)
-    let origin = vec2<i32>(wg.xy) * 32 - vec2<i32>(2);
+    let origin = vec2<i32>(wg.xy * (2u * OUT_TILE)) - vec2<i32>(2);
     for (var i = li; i < FINE_W * FINE_W; i += 256u) {
         let r = vec2<u32>(i % FINE_W, i / FINE_W);
         let c = origin + vec2<i32>(r);
         let v = down13_tex(clamp_to(c, params.dst_size));
         fine_st(i, v);
-        if (all(r >= vec2<u32>(2u)) && all(r < vec2<u32>(34u)) && all(c < vec2<i32>(params.dst_size))) {
+        let own = all(r >= vec2<u32>(2u)) && all(r < vec2<u32>(FINE_W - 2u));
+        if (own && all(c < vec2<i32>(params.dst_size))) {
             write_mip(vec2<u32>(c), v);
         }
     }
     workgroupBarrier();
-    let x = wg.xy * 16u + lid.xy;
+    if (li >= OUT_TILE * OUT_TILE) {
+        return;
+    }
+    let t = tile_pos(li);
+    let x = wg.xy * OUT_TILE + t;
     if (any(x >= params.aux_size)) {
         return;
     }
-    let v = down6x6(2u * lid.y * FINE_W + 2u * lid.x);
+    let v = down6x6(2u * t.y * FINE_W + 2u * t.x);
     textureStore(mip_out2, vec2<i32>(x), vec4<f32>(clamp(v, vec3<f32>(0.0), vec3<f32>(F16_MAX)), 1.0));
 }
 #endif
 
 #ifdef PASS_TAIL
-// src: level t-1, dst_size: level t (= U_t, written), aux_size: level t+1 = n
-const FINE_W: u32 = 28u;
-var<workgroup> fine_r: array<f32, 784>;
-var<workgroup> fine_g: array<f32, 784>;
-var<workgroup> fine_b: array<f32, 784>;
+// src: level t-1, dst_size: level t (= U_t, written), aux_size: level t+1 = n. D_t over
+// texels a - 6 .. a + OUT_TILE + 5 (OUT_TILE + 12 a side: 28 or 20), the 13 taps of D_{t+1}'s region
+// (OUT_TILE / 2 + 4 a side from a / 2 - 2: 12 or 8).
+const FINE_W: u32 = OUT_TILE + 12u;
+const COARSE_W: u32 = OUT_TILE / 2u + 4u;
+var<workgroup> fine_r: array<f32, FINE_W * FINE_W>;
+var<workgroup> fine_g: array<f32, FINE_W * FINE_W>;
+var<workgroup> fine_b: array<f32, FINE_W * FINE_W>;
 
 @compute @workgroup_size(16, 16, 1)
 fn main(
     @builtin(workgroup_id) wg: vec3<u32>,
-    @builtin(local_invocation_id) lid: vec3<u32>,
     @builtin(local_invocation_index) li: u32,
 ) {
-    let a = wg.xy * 16u;
-    // D_t over texels a - 6 .. a + 21: the 13 taps of D_{t+1}'s region a / 2 - 2 .. a / 2 + 9
+    let a = wg.xy * OUT_TILE;
     let f0 = vec2<i32>(a) - vec2<i32>(6);
     for (var i = li; i < FINE_W * FINE_W; i += 256u) {
         let r = vec2<i32>(i32(i % FINE_W), i32(i / FINE_W));
         fine_st(i, down13_tex(clamp_to(f0 + r, params.dst_size)));
     }
     workgroupBarrier();
-    // D_{t+1} over its 12x12 region from o1 = a / 2 - 2
     let o1 = next_origin(vec2<i32>(a));
-    if (li < 144u) {
-        let cx = clamp_to(o1 + vec2<i32>(i32(li % 12u), i32(li / 12u)), params.aux_size);
+    if (li < COARSE_W * COARSE_W) {
+        let cx = clamp_to(o1 + vec2<i32>(i32(li % COARSE_W), i32(li / COARSE_W)), params.aux_size);
         // its 6x6 texels of D_t start at 2 cx - 2
         let o = vec2<u32>(2 * vec2<i32>(cx) - vec2<i32>(2) - f0);
         reg_st(li, down6x6(o.y * FINE_W + o.x));
     }
     workgroupBarrier();
-    let x = a + lid.xy;
+    if (li >= OUT_TILE * OUT_TILE) {
+        return;
+    }
+    let t = tile_pos(li);
+    let x = a + t;
     if (any(x >= params.dst_size)) {
         return;
     }
-    let d = fine_ld((lid.y + 6u) * FINE_W + lid.x + 6u);
-    write_mip(x, d + tent_region(x, o1, 12u, 0u));
+    let d = fine_ld((t.y + 6u) * FINE_W + t.x + 6u);
+    write_mip(x, d + tent_region(x, o1, COARSE_W, 0u));
 }
 #endif
 

@@ -124,7 +124,9 @@ use std::sync::Arc;
 use bevy_ecs::world::World;
 
 pub use bench::{bench_glow, bench_scene};
-pub use node::{classic_offsets, BloomParams, ClassicParams, GlowNode};
+pub use node::{
+    classic_offsets, BloomFusion, BloomParams, ClassicParams, GlowNode, DEFAULT_FUSION,
+};
 pub use settings::{
     first_mip_factor, mip_sizes, mip_sizes_max, Glow, GlowComposite, GlowTier, MipFormat, F16_MAX,
     MAX_MIPS, MAX_MIP_DIMENSION, MAX_TAPS,

@@ -135,8 +135,8 @@ struct ResKey {
     /// Whether the node keeps a full-resolution copy of the color: Classic always, Bloom only
     /// when the color cannot be bound `read_write` ([`FrameTargets::color_read_write`]).
     copy: bool,
-    /// Whether the chain fuses levels (Rgba16Float mips; see [`bloom_steps`]).
-    fused: bool,
+    /// How the chain fuses levels (Rgba16Float mips; [`BloomFusion::NONE`] otherwise).
+    fusion: BloomFusion,
 }
 
 /// Node-owned textures, (re)allocated only when [`ResKey`] changes.
@@ -218,42 +218,86 @@ impl Step {
     }
 }
 
-/// The dispatches of an `n`-level bloom, in order. Unfused (`fused == false`, the Rg11b10
-/// chains): `down1..n`, `up(n−1)..1`, `composite` (`2n`). Fused (Rgba16Float, n ≥ 3): `down1`,
-/// the levels 2..n−2 two per dispatch (`down2-3`, ...; one alone if their count is odd),
-/// `tail(n−1)-n` (writes `U_{n−1}`), then the up steps up to four per dispatch (`up4-1` writes
-/// `U_1` from `U_5`; one alone where one is left), `composite`: 6 dispatches for 6 levels
-/// instead of 12.
-/// Each dependent dispatch costs about 2.7 µs on an H100 (BENCHMARKS.md), more than the
-/// halos the fused ones compute twice.
-fn bloom_steps(n: usize, fused: bool) -> Vec<Step> {
+/// Which levels of an Rgba16Float bloom chain share a dispatch (measurement knob,
+/// [`GlowNode::set_fusion`]; Rg11b10 chains never fuse). Each workgroup of a fused dispatch
+/// computes the halo it needs of the intermediate levels itself, so fusing trades a dependent
+/// dispatch (≈ 2.7 µs on an H100) for redundant work and serial phases inside a workgroup.
+#[doc(hidden)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct BloomFusion {
+    /// Levels 2..n−2 two per dispatch (`down2-3`, ...).
+    pub down_pairs: bool,
+    /// The last two levels and the first up step in one dispatch (`tail(n−1)-n`).
+    pub tail: bool,
+    /// 8×8 outputs per workgroup for the down pairs and the tail (else 16×16).
+    pub small_tiles: bool,
+    /// Up to this many up steps per dispatch (1: none fused; at most 4).
+    pub max_up_chain: usize,
+    /// Whether an up chain may end at `U_1` (else `up1` runs alone).
+    pub chain_u1: bool,
+}
+
+impl BloomFusion {
+    /// One dispatch per level and direction.
+    pub const NONE: Self = Self {
+        down_pairs: false,
+        tail: false,
+        small_tiles: false,
+        max_up_chain: 1,
+        chain_u1: false,
+    };
+    /// Everything fused that can be.
+    pub const ALL: Self = Self {
+        down_pairs: true,
+        tail: true,
+        small_tiles: false,
+        max_up_chain: 4,
+        chain_u1: true,
+    };
+}
+
+/// The fusion Rgba16Float chains use (see BENCHMARKS.md for the measured variants).
+#[doc(hidden)]
+pub const DEFAULT_FUSION: BloomFusion = BloomFusion::ALL;
+
+/// The dispatches of an `n`-level bloom, in order. [`BloomFusion::NONE`] (and every Rg11b10
+/// chain): `down1..n`, `up(n−1)..1`, `composite` (`2n`). Fused: `down1`, the levels up to
+/// n−2 (the tail's) or n two per dispatch with `down_pairs` (`down2-3`, ...; one alone where
+/// one is left), `tail(n−1)-n` (writes `U_{n−1}`, n ≥ 3), then the up steps up to
+/// `max_up_chain` per dispatch (`up4-1` writes `U_1` from `U_5`; with `chain_u1 == false` the
+/// chains stop at `U_2` and `up1` runs alone), `composite`.
+fn bloom_steps(n: usize, f: BloomFusion) -> Vec<Step> {
     let mut v = vec![Step::Down1];
-    if fused && n >= 3 {
-        let mut k = 1;
-        while k + 2 < n {
-            if k + 3 < n {
-                v.push(Step::DownPair(k));
-                k += 2;
-            } else {
-                v.push(Step::Down(k));
-                k += 1;
-            }
+    // the tail takes the last two levels (it reads D of level n−3, 0-based)
+    let tail = f.tail && n >= 3;
+    let downs_end = if tail { n - 2 } else { n };
+    let mut k = 1;
+    while k < downs_end {
+        if f.down_pairs && k + 1 < downs_end {
+            v.push(Step::DownPair(k));
+            k += 2;
+        } else {
+            v.push(Step::Down(k));
+            k += 1;
         }
+    }
+    // the level whose U is ready (the last level's U is its D)
+    let mut k = if tail {
         v.push(Step::Tail(n - 2));
-        let mut k = n - 2;
-        while k > 0 {
-            if k >= 2 {
-                let m = k.min(4);
-                v.push(Step::UpChain(k - m, m));
-                k -= m;
-            } else {
-                v.push(Step::Up(k - 1));
-                k -= 1;
-            }
-        }
+        n - 2
     } else {
-        v.extend((1..n).map(Step::Down));
-        v.extend((0..n.saturating_sub(1)).rev().map(Step::Up));
+        n.saturating_sub(1)
+    };
+    let last = usize::from(!f.chain_u1);
+    while k > 0 {
+        let m = f.max_up_chain.clamp(1, 4).min(k.saturating_sub(last));
+        if m >= 2 {
+            v.push(Step::UpChain(k - m, m));
+            k -= m;
+        } else {
+            v.push(Step::Up(k - 1));
+            k -= 1;
+        }
     }
     v.push(Step::Composite);
     v
@@ -342,8 +386,8 @@ pub struct GlowNode {
     classic_table: Option<Box<ClassicTable>>,
     /// This frame's [`ResKey`], rebuilt in place (its `levels` keep their capacity).
     res_scratch: ResKey,
-    /// Whether Rgba16Float chains fuse levels (default true; [`GlowNode::set_fuse_levels`]).
-    fuse_levels: bool,
+    /// How Rgba16Float chains fuse levels ([`GlowNode::set_fusion`]).
+    fusion: BloomFusion,
     /// Measurement only: `down1` reads Rgba16Float sources with `textureLoad` too.
     probe_manual: bool,
 }
@@ -372,9 +416,9 @@ impl GlowNode {
                 levels: Vec::with_capacity(MAX_MIPS as usize),
                 mip_format: MipFormat::Rgba16Float,
                 copy: true,
-                fused: false,
+                fusion: BloomFusion::NONE,
             },
-            fuse_levels: true,
+            fusion: DEFAULT_FUSION,
             probe_manual: false,
         })
     }
@@ -453,11 +497,12 @@ impl GlowNode {
         self.probe_manual = manual;
     }
 
-    /// Measurement only: `false` records the unfused chain (one dispatch per level and
-    /// direction, as Rg11b10 chains do) for Rgba16Float mips too. Default true.
+    /// Measurement only: which levels of an Rgba16Float chain share a dispatch (default
+    /// [`DEFAULT_FUSION`]; [`BloomFusion::NONE`]: one dispatch per level and direction, as
+    /// Rg11b10 chains do).
     #[doc(hidden)]
-    pub fn set_fuse_levels(&mut self, fuse: bool) {
-        self.fuse_levels = fuse;
+    pub fn set_fusion(&mut self, fusion: BloomFusion) {
+        self.fusion = fusion;
     }
 
     /// The dispatches of the current plan by label, in order (see [`GlowNode::planned_passes`]).
@@ -547,7 +592,7 @@ impl GlowNode {
         let slots;
         if key.tier == GlowTier::Bloom {
             let n = key.levels.len();
-            steps = bloom_steps(n, key.fused);
+            steps = bloom_steps(n, key.fusion);
             let mip_usage = match key.mip_format {
                 MipFormat::Rgba16Float => usage,
                 MipFormat::Rg11b10Ufloat => {
@@ -740,10 +785,17 @@ impl GlowNode {
                 })
             })
             .clone();
-        let (tier, levels, steps) = match &self.res {
-            Some(r) => (r.key.tier, r.key.levels.clone(), r.steps.clone()),
+        let (tier, levels, steps, small_tiles) = match &self.res {
+            Some(r) => (
+                r.key.tier,
+                r.key.levels.clone(),
+                r.steps.clone(),
+                r.key.fusion.small_tiles,
+            ),
             None => return Err(not_prepared()),
         };
+        let tile = if small_tiles { 8 } else { 16 };
+        let tiles = |[lw, lh]: [u32; 2]| [lw.div_ceil(tile), lh.div_ceil(tile), 1];
         let n = levels.len();
         let (w, h) = (targets.width(), targets.height());
         // Pipelines first (they borrow self mutably); only those the plan records.
@@ -756,16 +808,18 @@ impl GlowNode {
             // U_0 is Rgba16Float in every chain: the steps writing it store it directly
             let mut direct = base.clone();
             direct.remove("MIP_RG11B10");
+            // the down pairs and the tail (never level 0, never Rg11b10)
+            let mut tiled = base.clone();
+            if small_tiles {
+                tiled.insert("SMALL_TILE", ShaderDef::Bool(true));
+            }
             steps
                 .iter()
                 .map(|&s| match s {
                     Step::Down1 => self.pipeline(cx, format, &base, "PASS_DOWN_FIRST"),
                     Step::Down(_) => self.pipeline(cx, format, &base, "PASS_DOWN"),
-                    Step::DownPair(_) => self.pipeline(cx, format, &base, "PASS_DOWN_PAIR"),
-                    Step::Tail(k) => {
-                        let defs = if k == 0 { &direct } else { &base };
-                        self.pipeline(cx, format, defs, "PASS_TAIL")
-                    }
+                    Step::DownPair(_) => self.pipeline(cx, format, &tiled, "PASS_DOWN_PAIR"),
+                    Step::Tail(_) => self.pipeline(cx, format, &tiled, "PASS_TAIL"),
                     Step::Up(k) => {
                         let defs = if k == 0 { &direct } else { &base };
                         self.pipeline(cx, format, defs, "PASS_UP")
@@ -913,7 +967,7 @@ impl GlowNode {
                             entry(2, tv(d_view(k - 1)?)),
                             sampler_entry(),
                         ],
-                        workgroups_2d(levels[k + 1][0], levels[k + 1][1]),
+                        tiles(levels[k + 1]),
                         None,
                     ),
                     Step::Tail(k) => (
@@ -923,7 +977,7 @@ impl GlowNode {
                             entry(2, tv(d_view(k - 1)?)),
                             sampler_entry(),
                         ],
-                        workgroups_2d(levels[k][0], levels[k][1]),
+                        tiles(levels[k]),
                         None,
                     ),
                     Step::Up(k) => {
@@ -1164,7 +1218,11 @@ impl EffectNode for GlowNode {
         if p.tier == GlowTier::Bloom {
             mip_sizes_into(&mut k.levels, size[0], size[1], p.mips, p.max_mip_dimension);
         }
-        k.fused = self.fuse_levels && p.mip_format == MipFormat::Rgba16Float;
+        k.fusion = if p.mip_format == MipFormat::Rgba16Float {
+            self.fusion
+        } else {
+            BloomFusion::NONE
+        };
         if !matches!(&self.res, Some(r) if r.key == self.res_scratch) {
             self.ensure_resources(cx.device, self.res_scratch.clone());
         }
