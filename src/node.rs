@@ -371,6 +371,32 @@ pub fn run_nodes(
     Ok(())
 }
 
+/// A single-sample 2D texture of one mip level and its default view (node-owned resources).
+pub(crate) fn texture_2d(
+    device: &wgpu::Device,
+    label: &str,
+    [width, height]: [u32; 2],
+    format: wgpu::TextureFormat,
+    usage: wgpu::TextureUsages,
+) -> (wgpu::Texture, wgpu::TextureView) {
+    let texture = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size: wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage,
+        view_formats: &[],
+    });
+    let view = texture.create_view(&Default::default());
+    (texture, view)
+}
+
 /// Begins a compute pass labelled `label`, with timestamp writes when `targets` carry a profiler,
 /// runs `record` on it and closes the timing query.
 pub fn compute_pass(

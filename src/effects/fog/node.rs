@@ -129,17 +129,8 @@ impl Owned {
         format: wgpu::TextureFormat,
         usage: wgpu::TextureUsages,
     ) -> Self {
-        let texture = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some(label),
-            size,
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format,
-            usage,
-            view_formats: &[],
-        });
-        let view = texture.create_view(&Default::default());
+        let (texture, view) =
+            crate::node::texture_2d(device, label, [size.width, size.height], format, usage);
         let bpp = crate::readback::texel_bytes(format).unwrap_or(16);
         let bytes = u64::from(size.width) * u64::from(size.height) * u64::from(bpp);
         Self {

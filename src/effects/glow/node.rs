@@ -568,23 +568,16 @@ impl GlowNode {
         let usage = wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING;
         let mut bytes = 0;
         let copy_view = key.copy.then(|| {
-            let copy = device.create_texture(&wgpu::TextureDescriptor {
-                label: Some("sfumato glow color copy"),
-                size: wgpu::Extent3d {
-                    width: w,
-                    height: h,
-                    depth_or_array_layers: 1,
-                },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format: key.color_format,
+            let (_, view) = crate::node::texture_2d(
+                device,
+                "sfumato glow color copy",
+                [w, h],
+                key.color_format,
                 usage,
-                view_formats: &[],
-            });
+            );
             let texel = crate::readback::texel_bytes(key.color_format).map_or(16, u64::from);
             bytes += u64::from(w) * u64::from(h) * texel;
-            copy.create_view(&Default::default())
+            view
         });
         let (mut down, mut up, mut staging) = (Vec::new(), Vec::new(), None);
         let (mut down_views, mut up_views) = (Vec::new(), Vec::new());
@@ -611,22 +604,8 @@ impl GlowNode {
                         key.mip_format.bytes_per_texel(),
                     )
                 };
-                let t = device.create_texture(&wgpu::TextureDescriptor {
-                    label: Some(label),
-                    size: wgpu::Extent3d {
-                        width: lw,
-                        height: lh,
-                        depth_or_array_layers: 1,
-                    },
-                    mip_level_count: 1,
-                    sample_count: 1,
-                    dimension: wgpu::TextureDimension::D2,
-                    format,
-                    usage,
-                    view_formats: &[],
-                });
+                let (t, v) = crate::node::texture_2d(device, label, [lw, lh], format, usage);
                 bytes += u64::from(lw) * u64::from(lh) * texel;
-                let v = t.create_view(&Default::default());
                 (Some(t), Some(v))
             };
             for (k, &size) in key.levels.iter().enumerate() {
