@@ -200,12 +200,13 @@ impl Step {
         }
     }
 
-    /// The level whose `D` it writes to a texture (`DownPair` also writes the next one).
-    fn writes_down(self) -> Option<usize> {
+    /// Whether it writes `D` of level `k` to a texture.
+    fn writes_down(self, k: usize) -> bool {
         match self {
-            Step::Down1 => Some(0),
-            Step::Down(k) | Step::DownPair(k) => Some(k),
-            _ => None,
+            Step::Down1 => k == 0,
+            Step::Down(j) => k == j,
+            Step::DownPair(j) => k == j || k == j + 1,
+            _ => false,
         }
     }
 
@@ -609,9 +610,7 @@ impl GlowNode {
                 (Some(t), Some(v))
             };
             for (k, &size) in key.levels.iter().enumerate() {
-                let d = steps.iter().any(|s| {
-                    s.writes_down() == Some(k) || (*s == Step::DownPair(k.wrapping_sub(1)))
-                });
+                let d = steps.iter().any(|s| s.writes_down(k));
                 let (t, v) = if d {
                     make("sfumato glow down level", size, false)
                 } else {
