@@ -12,7 +12,7 @@ use crate::node::{run_nodes, EffectNode, PrepareContext};
 use crate::shader::ShaderComposer;
 use crate::view::View;
 
-use super::node::GlowNode;
+use super::node::{BloomFusion, GlowNode, DEFAULT_FUSION};
 use super::reference::{bloom_levels, composite, glow_term};
 use super::settings::{first_mip_factor, mip_sizes_max, Glow, GlowTier, MipFormat};
 
@@ -109,12 +109,14 @@ fn write_color(ctx: &HeadlessContext, target: &Offscreen, bytes: &[u8]) {
 fn time_glow(
     ctx: &HeadlessContext,
     composer: &mut ShaderComposer,
-    glow: Glow,
+    (glow, fusion): (Glow, BloomFusion),
     target: &Offscreen,
     scene: &Offscreen,
     cfg: &BenchConfig,
 ) -> Result<BTreeMap<String, TimingStats>> {
-    let mut nodes: Vec<Box<dyn EffectNode>> = vec![Box::new(GlowNode::new(glow)?)];
+    let mut node = GlowNode::new(glow)?;
+    node.set_fusion(fusion);
+    let mut nodes: Vec<Box<dyn EffectNode>> = vec![Box::new(node)];
     let mut timer = FrameTimer::new(&ctx.device, cfg.warmup, cfg.frames)?;
     let view = View::default();
     for i in 0..timer.total() {
@@ -149,12 +151,13 @@ fn time_glow(
 fn glow_only(
     ctx: &HeadlessContext,
     composer: &mut ShaderComposer,
-    glow: Glow,
+    (glow, fusion): (Glow, BloomFusion),
     black: &Offscreen,
     black_bytes: &[u8],
     source: &Offscreen,
 ) -> Result<Vec<[f32; 4]>> {
     let mut node = GlowNode::new(glow)?;
+    node.set_fusion(fusion);
     node.set_glow_source(Some(&source.color))?;
     let mut nodes: Vec<Box<dyn EffectNode>> = vec![Box::new(node)];
     write_color(ctx, black, black_bytes);
@@ -177,7 +180,9 @@ fn glow_only(
 /// Rgba16Float target. Knobs: `classic_taps` (radius 8), `classic_radius` (13 taps),
 /// `bloom_mips_rgba16f`, `bloom_mips_rg11b10` (the rest as [`Glow::NATURAL`]),
 /// `bloom_firefly_guard` = `off` and `bloom_max_mip_dim` = 256, 512 ([`Glow::NATURAL`] with
-/// `max_mip_dimension: Some(v)`; full sweep only). The row time is the node scope `glow`
+/// `max_mip_dimension: Some(v)`; full sweep only), `bloom_fusion` (which levels share a
+/// dispatch, [`BloomFusion`]; [`Glow::NATURAL`]; full sweep only; the other bloom rows use
+/// [`DEFAULT_FUSION`]). The row time is the node scope `glow`
 /// (every pass and copy); the error is that of the glow term alone against the f64 kernel (see
 /// `glow_only`).
 ///
@@ -199,7 +204,7 @@ pub fn bench_glow(
     let source = Offscreen::new(&ctx.device, w, h, fmt, false);
     write_color(ctx, &source, &scene_bytes);
 
-    let mut settings: Vec<(String, String, Glow)> = Vec::new();
+    let mut settings: Vec<(String, String, Glow, BloomFusion)> = Vec::new();
     let classic = |taps: u32, radius: f32| Glow {
         taps,
         radius,
@@ -216,10 +221,20 @@ pub fn bench_glow(
         (&[7, 13, 25, 49], &[4.0, 16.0, 32.0], &[3, 4, 5, 6, 7, 8])
     };
     for &t in taps {
-        settings.push(("classic_taps".into(), t.to_string(), classic(t, 8.0)));
+        settings.push((
+            "classic_taps".into(),
+            t.to_string(),
+            classic(t, 8.0),
+            DEFAULT_FUSION,
+        ));
     }
     for &r in radii {
-        settings.push(("classic_radius".into(), r.to_string(), classic(13, r)));
+        settings.push((
+            "classic_radius".into(),
+            r.to_string(),
+            classic(13, r),
+            DEFAULT_FUSION,
+        ));
     }
     for f in [MipFormat::Rgba16Float, MipFormat::Rg11b10Ufloat] {
         for &m in mips {
@@ -227,6 +242,7 @@ pub fn bench_glow(
                 format!("bloom_mips_{}", f.name()),
                 m.to_string(),
                 bloom(m, f),
+                DEFAULT_FUSION,
             ));
         }
     }
@@ -235,13 +251,37 @@ pub fn bench_glow(
             firefly_guard: false,
             ..Glow::NATURAL
         };
-        settings.push(("bloom_firefly_guard".into(), "off".into(), g));
+        settings.push((
+            "bloom_firefly_guard".into(),
+            "off".into(),
+            g,
+            DEFAULT_FUSION,
+        ));
         for m in [256u32, 512] {
             let g = Glow {
                 max_mip_dimension: Some(m),
                 ..Glow::NATURAL
             };
-            settings.push(("bloom_max_mip_dim".into(), m.to_string(), g));
+            settings.push(("bloom_max_mip_dim".into(), m.to_string(), g, DEFAULT_FUSION));
+        }
+        let f = |down_pairs, tail, small_tiles, max_up_chain, chain_u1| BloomFusion {
+            down_pairs,
+            tail,
+            small_tiles,
+            max_up_chain,
+            chain_u1,
+        };
+        for (name, fusion) in [
+            ("none", BloomFusion::NONE),
+            ("all16", f(true, true, false, 4, true)),
+            ("all8", f(true, true, true, 4, true)),
+            ("tail8_up3", f(false, true, true, 3, false)),
+            ("tail8_up4u1", f(false, true, true, 4, true)),
+            ("pairs8_tail8_up3", f(true, true, true, 3, false)),
+            ("tail16_up3", f(false, true, false, 3, false)),
+            ("up4", f(false, false, false, 4, false)),
+        ] {
+            settings.push(("bloom_fusion".into(), name.into(), Glow::NATURAL, fusion));
         }
     }
 
@@ -261,7 +301,7 @@ pub fn bench_glow(
     let mut refs: BTreeMap<RefKey, Arc<Vec<[f64; 4]>>> = BTreeMap::new();
 
     let mut composer = ShaderComposer::new()?;
-    for (knob, value, glow) in settings {
+    for (knob, value, glow, fusion) in settings {
         let factor = first_mip_factor(w, h, glow.max_mip_dimension);
         let rkey = match glow.tier {
             GlowTier::Classic => (0, glow.taps, glow.radius.to_bits(), false, 0),
@@ -301,13 +341,15 @@ pub fn bench_glow(
                 Arc::new(composite(&black_px, &term, &glow))
             })
             .clone();
-        let timing = time_glow(ctx, &mut composer, glow, &target, &source, cfg)?;
-        let output = glow_only(ctx, &mut composer, glow, &black, &black_bytes, &source)?;
+        let config = (glow, fusion);
+        let is_default = glow == Glow::default() && knob != "bloom_fusion";
+        let timing = time_glow(ctx, &mut composer, config, &target, &source, cfg)?;
+        let output = glow_only(ctx, &mut composer, config, &black, &black_bytes, &source)?;
         emit(BenchCase {
             effect: "glow",
             knob,
             value,
-            is_default: glow == Glow::default(),
+            is_default,
             output,
             reference,
             channels: 3,
