@@ -37,28 +37,34 @@ fn bloom_passes(n: usize, rg11b10: bool) -> u32 {
     }
 }
 
-/// Dispatches of an `n`-level Rgba16Float bloom (n ≥ 3) as the node documents its fused
-/// chain: down1, the levels 2..n−2 two per dispatch, the tail (levels n−1, n and U_{n−1}),
-/// the n−2 up steps up to four per dispatch, the composite.
-fn fused_dispatches(n: usize) -> usize {
-    1 + (n - 3).div_ceil(2) + 1 + (n - 2).div_ceil(4) + 1
+/// The up steps of the default fused chain of `n` levels (n ≥ 4) as the node documents them:
+/// from U_{n−1} (the tail's, 1-based) chains of up to 3 steps ending at U_2 or above, then
+/// single steps; returns the 1-based level each up dispatch writes.
+fn fused_up_writes(n: usize) -> Vec<usize> {
+    let (mut t, mut v) = (n - 1, Vec::new());
+    while t > 1 {
+        let m = 3.min(t - 2);
+        t -= if m >= 2 { m } else { 1 };
+        v.push(t);
+    }
+    v
 }
 
-/// Texture bytes of the fused `n`-level Rgba16Float chain (n ≥ 3), 8 bytes per texel: the
-/// down levels 1..n−2 (1-based; n−1 and n live in the tail's shared memory), the up levels
-/// the up steps write: U_{n−1} (the tail), then the end of each chain of up to four steps
-/// down to U_1.
+/// Dispatches of the default `n`-level Rgba16Float bloom (n ≥ 4): down1, the levels 2..n−2
+/// two per dispatch, the tail (levels n−1, n and U_{n−1}), the up steps, the composite.
+fn fused_dispatches(n: usize) -> usize {
+    1 + (n - 3).div_ceil(2) + 1 + fused_up_writes(n).len() + 1
+}
+
+/// Texture bytes of the default fused `n`-level Rgba16Float chain (n ≥ 4), 8 bytes per texel:
+/// the down levels 1..n−2 (1-based; n−1 and n live in the tail's shared memory), U_{n−1} (the
+/// tail's) and the level each up dispatch writes.
 fn fused_chain_bytes(levels: &[[u32; 2]]) -> u64 {
     let n = levels.len();
     let texel = |k: usize| u64::from(levels[k - 1][0] * levels[k - 1][1]) * 8;
     let down: u64 = (1..=n - 2).map(texel).sum();
-    let mut ups = vec![n - 1];
-    let mut t = n - 1;
-    while t > 1 {
-        t -= (t - 1).min(4);
-        ups.push(t);
-    }
-    down + ups.into_iter().map(texel).sum::<u64>()
+    let ups: u64 = fused_up_writes(n).into_iter().map(texel).sum();
+    down + texel(n - 1) + ups
 }
 
 /// Uniform bytes of a bloom of `dispatches` dispatches (one 256 B slot each).
@@ -230,17 +236,18 @@ fn scene_with_only_glow_has_no_noise_volume() {
     let levels = mip_sizes(w, h, 6);
     assert_eq!(levels.len(), 6);
     assert_eq!(s.passes_per_frame, bloom_passes(6, false));
-    // down1, a down pair, down, the tail, an up chain, the composite
-    assert_eq!(s.pipelines, 6);
+    // down1, a down pair, down, the tail, an up chain, up1, the composite
+    assert_eq!(s.pipelines, 7);
     // [copy, only without read_write] + the fused chain's textures + uniforms
     let chain = fused_chain_bytes(&levels);
-    assert_eq!(fused_dispatches(6), 6);
+    assert_eq!(fused_dispatches(6), 7);
+    assert_eq!(fused_up_writes(6), [2, 1]);
     let copy = if target.read_write {
         0
     } else {
         u64::from(w * h) * 8
     };
-    assert_eq!(s.gpu_bytes, copy + chain + uniform_bytes(6), "{s:?}");
+    assert_eq!(s.gpu_bytes, copy + chain + uniform_bytes(7), "{s:?}");
     // no glow resource: no node
     let mut world = World::new();
     let scene = Scene::build(&mut world, &ctx.device, &ctx.queue).unwrap();
@@ -507,9 +514,9 @@ fn pipelines_and_memory_stable_over_frames() {
     for _ in 0..3 {
         assert_eq!(frame(&a, &mut nodes), s1);
     }
-    assert_eq!(s1.pipelines, 6);
+    assert_eq!(s1.pipelines, 7);
     let s2 = frame(&b, &mut nodes);
-    assert_eq!(s2.pipelines, 6, "a size change builds no pipeline");
+    assert_eq!(s2.pipelines, 7, "a size change builds no pipeline");
     assert_ne!(s2.gpu_bytes, s1.gpu_bytes, "textures follow the size");
     assert_eq!(frame(&b, &mut nodes), s2);
 }
@@ -680,7 +687,7 @@ fn bloom_max_mip_dimension_matches_its_kernel() {
         println!("bloom max 64 full node (in place {in_place}): {mf:?}");
         assert!(mf.rel_rmse < 2e-3, "{mf:?}"); // 7.2e-4 (the color passes through)
         assert_eq!(stats.passes_per_frame, bloom_passes(levels.len(), false));
-        assert_eq!(stats.pipelines, 6);
+        assert_eq!(stats.pipelines, 7);
         let copy = if in_place { 0 } else { u64::from(w * h) * 8 };
         assert_eq!(
             stats.gpu_bytes,
@@ -952,8 +959,8 @@ fn node_frame(
     out
 }
 
-/// The default Bloom records one compute pass `bloom` holding its dispatches (fused: 6 for 6
-/// levels, named by the levels they cover); unfused and Rg11b10 chains have `2n` (Rg11b10:
+/// The default Bloom records one compute pass `bloom` holding its dispatches (fused: 7 for 6
+/// levels, named by the levels they cover; 3 levels are not fused); unfused and Rg11b10 chains have `2n` (Rg11b10:
 /// one pass each).
 #[test]
 fn bloom_records_one_pass_of_dispatches() {
@@ -968,27 +975,27 @@ fn bloom_records_one_pass_of_dispatches() {
         let mut t = Offscreen::new(&ctx.device, w, h, F16, false);
         t.read_write = rw && ctx.color_read_write(F16);
         for (g, want) in [
-            (Glow::NATURAL, p(&[("bloom", 6)])),
+            (Glow::NATURAL, p(&[("bloom", 7)])),
             (
                 Glow {
                     mips: 3,
                     ..Glow::NATURAL
                 },
-                p(&[("bloom", 4)]),
+                p(&[("bloom", 6)]),
             ),
             (
                 Glow {
                     mips: 4,
                     ..Glow::NATURAL
                 },
-                p(&[("bloom", 5)]),
+                p(&[("bloom", 6)]),
             ),
             (
                 Glow {
                     mips: 5,
                     ..Glow::NATURAL
                 },
-                p(&[("bloom", 5)]),
+                p(&[("bloom", 6)]),
             ),
             (
                 Glow {
@@ -1032,7 +1039,15 @@ fn bloom_records_one_pass_of_dispatches() {
         node_frame(&ctx, &mut composer, &mut node, &t, &scene);
         assert_eq!(
             node.planned_dispatches(),
-            ["down1", "down2-3", "down4", "tail5-6", "up4-1", "composite"]
+            [
+                "down1",
+                "down2-3",
+                "down4",
+                "tail5-6",
+                "up4-2",
+                "up1",
+                "composite"
+            ]
         );
         node.set_fusion(BloomFusion::NONE);
         node_frame(&ctx, &mut composer, &mut node, &t, &scene);
@@ -1240,7 +1255,7 @@ fn bloom_workgroup_storage_fits_webgpu_default() {
 }
 
 /// Under a profiler with per-pass timing the default Bloom shows one scope `glow/bloom` (its
-/// six dispatches share one pass), and the frames still validate.
+/// seven dispatches share one pass), and the frames still validate.
 #[test]
 fn pass_timing_scope_is_one_bloom_pass() {
     let ctx = ctx();

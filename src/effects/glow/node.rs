@@ -257,20 +257,35 @@ impl BloomFusion {
     };
 }
 
-/// The fusion Rgba16Float chains use (see BENCHMARKS.md for the measured variants).
+/// The fusion Rgba16Float chains use: down pairs and the tail on 8×8 tiles, up chains of up
+/// to 3 steps ending at `U_2` (`up1` alone). The fastest of the variants measured on an H100
+/// (BENCHMARKS.md, `bloom_fusion` rows): 6 levels at 1920×1080 in 0.0758 ms against 0.0870
+/// unfused; 16×16 tiles leave the small levels too few workgroups, and an up chain ending at
+/// `U_1` runs its serial phases over every level-1 tile.
 #[doc(hidden)]
-pub const DEFAULT_FUSION: BloomFusion = BloomFusion::ALL;
+pub const DEFAULT_FUSION: BloomFusion = BloomFusion {
+    down_pairs: true,
+    tail: true,
+    small_tiles: true,
+    max_up_chain: 3,
+    chain_u1: false,
+};
 
 /// The dispatches of an `n`-level bloom, in order. [`BloomFusion::NONE`] (and every Rg11b10
 /// chain): `down1..n`, `up(n−1)..1`, `composite` (`2n`). Fused: `down1`, the levels up to
 /// n−2 (the tail's) or n two per dispatch with `down_pairs` (`down2-3`, ...; one alone where
-/// one is left), `tail(n−1)-n` (writes `U_{n−1}`, n ≥ 3), then the up steps up to
+/// one is left), `tail(n−1)-n` (writes `U_{n−1}`), then the up steps up to
 /// `max_up_chain` per dispatch (`up4-1` writes `U_1` from `U_5`; with `chain_u1 == false` the
-/// chains stop at `U_2` and `up1` runs alone), `composite`.
+/// chains stop at `U_2` and `up1` runs alone), `composite`. Chains of 3 levels or fewer never
+/// fuse.
 fn bloom_steps(n: usize, f: BloomFusion) -> Vec<Step> {
     let mut v = vec![Step::Down1];
+    // Three levels or fewer run unfused: their fused levels would be 2 and 3, large enough that
+    // the redundant halos cost more than the dependencies saved (on an H100, 3 levels with a
+    // 16×16 tail: 0.0670 against 0.0644 ms).
+    let f = if n >= 4 { f } else { BloomFusion::NONE };
     // the tail takes the last two levels (it reads D of level n−3, 0-based)
-    let tail = f.tail && n >= 3;
+    let tail = f.tail;
     let downs_end = if tail { n - 2 } else { n };
     let mut k = 1;
     while k < downs_end {
