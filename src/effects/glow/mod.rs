@@ -44,21 +44,25 @@
 //! - the levels 2..n: `D_k` is the same 13 taps over `D_{k−1}` as bilinear samples at texel
 //!   corners (exact 2×2 means), and `U_k = D_k + tent3×3(U_{k+1})`, `U_n = D_n`, sums the
 //!   levels back up to `U_1`. One dispatch per level and direction would be `2n − 2` small
-//!   dependent dispatches, and on an H100 each dependency costs ≈ 2.7 µs, more than most of
-//!   these levels' work. With Rgba16Float mips and n ≥ 3 the chain fuses them (16×16 outputs
-//!   per workgroup; each workgroup computes the halo it needs of the intermediate level
-//!   itself, every level's coordinates clamped to its extent as clamp-to-edge does, and keeps
-//!   that level in shared memory as f32): `down2-3`, `down4-5`, … write two levels each (the
-//!   36×36 finer texels under the 16×16 coarser ones, 15.2 KiB), one `down` alone if the
-//!   count of levels 2..n−2 is odd; `tail(n−1)-n` computes `D_{n−1}` (28×28) and `D_n`
-//!   (12×12) in shared memory and writes `U_{n−1}`; `up(k+m)-(k+1)` writes `U_k` from
-//!   `U_{k+m}` for up to m = 4 steps, with the texels of `U_{k+m−1}..U_{k+1}` under its 16×16
-//!   outputs in shared memory (12×12, 10×10, 8×8: a coarser level's region is about half the
-//!   finer one's plus the tent's reach, so they shrink; the tent's 4×4 texel weights read
-//!   from there). Default 6 levels: `down1`, `down2-3`, `down4`, `tail5-6`, `up4-1`,
-//!   `composite` (6 dispatches instead of 12); `D_5`, `D_6`, `U_2..U_4` get no texture. The
-//!   fused chain gives the unfused one's pixels up to the f16 rounding of its levels (a test
-//!   pins ≤ 4e-3 of the peak on odd and thin sizes).
+//!   dependent dispatches, and on an H100 each dependency costs ≈ 2.7–4 µs, more than most of
+//!   these levels' work. With Rgba16Float mips and n ≥ 4 the chain fuses some of them (each
+//!   workgroup computes the halo it needs of the intermediate level itself, every level's
+//!   coordinates clamped to its extent as clamp-to-edge does, and keeps that level in shared
+//!   memory as f32; 8×8 outputs per workgroup for the down steps, 16×16 for the up steps):
+//!   `down2-3`, `down4-5`, … write two levels each (the 20×20 finer texels under the 8×8
+//!   coarser ones), one `down` alone where one is left before the tail; `tail(n−1)-n`
+//!   computes `D_{n−1}` (20×20) and `D_n` (8×8) in shared memory and writes `U_{n−1}`;
+//!   `up(k+m)-(k+1)` writes `U_k` from `U_{k+m}` for up to m = 3 steps, with the texels of
+//!   `U_{k+m−1}..U_{k+1}` under its 16×16 outputs in shared memory (12×12, 10×10: a coarser
+//!   level's region is about half the finer one's plus the tent's reach; the tent's 4×4 texel
+//!   weights read from there), ending at `U_2`; `up1` runs alone (a chain ending at `U_1`
+//!   would run its serial phases over every level-1 tile). Default 6 levels: `down1`,
+//!   `down2-3`, `down4`, `tail5-6`, `up4-2`, `up1`, `composite` (7 dispatches instead of 12;
+//!   on an H100 at 1920×1080 0.0758 against 0.0870 ms); `D_5`, `D_6`, `U_3`, `U_4` get no
+//!   texture. Chains of 3 levels or fewer are not fused (their fused levels would be large
+//!   enough that the redundant halos cost more than the dependencies saved). The fused chain
+//!   gives the unfused one's pixels up to the f16 rounding of its levels (a test pins ≤ 4e-3
+//!   of the peak on odd and thin sizes).
 //!   The tent of 9 bilinear samples of the coarser level is evaluated as 4: its 1D texel
 //!   weights are the outer product of two 4-tap kernels, and each pair of taps is one linear
 //!   sample at the pair's weighted position (hardware sample positions carry 8 fractional bits
