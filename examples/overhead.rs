@@ -437,13 +437,7 @@ fn main() -> sfumato::Result<()> {
         mips: 3,
         ..Glow::NATURAL
     };
-    let f = |down_pairs, tail, small_tiles, max_up_chain, chain_u1| BloomFusion {
-        down_pairs,
-        tail,
-        small_tiles,
-        max_up_chain,
-        chain_u1,
-    };
+    let f = BloomFusion::new;
     let variants = [
         ("natural", Glow::NATURAL, DEFAULT_FUSION, false),
         ("natural_unfused", Glow::NATURAL, BloomFusion::NONE, false),

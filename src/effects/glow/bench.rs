@@ -264,13 +264,7 @@ pub fn bench_glow(
             };
             settings.push(("bloom_max_mip_dim".into(), m.to_string(), g, DEFAULT_FUSION));
         }
-        let f = |down_pairs, tail, small_tiles, max_up_chain, chain_u1| BloomFusion {
-            down_pairs,
-            tail,
-            small_tiles,
-            max_up_chain,
-            chain_u1,
-        };
+        let f = BloomFusion::new;
         for (name, fusion) in [
             ("none", BloomFusion::NONE),
             ("all16", f(true, true, false, 4, true)),

@@ -239,6 +239,23 @@ pub struct BloomFusion {
 }
 
 impl BloomFusion {
+    /// The fusion with these fields, in their order.
+    pub const fn new(
+        down_pairs: bool,
+        tail: bool,
+        small_tiles: bool,
+        max_up_chain: usize,
+        chain_u1: bool,
+    ) -> Self {
+        Self {
+            down_pairs,
+            tail,
+            small_tiles,
+            max_up_chain,
+            chain_u1,
+        }
+    }
+
     /// One dispatch per level and direction.
     pub const NONE: Self = Self {
         down_pairs: false,
