@@ -16,7 +16,7 @@
 // bound; Marched keeps their per-ray terms in the lanes of plain vec4 registers, no arrays;
 // absent: the lights are read from the storage buffer).
 // Formulas: src/effects/fog/mod.rs; the f64 reference is src/effects/fog/reference.rs.
-#import sfumato::math::{is_finite_f32, is_nan_f32, F16_MAX}
+#import sfumato::math::{is_nan_f32, F16_MAX}
 #ifdef TIER_MARCHED
 #import sfumato::noise::pcg_hash
 #ifndef NOISE_VOLUME

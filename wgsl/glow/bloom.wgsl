@@ -554,6 +554,12 @@ fn reg_st(i: u32, v: vec3<f32>) {
     reg_b[i] = v.z;
 }
 
+/// Texel `n` (n < w^2) of the w x w region at `o` of a level of size `size`: its coordinate,
+/// clamped to the level.
+fn region_texel(n: u32, w: u32, o: vec2<i32>, size: vec2<u32>) -> vec2<u32> {
+    return clamp_to(o + vec2<i32>(i32(n % w), i32(n / w)), size);
+}
+
 /// The origin of the region of the next coarser level under a region from `o`.
 fn next_origin(o: vec2<i32>) -> vec2<i32> {
     return ((2 * o - vec2<i32>(1)) >> vec2<u32>(2u)) - vec2<i32>(1);
@@ -670,7 +676,7 @@ fn main(
     workgroupBarrier();
     let o1 = next_origin(vec2<i32>(a));
     if (li < COARSE_W * COARSE_W) {
-        let cx = clamp_to(o1 + vec2<i32>(i32(li % COARSE_W), i32(li / COARSE_W)), params.aux_size);
+        let cx = region_texel(li, COARSE_W, o1, params.aux_size);
         // its 6x6 texels of D_t start at 2 cx - 2
         let o = vec2<u32>(2 * vec2<i32>(cx) - vec2<i32>(2) - f0);
         reg_st(li, down6x6(o.y * FINE_W + o.x));
@@ -741,12 +747,6 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
 @group(0) @binding(9) var add3: texture_2d<f32>;
 @group(0) @binding(10) var add4: texture_2d<f32>;
 #endif
-
-/// Texel `n` (n < w^2) of the w x w region at `o` of a level of size `size`: its coordinate,
-/// clamped to the level.
-fn region_texel(n: u32, w: u32, o: vec2<i32>, size: vec2<u32>) -> vec2<u32> {
-    return clamp_to(o + vec2<i32>(i32(n % w), i32(n / w)), size);
-}
 
 @compute @workgroup_size(16, 16, 1)
 fn main(
