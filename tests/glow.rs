@@ -1099,12 +1099,18 @@ fn fused_chain_matches_the_unfused_chain() {
                 chain_u1: false,
                 ..BloomFusion::ALL
             };
+            // the per-pass variants (down1 gathering each texel once, the means grid of the
+            // pairs and the tail, 2x2 composite pixels) against the unfused chain without them
+            let passes = |f: BloomFusion| f.with_passes(true, true, true);
             for fuse in [
                 BloomFusion::NONE,
                 BloomFusion::ALL,
                 small,
                 no_pairs,
                 no_tail,
+                passes(small),
+                passes(no_pairs),
+                passes(BloomFusion::NONE),
             ] {
                 let mut node = GlowNode::new(g).unwrap();
                 node.set_fusion(fuse);
@@ -1124,6 +1130,11 @@ fn fused_chain_matches_the_unfused_chain() {
                     .fold(0.0, f64::max);
                 assert!(fused.iter().all(|p| p.iter().all(|v| v.is_finite())));
                 let rel = diff / peak;
+                // gather_once and the 2x2 composite reorder no arithmetic (bit-exact on
+                // lavapipe): only rounding may differ
+                if v == 6 {
+                    assert!(rel < 1e-3, "{w}x{h} mips {mips} per-pass variants: {diff}");
+                }
                 worst = worst.max(rel);
                 assert!(
                     rel < 4e-3,
@@ -1219,15 +1230,27 @@ fn bloom_workgroup_storage_fits_webgpu_default() {
     for (pass, extra) in [
         (
             "PASS_DOWN_FIRST",
-            &["MIP_OUT", "KARIS", "THRESHOLD", "FIRST_BOX"][..],
+            &["MIP_OUT", "MEANS_13", "KARIS", "THRESHOLD", "FIRST_BOX"][..],
         ),
         (
             "PASS_DOWN_FIRST",
-            &["MIP_OUT", "SEPARATE_SOURCE", "IN_PLACE"][..],
+            &["MIP_OUT", "MEANS_13", "SEPARATE_SOURCE", "IN_PLACE"][..],
+        ),
+        (
+            "PASS_DOWN_FIRST",
+            &["MIP_OUT", "MEANS_13", "GATHER_ONCE", "KARIS", "SEPARATE_SOURCE"][..],
         ),
         ("PASS_DOWN", &["MIP_OUT"][..]),
         ("PASS_DOWN_PAIR", &["MIP_OUT"][..]),
+        (
+            "PASS_DOWN_PAIR",
+            &["MIP_OUT", "SMALL_TILE", "MEANS_GRID", "MEANS_13"][..],
+        ),
         ("PASS_TAIL", &["MIP_OUT"][..]),
+        (
+            "PASS_TAIL",
+            &["MIP_OUT", "SMALL_TILE", "MEANS_GRID", "MEANS_13"][..],
+        ),
         ("PASS_UP_CHAIN", &["MIP_OUT"][..]),
         ("PASS_UP_CHAIN", &["MIP_OUT", "UP_CHAIN3"][..]),
         ("PASS_UP_CHAIN", &["MIP_OUT", "UP_CHAIN4"][..]),
@@ -1235,6 +1258,7 @@ fn bloom_workgroup_storage_fits_webgpu_default() {
         ("PASS_COMPOSITE", &["FIRST_BOX"][..]),
         ("PASS_COMPOSITE", &["IN_PLACE", "OUT_RGBA32F"][..]),
         ("PASS_COMPOSITE", &[][..]),
+        ("PASS_COMPOSITE", &["COMPOSITE_PX2"][..]),
     ] {
         let mut defs = ShaderDefs::new();
         for d in std::iter::once(&pass).chain(extra) {

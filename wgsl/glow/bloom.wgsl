@@ -292,9 +292,17 @@ const NO_X: u32 = 33u;
 const NO_Y: u32 = 9u;
 const NA: u32 = 340u;
 const MEANS: u32 = 637u;
-var<workgroup> tile_r: array<f32, 637>;
-var<workgroup> tile_g: array<f32, 637>;
-var<workgroup> tile_b: array<f32, 637>;
+#ifdef GATHER_ONCE
+// GATHER_ONCE: the 68x20 tile texels themselves first (each gathered once: 3 textureGathers
+// per aligned 2x2 block), then the means from them into the same storage (15.9 KiB).
+const TILE_X: u32 = 68u;
+const TILE_LEN: u32 = 1360u;
+#else
+const TILE_LEN: u32 = 637u;
+#endif
+var<workgroup> tile_r: array<f32, TILE_LEN>;
+var<workgroup> tile_g: array<f32, TILE_LEN>;
+var<workgroup> tile_b: array<f32, TILE_LEN>;
 #ifndef MANUAL_BILINEAR
 @group(0) @binding(5) var samp: sampler;
 #endif
@@ -333,6 +341,37 @@ fn block_mean(t: vec2<i32>) -> vec3<f32> {
 #endif
 }
 
+#ifdef GATHER_ONCE
+/// Aligned block `n` (n < NA): its 4 texels gathered into the tile (sanitized, prefiltered),
+/// their mean returned (summed as block_mean sums a gather).
+fn gather_block(origin: vec2<i32>, n: u32) -> vec3<f32> {
+    let t = 2u * vec2<u32>(n % NA_X, n / NA_X);
+    let uv = vec2<f32>(origin + vec2<i32>(t) + vec2<i32>(1)) * params.inv_src;
+    let r = textureGather(0, src, samp, uv);
+    let g = textureGather(1, src, samp, uv);
+    let b = textureGather(2, src, samp, uv);
+    // gather order: (0, 1), (1, 1), (1, 0), (0, 0) relative to t
+    let bl = glow_texel(vec4<f32>(r.x, g.x, b.x, 0.0));
+    let br = glow_texel(vec4<f32>(r.y, g.y, b.y, 0.0));
+    let tr = glow_texel(vec4<f32>(r.z, g.z, b.z, 0.0));
+    let tl = glow_texel(vec4<f32>(r.w, g.w, b.w, 0.0));
+    let i = t.y * TILE_X + t.x;
+    tile_st(i, tl);
+    tile_st(i + 1u, tr);
+    tile_st(i + TILE_X, bl);
+    tile_st(i + TILE_X + 1u, br);
+    return 0.25 * (bl + br + tr + tl);
+}
+
+/// Odd mean `o` (o < NO_X * NO_Y, top-left tile texel 2B + 1) from the tile texels, summed in
+/// gather order as block_mean does.
+fn odd_mean(o: u32) -> vec3<f32> {
+    let t = 2u * vec2<u32>(o % NO_X, o / NO_X) + vec2<u32>(1u);
+    let i = t.y * TILE_X + t.x;
+    return 0.25 * (tile_ld(i + TILE_X) + tile_ld(i + TILE_X + 1u) + tile_ld(i + 1u) + tile_ld(i));
+}
+#endif
+
 fn aligned(a: vec2<u32>) -> vec3<f32> {
     return tile_ld(a.y * NA_X + a.x);
 }
@@ -349,6 +388,31 @@ fn main(
 ) {
     // first tile texel of the tile (2 before the workgroup's 64x16)
     let origin = vec2<i32>(wg.xy) * vec2<i32>(64, 16) - vec2<i32>(2);
+#ifdef GATHER_ONCE
+    // The aligned blocks: their texels into the tile, their means kept (NA = 340 < 2 * 256).
+    let n1 = li + 256u;
+    let m0 = gather_block(origin, li);
+    var m1 = vec3<f32>(0.0);
+    if (n1 < NA) {
+        m1 = gather_block(origin, n1);
+    }
+    workgroupBarrier();
+    // The odd means (NO_X * NO_Y = 297 < 2 * 256) from the tile texels.
+    let o0 = odd_mean(li);
+    var o1 = vec3<f32>(0.0);
+    if (n1 < MEANS - NA) {
+        o1 = odd_mean(n1);
+    }
+    workgroupBarrier();
+    tile_st(li, m0);
+    if (n1 < NA) {
+        tile_st(n1, m1);
+    }
+    tile_st(NA + li, o0);
+    if (n1 < MEANS - NA) {
+        tile_st(NA + n1, o1);
+    }
+#else
     for (var n = li; n < MEANS; n += 256u) {
         var t: vec2<i32>;
         if (n < NA) {
@@ -359,6 +423,7 @@ fn main(
         }
         tile_st(n, block_mean(origin + t));
     }
+#endif
 #ifndef IN_PLACE
     // Fused copy: the target texels under the workgroup's 64x16 interior tile texels.
     {
@@ -399,7 +464,11 @@ fn tile_st(i: u32, v: vec3<f32>) {
     tile_g[i] = v.y;
     tile_b[i] = v.z;
 }
+#endif
 
+// MEANS_13 (set by the node for PASS_DOWN_FIRST and MEANS_GRID passes): the 13 taps from a
+// grid of 2x2 means in shared memory, through the pass's `aligned` and `odd`.
+#ifdef MEANS_13
 #ifdef KARIS
 fn karis(v: vec3<f32>) -> f32 {
     return 1.0 / (1.0 + luma(v));
@@ -407,8 +476,8 @@ fn karis(v: vec3<f32>) -> f32 {
 #endif
 
 /// The 13 taps of the output at local position `p` from the 2x2 means in shared memory
-/// (`aligned`, `odd` of either variant above): 5 groups of 4 corner taps, weights 0.5 and
-/// 4 x 0.125 (KARIS: each group also weighted by 1 / (1 + luma)).
+/// (the pass's `aligned`, `odd`): 5 groups of 4 corner taps, weights 0.5 and 4 x 0.125 (KARIS:
+/// each group also weighted by 1 / (1 + luma)).
 fn taps13(p: vec2<u32>) -> vec3<f32> {
     let a = aligned(p);
     let b = aligned(p + vec2<u32>(1u, 0u));
@@ -484,6 +553,15 @@ fn clamp_to(c: vec2<i32>, size: vec2<u32>) -> vec2<u32> {
 #ifndef PASS_UP
 #ifndef PASS_UP_CHAIN
 #ifndef PASS_COMPOSITE
+#ifdef MEANS_GRID
+const FINE_LEN: u32 = GRID_LEN;
+#else
+const FINE_LEN: u32 = FINE_W * FINE_W;
+#endif
+var<workgroup> fine_r: array<f32, FINE_LEN>;
+var<workgroup> fine_g: array<f32, FINE_LEN>;
+var<workgroup> fine_b: array<f32, FINE_LEN>;
+
 fn fine_ld(i: u32) -> vec3<f32> {
     return vec3<f32>(fine_r[i], fine_g[i], fine_b[i]);
 }
@@ -521,6 +599,62 @@ fn down6x6(o: u32) -> vec3<f32> {
 #endif
 #endif
 #endif
+#endif
+
+#ifdef MEANS_GRID
+// MEANS_GRID (PASS_DOWN_PAIR and PASS_TAIL with SMALL_TILE: FINE_W = 20): the fine region from
+// a grid of the 2x2 means of the level below it, one bilinear sample at a texel corner each,
+// where the 13 taps per texel take 13 samples: GA x GA "aligned" means (corner 2A + 1, A from
+// f0 - 1) from index 0, GO x GO "odd" ones (corner 2B + 2, B from f0 - 1) from GA^2 (925
+// samples for the 400 texels). The region then replaces the grid in the same storage
+// (10.8 KiB).
+const GA: u32 = FINE_W + 2u;
+const GO: u32 = FINE_W + 1u;
+const GRID_LEN: u32 = GA * GA + GO * GO;
+
+fn aligned(a: vec2<u32>) -> vec3<f32> {
+    return fine_ld(a.y * GA + a.x);
+}
+
+fn odd(b: vec2<u32>) -> vec3<f32> {
+    return fine_ld(GA * GA + b.y * GO + b.x);
+}
+
+/// Fine texel `i` of the region from `f0` (its coordinate clamped to the level, as
+/// clamp-to-edge): its grid position (the coordinate relative to f0).
+fn grid_pos(f0: vec2<i32>, i: u32) -> vec2<u32> {
+    let x = clamp_to(f0 + vec2<i32>(i32(i % FINE_W), i32(i / FINE_W)), params.dst_size);
+    return vec2<u32>(vec2<i32>(x) - f0);
+}
+
+/// Fills fine[0..FINE_W^2) with the level-dst_size region from `f0` (each texel as down13_tex
+/// gives it), for the whole workgroup (ends with a barrier).
+fn fine_from_grid(f0: vec2<i32>, li: u32) {
+    for (var n = li; n < GRID_LEN; n += 256u) {
+        var c: vec2<i32>;
+        if (n < GA * GA) {
+            c = 2 * (f0 + vec2<i32>(i32(n % GA), i32(n / GA))) - vec2<i32>(1);
+        } else {
+            let o = n - GA * GA;
+            c = 2 * (f0 + vec2<i32>(i32(o % GO), i32(o / GO)));
+        }
+        fine_st(n, textureSampleLevel(src, samp, vec2<f32>(c) * params.inv_src, 0.0).rgb);
+    }
+    workgroupBarrier();
+    // FINE_W^2 = 400 texels: two per invocation at most
+    let n1 = li + 256u;
+    let v0 = taps13(grid_pos(f0, li));
+    var v1 = vec3<f32>(0.0);
+    if (n1 < FINE_W * FINE_W) {
+        v1 = taps13(grid_pos(f0, n1));
+    }
+    workgroupBarrier();
+    fine_st(li, v0);
+    if (n1 < FINE_W * FINE_W) {
+        fine_st(n1, v1);
+    }
+    workgroupBarrier();
+}
 #endif
 
 // Regions of coarser levels under a 16x16 tile of outputs, one flat array per channel, and the
@@ -617,9 +751,6 @@ fn tile_pos(n: u32) -> vec2<u32> {
 // dst_size: level k (written from the region), aux_size: level k+1 (mip_out2). The region of
 // level k under the tile: 2 OUT_TILE + 4 texels a side from 2 OUT_TILE w - 2 (36: 15.2 KiB; 20).
 const FINE_W: u32 = 2u * OUT_TILE + 4u;
-var<workgroup> fine_r: array<f32, FINE_W * FINE_W>;
-var<workgroup> fine_g: array<f32, FINE_W * FINE_W>;
-var<workgroup> fine_b: array<f32, FINE_W * FINE_W>;
 @group(0) @binding(7) var mip_out2: texture_storage_2d<rgba16float, write>;
 
 @compute @workgroup_size(16, 16, 1)
@@ -628,17 +759,26 @@ fn main(
     @builtin(local_invocation_index) li: u32,
 ) {
     let origin = vec2<i32>(wg.xy * (2u * OUT_TILE)) - vec2<i32>(2);
+#ifdef MEANS_GRID
+    fine_from_grid(origin, li);
+#endif
     for (var i = li; i < FINE_W * FINE_W; i += 256u) {
         let r = vec2<u32>(i % FINE_W, i / FINE_W);
         let c = origin + vec2<i32>(r);
+#ifdef MEANS_GRID
+        let v = fine_ld(i);
+#else
         let v = down13_tex(clamp_to(c, params.dst_size));
         fine_st(i, v);
+#endif
         let own = all(r >= vec2<u32>(2u)) && all(r < vec2<u32>(FINE_W - 2u));
         if (own && all(c < vec2<i32>(params.dst_size))) {
             write_mip(vec2<u32>(c), v);
         }
     }
+#ifndef MEANS_GRID
     workgroupBarrier();
+#endif
     if (li >= OUT_TILE * OUT_TILE) {
         return;
     }
@@ -658,9 +798,6 @@ fn main(
 // (OUT_TILE / 2 + 4 a side from a / 2 - 2: 12 or 8).
 const FINE_W: u32 = OUT_TILE + 12u;
 const COARSE_W: u32 = OUT_TILE / 2u + 4u;
-var<workgroup> fine_r: array<f32, FINE_W * FINE_W>;
-var<workgroup> fine_g: array<f32, FINE_W * FINE_W>;
-var<workgroup> fine_b: array<f32, FINE_W * FINE_W>;
 
 @compute @workgroup_size(16, 16, 1)
 fn main(
@@ -669,11 +806,15 @@ fn main(
 ) {
     let a = wg.xy * OUT_TILE;
     let f0 = vec2<i32>(a) - vec2<i32>(6);
+#ifdef MEANS_GRID
+    fine_from_grid(f0, li);
+#else
     for (var i = li; i < FINE_W * FINE_W; i += 256u) {
         let r = vec2<i32>(i32(i % FINE_W), i32(i / FINE_W));
         fine_st(i, down13_tex(clamp_to(f0 + r, params.dst_size)));
     }
     workgroupBarrier();
+#endif
     let o1 = next_origin(vec2<i32>(a));
     if (li < COARSE_W * COARSE_W) {
         let cx = region_texel(li, COARSE_W, o1, params.aux_size);
@@ -859,15 +1000,35 @@ fn u1_at(x: f32, y: f32) -> vec3<f32> {
     return textureSampleLevel(u1, samp, vec2<f32>(x, y) * params.inv_src, 0.0).rgb;
 }
 
-@compute @workgroup_size(16, 16, 1)
-fn main(@builtin(global_invocation_id) id: vec3<u32>) {
-    if (any(id.xy >= params.dst_size)) {
+fn composite_pixel(x: vec2<u32>) {
+    if (any(x >= params.dst_size)) {
         return;
     }
-    let base = load_base(vec2<i32>(id.xy));
-    let t = tent_pairs(vec2<f32>(level1_q(id.x), level1_q(id.y)));
+    let base = load_base(vec2<i32>(x));
+    let t = tent_pairs(vec2<f32>(level1_q(x.x), level1_q(x.y)));
     let bloom = t.w.z * (t.w.x * u1_at(t.pos.x, t.pos.z) + t.w.y * u1_at(t.pos.y, t.pos.z))
         + t.w.w * (t.w.x * u1_at(t.pos.x, t.pos.w) + t.w.y * u1_at(t.pos.y, t.pos.w));
-    composite_store(id.xy, base, bloom);
+    composite_store(x, base, bloom);
 }
+
+#ifdef COMPOSITE_PX2
+// 2x2 pixels per invocation, 16 pixels apart (each step's loads of a workgroup stay
+// contiguous): 32x32 pixels per workgroup.
+@compute @workgroup_size(16, 16, 1)
+fn main(
+    @builtin(workgroup_id) wg: vec3<u32>,
+    @builtin(local_invocation_id) lid: vec3<u32>,
+) {
+    let p = wg.xy * 32u + lid.xy;
+    composite_pixel(p);
+    composite_pixel(p + vec2<u32>(16u, 0u));
+    composite_pixel(p + vec2<u32>(0u, 16u));
+    composite_pixel(p + vec2<u32>(16u, 16u));
+}
+#else
+@compute @workgroup_size(16, 16, 1)
+fn main(@builtin(global_invocation_id) id: vec3<u32>) {
+    composite_pixel(id.xy);
+}
+#endif
 #endif

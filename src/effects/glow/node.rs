@@ -236,10 +236,20 @@ pub struct BloomFusion {
     pub max_up_chain: usize,
     /// Whether an up chain may end at `U_1` (else `up1` runs alone).
     pub chain_u1: bool,
+    /// `down1` gathers each target texel once into shared memory and takes its 2×2 means
+    /// from there (else each mean gathers its own 4 texels: every texel twice). Gather
+    /// sources only (not `Rgba32Float`, not with `max_mip_dimension` reducing level 1 further).
+    pub gather_once: bool,
+    /// With `small_tiles`: the down pairs and the tail build their first level from a grid of
+    /// 2×2 means of the level below (one bilinear sample each) instead of 13 samples a texel.
+    pub means_grid: bool,
+    /// The composite writes 2×2 pixels per invocation (else one).
+    pub composite_px2: bool,
 }
 
 impl BloomFusion {
-    /// The fusion with these fields, in their order.
+    /// The fusion with these fields, in their order, and the per-pass variants
+    /// (`gather_once`, `means_grid`, `composite_px2`) off.
     pub const fn new(
         down_pairs: bool,
         tail: bool,
@@ -253,25 +263,32 @@ impl BloomFusion {
             small_tiles,
             max_up_chain,
             chain_u1,
+            gather_once: false,
+            means_grid: false,
+            composite_px2: false,
         }
     }
 
-    /// One dispatch per level and direction.
-    pub const NONE: Self = Self {
-        down_pairs: false,
-        tail: false,
-        small_tiles: false,
-        max_up_chain: 1,
-        chain_u1: false,
-    };
-    /// Everything fused that can be.
-    pub const ALL: Self = Self {
-        down_pairs: true,
-        tail: true,
-        small_tiles: false,
-        max_up_chain: 4,
-        chain_u1: true,
-    };
+    /// `self` with the per-pass variants `gather_once`, `means_grid`, `composite_px2` set.
+    pub const fn with_passes(self, gather_once: bool, means_grid: bool, composite_px2: bool) -> Self {
+        Self {
+            gather_once,
+            means_grid,
+            composite_px2,
+            ..self
+        }
+    }
+
+    /// Only the variants that do not fuse levels (`gather_once`, `composite_px2`) of `self`:
+    /// what Rg11b10 chains use.
+    const fn unfused(self) -> Self {
+        Self::NONE.with_passes(self.gather_once, false, self.composite_px2)
+    }
+
+    /// One dispatch per level and direction, no per-pass variant.
+    pub const NONE: Self = Self::new(false, false, false, 1, false);
+    /// Everything fused that can be (16×16 tiles, no per-pass variant).
+    pub const ALL: Self = Self::new(true, true, false, 4, true);
 }
 
 /// The fusion Rgba16Float chains use: down pairs and the tail on 8×8 tiles, up chains of up
@@ -280,13 +297,7 @@ impl BloomFusion {
 /// unfused; 16×16 tiles leave the small levels too few workgroups, and an up chain ending at
 /// `U_1` runs its serial phases over every level-1 tile.
 #[doc(hidden)]
-pub const DEFAULT_FUSION: BloomFusion = BloomFusion {
-    down_pairs: true,
-    tail: true,
-    small_tiles: true,
-    max_up_chain: 3,
-    chain_u1: false,
-};
+pub const DEFAULT_FUSION: BloomFusion = BloomFusion::new(true, true, true, 3, false);
 
 /// The dispatches of an `n`-level bloom, in order. [`BloomFusion::NONE`] (and every Rg11b10
 /// chain): `down1..n`, `up(n−1)..1`, `composite` (`2n`). Fused: `down1`, the levels up to
@@ -738,6 +749,18 @@ impl GlowNode {
             // no fused copy, so down1 reads only the glow source
             defs.remove("SEPARATE_SOURCE");
         }
+        if pass == "PASS_DOWN_FIRST" {
+            // the 13 taps from shared-memory means
+            defs.insert("MEANS_13", ShaderDef::Bool(true));
+            if defs.contains_key("MANUAL_BILINEAR") || defs.contains_key("FIRST_BOX") {
+                defs.remove("GATHER_ONCE");
+            }
+        } else {
+            defs.remove("GATHER_ONCE");
+        }
+        if defs.contains_key("MEANS_GRID") {
+            defs.insert("MEANS_13", ShaderDef::Bool(true));
+        }
         if pass != "PASS_CLASSIC_BLUR" && pass != "PASS_DOWN_FIRST" {
             defs.remove("MANUAL_BILINEAR");
         }
@@ -795,16 +818,14 @@ impl GlowNode {
                 })
             })
             .clone();
-        let (tier, levels, steps, small_tiles) = match &self.res {
-            Some(r) => (
-                r.key.tier,
-                r.key.levels.clone(),
-                r.steps.clone(),
-                r.key.fusion.small_tiles,
-            ),
+        let (tier, levels, steps, fusion) = match &self.res {
+            Some(r) => (r.key.tier, r.key.levels.clone(), r.steps.clone(), r.key.fusion),
             None => return Err(not_prepared()),
         };
+        let small_tiles = fusion.small_tiles;
         let tile = if small_tiles { 8 } else { 16 };
+        // the composite's pixels per invocation a side
+        let composite_px = if fusion.composite_px2 { 2 } else { 1 };
         let tiles = |[lw, lh]: [u32; 2]| [lw.div_ceil(tile), lh.div_ceil(tile), 1];
         let n = levels.len();
         let (w, h) = (targets.width(), targets.height());
@@ -822,11 +843,22 @@ impl GlowNode {
             let mut tiled = base.clone();
             if small_tiles {
                 tiled.insert("SMALL_TILE", ShaderDef::Bool(true));
+                if fusion.means_grid {
+                    tiled.insert("MEANS_GRID", ShaderDef::Bool(true));
+                }
+            }
+            let mut first = base.clone();
+            if fusion.gather_once {
+                first.insert("GATHER_ONCE", ShaderDef::Bool(true));
+            }
+            let mut composite = base.clone();
+            if fusion.composite_px2 {
+                composite.insert("COMPOSITE_PX2", ShaderDef::Bool(true));
             }
             steps
                 .iter()
                 .map(|&s| match s {
-                    Step::Down1 => self.pipeline(cx, format, &base, "PASS_DOWN_FIRST"),
+                    Step::Down1 => self.pipeline(cx, format, &first, "PASS_DOWN_FIRST"),
                     Step::Down(_) => self.pipeline(cx, format, &base, "PASS_DOWN"),
                     Step::DownPair(_) => self.pipeline(cx, format, &tiled, "PASS_DOWN_PAIR"),
                     Step::Tail(_) => self.pipeline(cx, format, &tiled, "PASS_TAIL"),
@@ -843,7 +875,7 @@ impl GlowNode {
                         };
                         self.pipeline(cx, format, &defs, "PASS_UP_CHAIN")
                     }
-                    Step::Composite => self.pipeline(cx, format, &base, "PASS_COMPOSITE"),
+                    Step::Composite => self.pipeline(cx, format, &composite, "PASS_COMPOSITE"),
                 })
                 .collect::<Result<_>>()?
         };
@@ -1035,7 +1067,12 @@ impl GlowNode {
                         if let Some(c) = copy_view {
                             e.push(entry(3, tv(c)));
                         }
-                        (e, workgroups_2d(w, h), None)
+                        let groups = [
+                            w.div_ceil(16 * composite_px),
+                            h.div_ceil(16 * composite_px),
+                            1,
+                        ];
+                        (e, groups, None)
                     }
                 };
                 passes.push(single(dispatch(step.label(), pipe, &e, groups), copy_to));
@@ -1231,7 +1268,7 @@ impl EffectNode for GlowNode {
         k.fusion = if p.mip_format == MipFormat::Rgba16Float {
             self.fusion
         } else {
-            BloomFusion::NONE
+            self.fusion.unfused()
         };
         if !matches!(&self.res, Some(r) if r.key == self.res_scratch) {
             self.ensure_resources(cx.device, self.res_scratch.clone());
