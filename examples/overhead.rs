@@ -490,6 +490,30 @@ fn main() -> sfumato::Result<()> {
             f(true, true, true, 3, false),
             false,
         ),
+        (
+            "passes",
+            Glow::NATURAL,
+            DEFAULT_FUSION.with_passes(true, true, true),
+            false,
+        ),
+        (
+            "passes_gather1",
+            Glow::NATURAL,
+            DEFAULT_FUSION.with_passes(true, false, false),
+            false,
+        ),
+        (
+            "passes_grid",
+            Glow::NATURAL,
+            DEFAULT_FUSION.with_passes(false, true, false),
+            false,
+        ),
+        (
+            "passes_px2",
+            Glow::NATURAL,
+            DEFAULT_FUSION.with_passes(false, false, true),
+            false,
+        ),
         ("mips3", three, DEFAULT_FUSION, false),
         ("mips3_unfused", three, BloomFusion::NONE, false),
     ];

@@ -1100,7 +1100,7 @@ fn fused_chain_matches_the_unfused_chain() {
                 ..BloomFusion::ALL
             };
             // the per-pass variants (down1 gathering each texel once, the means grid of the
-            // pairs and the tail, 2x2 composite pixels) against the unfused chain without them
+            // pairs and the tail, 2x2 outputs per invocation of the composite and the up steps) against the unfused chain without them
             let passes = |f: BloomFusion| f.with_passes(true, true, true);
             for fuse in [
                 BloomFusion::NONE,
@@ -1130,7 +1130,7 @@ fn fused_chain_matches_the_unfused_chain() {
                     .fold(0.0, f64::max);
                 assert!(fused.iter().all(|p| p.iter().all(|v| v.is_finite())));
                 let rel = diff / peak;
-                // gather_once and the 2x2 composite reorder no arithmetic (bit-exact on
+                // gather_once and px2 reorder no arithmetic (bit-exact on
                 // lavapipe): only rounding may differ
                 if v == 6 {
                     assert!(rel < 1e-3, "{w}x{h} mips {mips} per-pass variants: {diff}");
@@ -1238,7 +1238,13 @@ fn bloom_workgroup_storage_fits_webgpu_default() {
         ),
         (
             "PASS_DOWN_FIRST",
-            &["MIP_OUT", "MEANS_13", "GATHER_ONCE", "KARIS", "SEPARATE_SOURCE"][..],
+            &[
+                "MIP_OUT",
+                "MEANS_13",
+                "GATHER_ONCE",
+                "KARIS",
+                "SEPARATE_SOURCE",
+            ][..],
         ),
         ("PASS_DOWN", &["MIP_OUT"][..]),
         ("PASS_DOWN_PAIR", &["MIP_OUT"][..]),
@@ -1258,7 +1264,8 @@ fn bloom_workgroup_storage_fits_webgpu_default() {
         ("PASS_COMPOSITE", &["FIRST_BOX"][..]),
         ("PASS_COMPOSITE", &["IN_PLACE", "OUT_RGBA32F"][..]),
         ("PASS_COMPOSITE", &[][..]),
-        ("PASS_COMPOSITE", &["COMPOSITE_PX2"][..]),
+        ("PASS_COMPOSITE", &["PX2"][..]),
+        ("PASS_UP", &["MIP_OUT", "PX2"][..]),
     ] {
         let mut defs = ShaderDefs::new();
         for d in std::iter::once(&pass).chain(extra) {

@@ -866,14 +866,33 @@ fn up_tex(x: vec2<u32>) -> vec3<f32> {
 #endif
 
 #ifdef PASS_UP
-@compute @workgroup_size(16, 16, 1)
-fn main(@builtin(global_invocation_id) id: vec3<u32>) {
-    if (any(id.xy >= params.dst_size)) {
+fn up_texel(x: vec2<u32>) {
+    if (any(x >= params.dst_size)) {
         return;
     }
-    let base = textureLoad(add, vec2<i32>(id.xy), 0).rgb;
-    write_mip(id.xy, base + up_tex(id.xy));
+    let base = textureLoad(add, vec2<i32>(x), 0).rgb;
+    write_mip(x, base + up_tex(x));
 }
+
+#ifdef PX2
+// 2x2 texels per invocation, 16 apart: 32x32 texels per workgroup.
+@compute @workgroup_size(16, 16, 1)
+fn main(
+    @builtin(workgroup_id) wg: vec3<u32>,
+    @builtin(local_invocation_id) lid: vec3<u32>,
+) {
+    let p = wg.xy * 32u + lid.xy;
+    up_texel(p);
+    up_texel(p + vec2<u32>(16u, 0u));
+    up_texel(p + vec2<u32>(0u, 16u));
+    up_texel(p + vec2<u32>(16u, 16u));
+}
+#else
+@compute @workgroup_size(16, 16, 1)
+fn main(@builtin(global_invocation_id) id: vec3<u32>) {
+    up_texel(id.xy);
+}
+#endif
 #endif
 
 #ifdef PASS_UP_CHAIN
@@ -1011,7 +1030,7 @@ fn composite_pixel(x: vec2<u32>) {
     composite_store(x, base, bloom);
 }
 
-#ifdef COMPOSITE_PX2
+#ifdef PX2
 // 2x2 pixels per invocation, 16 pixels apart (each step's loads of a workgroup stay
 // contiguous): 32x32 pixels per workgroup.
 @compute @workgroup_size(16, 16, 1)

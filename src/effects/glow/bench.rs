@@ -274,6 +274,22 @@ pub fn bench_glow(
             ("pairs8_tail8_up3", f(true, true, true, 3, false)),
             ("tail16_up3", f(false, true, false, 3, false)),
             ("up4", f(false, false, false, 4, false)),
+            (
+                "default_gather1",
+                DEFAULT_FUSION.with_passes(true, false, false),
+            ),
+            (
+                "default_grid",
+                DEFAULT_FUSION.with_passes(false, true, false),
+            ),
+            (
+                "default_px2",
+                DEFAULT_FUSION.with_passes(false, false, true),
+            ),
+            (
+                "default_passes",
+                DEFAULT_FUSION.with_passes(true, true, true),
+            ),
         ] {
             settings.push(("bloom_fusion".into(), name.into(), Glow::NATURAL, fusion));
         }

@@ -243,13 +243,13 @@ pub struct BloomFusion {
     /// With `small_tiles`: the down pairs and the tail build their first level from a grid of
     /// 2×2 means of the level below (one bilinear sample each) instead of 13 samples a texel.
     pub means_grid: bool,
-    /// The composite writes 2×2 pixels per invocation (else one).
-    pub composite_px2: bool,
+    /// The composite and the single up steps write 2×2 outputs per invocation (else one).
+    pub px2: bool,
 }
 
 impl BloomFusion {
     /// The fusion with these fields, in their order, and the per-pass variants
-    /// (`gather_once`, `means_grid`, `composite_px2`) off.
+    /// (`gather_once`, `means_grid`, `px2`) off.
     pub const fn new(
         down_pairs: bool,
         tail: bool,
@@ -265,24 +265,24 @@ impl BloomFusion {
             chain_u1,
             gather_once: false,
             means_grid: false,
-            composite_px2: false,
+            px2: false,
         }
     }
 
-    /// `self` with the per-pass variants `gather_once`, `means_grid`, `composite_px2` set.
-    pub const fn with_passes(self, gather_once: bool, means_grid: bool, composite_px2: bool) -> Self {
+    /// `self` with the per-pass variants `gather_once`, `means_grid`, `px2` set.
+    pub const fn with_passes(self, gather_once: bool, means_grid: bool, px2: bool) -> Self {
         Self {
             gather_once,
             means_grid,
-            composite_px2,
+            px2,
             ..self
         }
     }
 
-    /// Only the variants that do not fuse levels (`gather_once`, `composite_px2`) of `self`:
+    /// Only the variants that do not fuse levels (`gather_once`, `px2`) of `self`:
     /// what Rg11b10 chains use.
     const fn unfused(self) -> Self {
-        Self::NONE.with_passes(self.gather_once, false, self.composite_px2)
+        Self::NONE.with_passes(self.gather_once, false, self.px2)
     }
 
     /// One dispatch per level and direction, no per-pass variant.
@@ -819,13 +819,19 @@ impl GlowNode {
             })
             .clone();
         let (tier, levels, steps, fusion) = match &self.res {
-            Some(r) => (r.key.tier, r.key.levels.clone(), r.steps.clone(), r.key.fusion),
+            Some(r) => (
+                r.key.tier,
+                r.key.levels.clone(),
+                r.steps.clone(),
+                r.key.fusion,
+            ),
             None => return Err(not_prepared()),
         };
         let small_tiles = fusion.small_tiles;
         let tile = if small_tiles { 8 } else { 16 };
-        // the composite's pixels per invocation a side
-        let composite_px = if fusion.composite_px2 { 2 } else { 1 };
+        // outputs per invocation a side of the composite and the single up steps
+        let px = if fusion.px2 { 2 } else { 1 };
+        let px_groups = |[lw, lh]: [u32; 2]| [lw.div_ceil(16 * px), lh.div_ceil(16 * px), 1];
         let tiles = |[lw, lh]: [u32; 2]| [lw.div_ceil(tile), lh.div_ceil(tile), 1];
         let n = levels.len();
         let (w, h) = (targets.width(), targets.height());
@@ -852,8 +858,12 @@ impl GlowNode {
                 first.insert("GATHER_ONCE", ShaderDef::Bool(true));
             }
             let mut composite = base.clone();
-            if fusion.composite_px2 {
-                composite.insert("COMPOSITE_PX2", ShaderDef::Bool(true));
+            // the single up steps (U_0 stored directly)
+            let (mut up0, mut up) = (direct.clone(), base.clone());
+            if fusion.px2 {
+                for d in [&mut composite, &mut up0, &mut up] {
+                    d.insert("PX2", ShaderDef::Bool(true));
+                }
             }
             steps
                 .iter()
@@ -863,7 +873,7 @@ impl GlowNode {
                     Step::DownPair(_) => self.pipeline(cx, format, &tiled, "PASS_DOWN_PAIR"),
                     Step::Tail(_) => self.pipeline(cx, format, &tiled, "PASS_TAIL"),
                     Step::Up(k) => {
-                        let defs = if k == 0 { &direct } else { &base };
+                        let defs = if k == 0 { &up0 } else { &up };
                         self.pipeline(cx, format, defs, "PASS_UP")
                     }
                     Step::UpChain(k, m) => {
@@ -1037,7 +1047,7 @@ impl GlowNode {
                                 sampler_entry(),
                                 entry(6, tv(d_view(k)?)),
                             ],
-                            workgroups_2d(levels[k][0], levels[k][1]),
+                            px_groups(levels[k]),
                             (rg && k > 0).then_some((Chain::Up, k as u32, levels[k])),
                         )
                     }
@@ -1067,12 +1077,7 @@ impl GlowNode {
                         if let Some(c) = copy_view {
                             e.push(entry(3, tv(c)));
                         }
-                        let groups = [
-                            w.div_ceil(16 * composite_px),
-                            h.div_ceil(16 * composite_px),
-                            1,
-                        ];
-                        (e, groups, None)
+                        (e, px_groups([w, h]), None)
                     }
                 };
                 passes.push(single(dispatch(step.label(), pipe, &e, groups), copy_to));
