@@ -497,6 +497,14 @@ fn main() -> sfumato::Result<()> {
             false,
         ),
         (
+            "passes_tailchain",
+            Glow::NATURAL,
+            DEFAULT_FUSION
+                .with_passes(true, true, true)
+                .with_tail_chain(true),
+            false,
+        ),
+        (
             "passes_gather1",
             Glow::NATURAL,
             DEFAULT_FUSION.with_passes(true, false, false),

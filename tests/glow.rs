@@ -8,7 +8,7 @@ use sfumato::effects::glow::reference::{bloom_sigmas_for, composite, glow_refere
 use sfumato::effects::glow::{
     bench_scene, first_mip_factor, mip_sizes, mip_sizes_max, render_glow, render_glow_in_place,
     BloomFusion, BloomParams, ClassicParams, Glow, GlowComposite, GlowNode, GlowTier, MipFormat,
-    F16_MAX,
+    DEFAULT_FUSION, F16_MAX,
 };
 use sfumato::harness::{compare, Offscreen};
 use sfumato::node::{run_nodes, EffectNode, PrepareContext};
@@ -1049,6 +1049,24 @@ fn bloom_records_one_pass_of_dispatches() {
                 "composite"
             ]
         );
+        // the tail chain: the tail and the up chain of 3 after it in one dispatch
+        node.set_fusion(
+            DEFAULT_FUSION
+                .with_passes(true, true, true)
+                .with_tail_chain(true),
+        );
+        node_frame(&ctx, &mut composer, &mut node, &t, &scene);
+        assert_eq!(
+            node.planned_dispatches(),
+            [
+                "down1",
+                "down2-3",
+                "down4",
+                "tail5-6-up2",
+                "up1",
+                "composite"
+            ]
+        );
         node.set_fusion(BloomFusion::NONE);
         node_frame(&ctx, &mut composer, &mut node, &t, &scene);
         assert_eq!(node.planned_passes(), p(&[("bloom", 12)]));
@@ -1111,6 +1129,8 @@ fn fused_chain_matches_the_unfused_chain() {
                 passes(small),
                 passes(no_pairs),
                 passes(BloomFusion::NONE),
+                passes(small).with_tail_chain(true),
+                passes(no_pairs).with_tail_chain(true),
             ] {
                 let mut node = GlowNode::new(g).unwrap();
                 node.set_fusion(fuse);
@@ -1255,6 +1275,10 @@ fn bloom_workgroup_storage_fits_webgpu_default() {
         ("PASS_TAIL", &["MIP_OUT"][..]),
         (
             "PASS_TAIL",
+            &["MIP_OUT", "SMALL_TILE", "MEANS_GRID", "MEANS_13"][..],
+        ),
+        (
+            "PASS_TAIL_CHAIN",
             &["MIP_OUT", "SMALL_TILE", "MEANS_GRID", "MEANS_13"][..],
         ),
         ("PASS_UP_CHAIN", &["MIP_OUT"][..]),

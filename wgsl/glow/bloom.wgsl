@@ -21,6 +21,9 @@
 //   PASS_TAIL        the last two levels and the first up step in one dispatch: level t-1 ->
 //                    U_t = D_t + tent3x3(D_{t+1}) (t + 1 = n), D_t and D_{t+1} only in shared
 //                    memory (28x28 and 12x12 texels under 16x16 outputs).
+//   PASS_TAIL_CHAIN  the tail and an up chain of 3 in one dispatch (MEANS_GRID): from level
+//                    t-1, D_t (20x20, from the means grid) and D_{t+1} (8x8), U_t (8x8), then
+//                    U_{t-1}, U_{t-2} regions and U_{t-3} written, all under 16x16 outputs.
 //   PASS_UP          U_k = D_k + tent3x3(U_{k+1}) (bilinear samples of the coarser level, as
 //                    4 bilinear samples: tent_pairs), for k >= 1 (U_n = D_n); U_1 is always
 //                    rgba16float (MIP_RG11B10 chains too).
@@ -61,7 +64,7 @@ struct Params {
     aux_size: vec2<u32>,
     aux2_size: vec2<u32>,
     aux3_size: vec2<u32>,
-    _pad: vec2<u32>,
+    aux4_size: vec2<u32>,
 }
 
 @group(0) @binding(0) var<uniform> params: Params;
@@ -620,16 +623,16 @@ fn odd(b: vec2<u32>) -> vec3<f32> {
     return fine_ld(GA * GA + b.y * GO + b.x);
 }
 
-/// Fine texel `i` of the region from `f0` (its coordinate clamped to the level, as
-/// clamp-to-edge): its grid position (the coordinate relative to f0).
-fn grid_pos(f0: vec2<i32>, i: u32) -> vec2<u32> {
-    let x = clamp_to(f0 + vec2<i32>(i32(i % FINE_W), i32(i / FINE_W)), params.dst_size);
+/// Fine texel `i` of the region from `f0` (its coordinate clamped to the level of size `size`,
+/// as clamp-to-edge): its grid position (the coordinate relative to f0).
+fn grid_pos(f0: vec2<i32>, i: u32, size: vec2<u32>) -> vec2<u32> {
+    let x = clamp_to(f0 + vec2<i32>(i32(i % FINE_W), i32(i / FINE_W)), size);
     return vec2<u32>(vec2<i32>(x) - f0);
 }
 
-/// Fills fine[0..FINE_W^2) with the level-dst_size region from `f0` (each texel as down13_tex
-/// gives it), for the whole workgroup (ends with a barrier).
-fn fine_from_grid(f0: vec2<i32>, li: u32) {
+/// Fills fine[0..FINE_W^2) with the region from `f0` of the level of size `size` above `src`
+/// (each texel as down13_tex gives it), for the whole workgroup (ends with a barrier).
+fn fine_from_grid(f0: vec2<i32>, li: u32, size: vec2<u32>) {
     for (var n = li; n < GRID_LEN; n += 256u) {
         var c: vec2<i32>;
         if (n < GA * GA) {
@@ -643,10 +646,10 @@ fn fine_from_grid(f0: vec2<i32>, li: u32) {
     workgroupBarrier();
     // FINE_W^2 = 400 texels: two per invocation at most
     let n1 = li + 256u;
-    let v0 = taps13(grid_pos(f0, li));
+    let v0 = taps13(grid_pos(f0, li, size));
     var v1 = vec3<f32>(0.0);
     if (n1 < FINE_W * FINE_W) {
-        v1 = taps13(grid_pos(f0, n1));
+        v1 = taps13(grid_pos(f0, n1, size));
     }
     workgroupBarrier();
     fine_st(li, v0);
@@ -673,6 +676,9 @@ const REG_LEN: u32 = 144u;
 #endif
 #ifdef PASS_UP_CHAIN
 const REG_LEN: u32 = 308u;
+#endif
+#ifdef PASS_TAIL_CHAIN
+const REG_LEN: u32 = 372u;
 #endif
 var<workgroup> reg_r: array<f32, REG_LEN>;
 var<workgroup> reg_g: array<f32, REG_LEN>;
@@ -760,7 +766,7 @@ fn main(
 ) {
     let origin = vec2<i32>(wg.xy * (2u * OUT_TILE)) - vec2<i32>(2);
 #ifdef MEANS_GRID
-    fine_from_grid(origin, li);
+    fine_from_grid(origin, li, params.dst_size);
 #endif
     for (var i = li; i < FINE_W * FINE_W; i += 256u) {
         let r = vec2<u32>(i % FINE_W, i / FINE_W);
@@ -807,7 +813,7 @@ fn main(
     let a = wg.xy * OUT_TILE;
     let f0 = vec2<i32>(a) - vec2<i32>(6);
 #ifdef MEANS_GRID
-    fine_from_grid(f0, li);
+    fine_from_grid(f0, li, params.dst_size);
 #else
     for (var i = li; i < FINE_W * FINE_W; i += 256u) {
         let r = vec2<i32>(i32(i % FINE_W), i32(i / FINE_W));
@@ -836,6 +842,62 @@ fn main(
 }
 #endif
 
+#ifdef PASS_TAIL_CHAIN
+// src: D_{t-1} (t = k + 3); add: D_k, add2: D_{k+1}, add3: D_{k+2} (= src's level); dst_size:
+// level k (U_k, written), aux_size, aux2_size: levels k+1, k+2, aux3_size: level t, aux4_size:
+// level t+1 = n. Regions under the 16x16 outputs: U_{k+1} 12x12 (reg from 0), U_{k+2} 10x10
+// (from 144), U_t 8x8 (from 244), D_{t+1} 8x8 (from 308), D_t 20x20 in fine_* (its D_{t+1}
+// footprint covers U_t's region).
+const FINE_W: u32 = 20u;
+@group(0) @binding(6) var add: texture_2d<f32>;
+@group(0) @binding(8) var add2: texture_2d<f32>;
+@group(0) @binding(9) var add3: texture_2d<f32>;
+
+@compute @workgroup_size(16, 16, 1)
+fn main(
+    @builtin(workgroup_id) wg: vec3<u32>,
+    @builtin(local_invocation_id) lid: vec3<u32>,
+    @builtin(local_invocation_index) li: u32,
+) {
+    let a = wg.xy * 16u;
+    let o1 = next_origin(vec2<i32>(a));
+    let o2 = next_origin(o1);
+    let o3 = next_origin(o2);
+    let o4 = next_origin(o3);
+    let f0 = 2 * o4 - vec2<i32>(2);
+    fine_from_grid(f0, li, params.aux3_size);
+    if (li < 64u) {
+        // D_{t+1}: its 6x6 texels of D_t start at 2 cx - 2
+        let cx = region_texel(li, 8u, o4, params.aux4_size);
+        let o = vec2<u32>(2 * vec2<i32>(cx) - vec2<i32>(2) - f0);
+        reg_st(308u + li, down6x6(o.y * FINE_W + o.x));
+    }
+    workgroupBarrier();
+    if (li < 64u) {
+        let cx = region_texel(li, 8u, o3, params.aux3_size);
+        let o = vec2<u32>(vec2<i32>(cx) - f0);
+        reg_st(244u + li, fine_ld(o.y * FINE_W + o.x) + tent_region(cx, o4, 8u, 308u));
+    }
+    workgroupBarrier();
+    if (li < 100u) {
+        let cx = region_texel(li, 10u, o2, params.aux2_size);
+        reg_st(144u + li, textureLoad(add3, vec2<i32>(cx), 0).rgb + tent_region(cx, o3, 8u, 244u));
+    }
+    workgroupBarrier();
+    if (li < 144u) {
+        let cx = region_texel(li, 12u, o1, params.aux_size);
+        reg_st(li, textureLoad(add2, vec2<i32>(cx), 0).rgb + tent_region(cx, o2, 10u, 144u));
+    }
+    workgroupBarrier();
+    let x = a + lid.xy;
+    if (any(x >= params.dst_size)) {
+        return;
+    }
+    let base = textureLoad(add, vec2<i32>(x), 0).rgb;
+    write_mip(x, base + tent_region(x, o1, 12u, 0u));
+}
+#endif
+
 // ---------------------------------------------------------------- upsample
 // U of a level from the texture of the level above.
 // UP_TEX: PASS_UP or PASS_UP_CHAIN (the exactly-one pass def excludes the others)
@@ -843,6 +905,7 @@ fn main(
 #ifndef PASS_DOWN
 #ifndef PASS_DOWN_PAIR
 #ifndef PASS_TAIL
+#ifndef PASS_TAIL_CHAIN
 #ifndef PASS_COMPOSITE
 @group(0) @binding(2) var src: texture_2d<f32>;
 @group(0) @binding(5) var samp: sampler;
@@ -859,6 +922,7 @@ fn up_tex(x: vec2<u32>) -> vec3<f32> {
         + t.w.w * (t.w.x * textureSampleLevel(src, samp, t.pos.xw * s, 0.0).rgb
         + t.w.y * textureSampleLevel(src, samp, t.pos.yw * s, 0.0).rgb);
 }
+#endif
 #endif
 #endif
 #endif

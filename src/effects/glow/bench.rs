@@ -290,6 +290,12 @@ pub fn bench_glow(
                 "default_passes",
                 DEFAULT_FUSION.with_passes(true, true, true),
             ),
+            (
+                "default_passes_tailchain",
+                DEFAULT_FUSION
+                    .with_passes(true, true, true)
+                    .with_tail_chain(true),
+            ),
         ] {
             settings.push(("bloom_fusion".into(), name.into(), Glow::NATURAL, fusion));
         }

@@ -46,10 +46,10 @@ pub struct BloomParams {
     pub aux_size: [u32; 2],
     /// The third and fourth levels of an `up` chain of 3 or 4 steps (texels); 0 elsewhere.
     pub aux2_size: [u32; 2],
-    /// See `aux2_size`.
+    /// See `aux2_size` (the tail level `t` in the tail chain).
     pub aux3_size: [u32; 2],
-    /// Padding (0).
-    pub _pad: [u32; 2],
+    /// The last level in the tail chain (texels); 0 elsewhere.
+    pub aux4_size: [u32; 2],
 }
 
 /// Uniform of the classic passes. Must be kept in sync with `Params` in
@@ -177,6 +177,10 @@ enum Step {
     DownPair(usize),
     /// `U_k` from `D_{k−1}`, with `D_k` and `D_{k+1}` (the last level) in shared memory.
     Tail(usize),
+    /// `U_k` from `D_{k+2}` and `D_k..D_{k+2}`: `Tail(k + 3)` and `UpChain(k, 3)` in one
+    /// dispatch (`D_{k+3}`, `D_{k+4}`, `U_{k+3}..U_{k+1}` in shared memory; the last level is
+    /// `k + 4`).
+    TailChain(usize),
     /// `U_k` from `U_{k+1}` and `D_k`.
     Up(usize),
     /// `U_k` from `U_{k+m}` (`m` in 2..=4, `.1`) and `D_k..D_{k+m−1}`, with
@@ -194,6 +198,7 @@ impl Step {
             Step::Down(k) => format!("down{}", k + 1),
             Step::DownPair(k) => format!("down{}-{}", k + 1, k + 2),
             Step::Tail(k) => format!("tail{}-{}", k + 1, k + 2),
+            Step::TailChain(k) => format!("tail{}-{}-up{}", k + 4, k + 5, k + 1),
             Step::Up(k) => format!("up{}", k + 1),
             Step::UpChain(k, m) => format!("up{}-{}", k + m, k + 1),
             Step::Composite => "composite".into(),
@@ -213,7 +218,7 @@ impl Step {
     /// The level whose `U` it writes.
     fn writes_up(self) -> Option<usize> {
         match self {
-            Step::Tail(k) | Step::Up(k) | Step::UpChain(k, _) => Some(k),
+            Step::Tail(k) | Step::TailChain(k) | Step::Up(k) | Step::UpChain(k, _) => Some(k),
             _ => None,
         }
     }
@@ -245,6 +250,9 @@ pub struct BloomFusion {
     pub means_grid: bool,
     /// The composite and the single up steps write 2×2 outputs per invocation (else one).
     pub px2: bool,
+    /// With `tail`, `small_tiles` and `means_grid`: the tail and an up chain of 3 after it in
+    /// one dispatch (`tail5-6-up2` for 6 levels).
+    pub tail_chain: bool,
 }
 
 impl BloomFusion {
@@ -266,6 +274,7 @@ impl BloomFusion {
             gather_once: false,
             means_grid: false,
             px2: false,
+            tail_chain: false,
         }
     }
 
@@ -277,6 +286,11 @@ impl BloomFusion {
             px2,
             ..self
         }
+    }
+
+    /// `self` with `tail_chain` set.
+    pub const fn with_tail_chain(self, tail_chain: bool) -> Self {
+        Self { tail_chain, ..self }
     }
 
     /// Only the variants that do not fuse levels (`gather_once`, `px2`) of `self`:
@@ -344,6 +358,17 @@ fn bloom_steps(n: usize, f: BloomFusion) -> Vec<Step> {
         }
     }
     v.push(Step::Composite);
+    if f.tail_chain && f.small_tiles && f.means_grid {
+        // the tail and an up chain of 3 right after it share a dispatch
+        if let Some(i) = v
+            .windows(2)
+            .position(|w| matches!(w, [Step::Tail(t), Step::UpChain(k, 3)] if *k + 3 == *t))
+        {
+            if let Step::UpChain(k, _) = v[i + 1] {
+                v.splice(i..i + 2, [Step::TailChain(k)]);
+            }
+        }
+    }
     v
 }
 
@@ -872,6 +897,7 @@ impl GlowNode {
                     Step::Down(_) => self.pipeline(cx, format, &base, "PASS_DOWN"),
                     Step::DownPair(_) => self.pipeline(cx, format, &tiled, "PASS_DOWN_PAIR"),
                     Step::Tail(_) => self.pipeline(cx, format, &tiled, "PASS_TAIL"),
+                    Step::TailChain(_) => self.pipeline(cx, format, &tiled, "PASS_TAIL_CHAIN"),
                     Step::Up(k) => {
                         let defs = if k == 0 { &up0 } else { &up };
                         self.pipeline(cx, format, defs, "PASS_UP")
@@ -1022,6 +1048,19 @@ impl GlowNode {
                         tiles(levels[k + 1]),
                         None,
                     ),
+                    Step::TailChain(k) => (
+                        vec![
+                            u,
+                            entry(1, tv(u_view(k)?)),
+                            entry(2, tv(d_view(k + 2)?)),
+                            sampler_entry(),
+                            entry(6, tv(d_view(k)?)),
+                            entry(8, tv(d_view(k + 1)?)),
+                            entry(9, tv(d_view(k + 2)?)),
+                        ],
+                        workgroups_2d(levels[k][0], levels[k][1]),
+                        None,
+                    ),
                     Step::Tail(k) => (
                         vec![
                             u,
@@ -1128,7 +1167,7 @@ impl GlowNode {
             let n = levels.len();
             let first_factor = first_mip_factor(size[0], size[1], p.max_mip_dimension);
             let mut push =
-                |src: [u32; 2], dst: [u32; 2], aux: [[u32; 2]; 3], glow: f32, base: f32| {
+                |src: [u32; 2], dst: [u32; 2], aux: [[u32; 2]; 4], glow: f32, base: f32| {
                     let row = if res.key.mip_format == MipFormat::Rg11b10Ufloat {
                         padded_row(dst[0]) / 4
                     } else {
@@ -1147,14 +1186,14 @@ impl GlowNode {
                         aux_size: aux[0],
                         aux2_size: aux[1],
                         aux3_size: aux[2],
-                        _pad: [0; 2],
+                        aux4_size: aux[3],
                     };
                     let start = buf.len();
                     buf.extend_from_slice(bytemuck::bytes_of(&u));
                     buf.resize(start + SLOT as usize, 0);
                 };
             // the level after k for the fused steps' aux sizes, [0, 0] past `limit`
-            let aux = |k: usize, limit: usize| -> [[u32; 2]; 3] {
+            let aux = |k: usize, limit: usize| -> [[u32; 2]; 4] {
                 std::array::from_fn(|j| {
                     if k + 1 + j < limit {
                         levels[k + 1 + j]
@@ -1164,10 +1203,17 @@ impl GlowNode {
                 })
             };
             for &step in &res.steps {
-                let none = [[0; 2]; 3];
+                let none = [[0; 2]; 4];
                 match step {
                     Step::Down1 => push(size, levels[0], none, 0.0, 1.0),
                     Step::Down(k) => push(levels[k - 1], levels[k], none, 0.0, 1.0),
+                    Step::TailChain(k) => push(
+                        levels[k + 2],
+                        levels[k],
+                        [levels[k + 1], levels[k + 2], levels[k + 3], levels[k + 4]],
+                        0.0,
+                        1.0,
+                    ),
                     Step::DownPair(k) | Step::Tail(k) => {
                         push(levels[k - 1], levels[k], aux(k, k + 2), 0.0, 1.0);
                     }
