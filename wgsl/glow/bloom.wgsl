@@ -1,6 +1,6 @@
 // HDR bloom: one file, one entry point per def (PASS_DOWN_FIRST, PASS_DOWN, PASS_DOWN_PAIR,
-// PASS_TAIL, PASS_UP, PASS_UP_CHAIN, PASS_COMPOSITE); the node records them as dispatches of one
-// compute pass.
+// PASS_TAIL, PASS_TAIL_CHAIN, PASS_UP, PASS_UP_CHAIN, PASS_COMPOSITE); the node records them as
+// dispatches of one compute pass.
 //
 // The chain is an exact 2x pyramid with clamp-to-edge: texel X of level k covers texels 2X and
 // 2X+1 of level k-1 (clamped), so odd sizes need no special case.
@@ -12,6 +12,9 @@
 //                    the 13-tap filter (CoD: 5 groups of 4 corner taps; KARIS: each group
 //                    weighted by 1 / (1 + luma)) reads those. Without IN_PLACE the workgroup
 //                    also writes its target texels to the node's copy of the color.
+//                    GATHER_ONCE: the tile texels are gathered once (3 textureGathers per
+//                    aligned 2x2 block) into shared memory and every mean is taken from there
+//                    (else each mean gathers its own 4 texels, so every texel is read twice).
 //   PASS_DOWN        level k-1 -> level k: the same 13 taps, as bilinear samples at texel
 //                    corners (exact 2x2 means).
 //   PASS_DOWN_PAIR   level k-1 -> levels k and k+1 in one dispatch: a workgroup computes the
@@ -21,6 +24,9 @@
 //   PASS_TAIL        the last two levels and the first up step in one dispatch: level t-1 ->
 //                    U_t = D_t + tent3x3(D_{t+1}) (t + 1 = n), D_t and D_{t+1} only in shared
 //                    memory (28x28 and 12x12 texels under 16x16 outputs).
+//                    MEANS_GRID (with SMALL_TILE, pairs and tail): the first level's region
+//                    from a grid of the level below's 2x2 means in shared memory (one
+//                    bilinear sample each, 925 for 400 texels) instead of 13 samples a texel.
 //   PASS_TAIL_CHAIN  the tail and an up chain of 3 in one dispatch (MEANS_GRID): from level
 //                    t-1, D_t (20x20, from the means grid) and D_{t+1} (8x8), U_t (8x8), then
 //                    U_{t-1}, U_{t-2} regions and U_{t-3} written, all under 16x16 outputs.
@@ -38,7 +44,8 @@
 //   PASS_COMPOSITE   out = base_scale * color + glow_scale * tent3x3(U_1) at full resolution,
 //                    one invocation per pixel (4 bilinear samples of U_1, or of D_1 with one
 //                    level). IN_PLACE: the color is bound read_write and loaded at the pixel
-//                    written; otherwise it is read from the copy.
+//                    written; otherwise it is read from the copy. PX2 (composite and
+//                    PASS_UP): 2x2 outputs per invocation, 16 apart.
 // FIRST_BOX (max_mip_dimension): level 1 is the target reduced by first_factor = f > 2 (a power
 // of two) instead of 2. PASS_DOWN_FIRST then takes its means over f x f blocks of the target
 // (tile texels are (f/2)x(f/2) block means; each texel sanitized and prefiltered before the
