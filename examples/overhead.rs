@@ -313,6 +313,95 @@ fn main() -> sfumato::Result<()> {
         print(&format!("copy_wg{wx}x{wy}_px{px}"), &timer.stats());
     }
 
+    // 1c. what a dependency between dispatches costs through textures: 12 dispatches of one
+    // pass at a mid-chain size (240x135) and a level-1 size (960x540), ping-ponging two
+    // textures read as sampled textures (a layout transition before each) or as read-only
+    // storage textures (none), against 12 independent ones (one source, 12 destinations)
+    for [tw, th] in [[240u32, 135u32], [960, 540]] {
+        let usage = wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING;
+        let views: Vec<wgpu::TextureView> = (0..13)
+            .map(|_| {
+                ctx.device
+                    .create_texture(&wgpu::TextureDescriptor {
+                        label: Some("pingpong"),
+                        size: wgpu::Extent3d {
+                            width: tw,
+                            height: th,
+                            depth_or_array_layers: 1,
+                        },
+                        mip_level_count: 1,
+                        sample_count: 1,
+                        dimension: wgpu::TextureDimension::D2,
+                        format: wgpu::TextureFormat::Rgba16Float,
+                        usage,
+                        view_formats: &[],
+                    })
+                    .create_view(&Default::default())
+            })
+            .collect();
+        for kind in ["indep", "sampled", "storage"] {
+            let mut defs = ShaderDefs::new();
+            if kind == "storage" {
+                defs.insert("READ_STORAGE", ShaderDef::Bool(true));
+            }
+            let pipe = composer.compute_pipeline(
+                &ctx.device,
+                "wgsl/harness/pingpong.wgsl",
+                include_str!("../wgsl/harness/pingpong.wgsl"),
+                &defs,
+                "pingpong",
+            )?;
+            let bind = |a: &wgpu::TextureView, b: &wgpu::TextureView| {
+                ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: None,
+                    layout: &pipe.get_bind_group_layout(0),
+                    entries: &[
+                        wgpu::BindGroupEntry {
+                            binding: 0,
+                            resource: wgpu::BindingResource::TextureView(a),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 1,
+                            resource: wgpu::BindingResource::TextureView(b),
+                        },
+                    ],
+                })
+            };
+            // first a dispatch from the target (ordered after the clock warmer, which binds
+            // it), then the 12 measured ones
+            let binds: Vec<wgpu::BindGroup> = std::iter::once(bind(&target.color_view, &views[0]))
+                .chain((0..12).map(|i| match kind {
+                    "indep" => bind(&views[0], &views[i + 1]),
+                    _ => bind(&views[i % 2], &views[1 - i % 2]),
+                }))
+                .collect();
+            let mut timer = GpuTimer::new(&ctx.device)?;
+            for i in 0..WARMUP + FRAMES {
+                timer.set_recording(i >= WARMUP);
+                let mut enc = ctx.device.create_command_encoder(&Default::default());
+                warm(true, i == 0, &mut enc)?;
+                {
+                    let t = target
+                        .targets()?
+                        .with_profiler(timer.profiler())
+                        .with_pass_timing(true);
+                    compute_pass(&mut enc, &t, "all", |pass| {
+                        pass.set_pipeline(&pipe);
+                        for b in &binds {
+                            pass.set_bind_group(0, b, &[]);
+                            pass.dispatch_workgroups(tw.div_ceil(16), th.div_ceil(16), 1);
+                        }
+                    });
+                }
+                timer.resolve(&mut enc);
+                let index = ctx.queue.submit([enc.finish()]);
+                timer.end_frame_pipelined(&ctx.device, &ctx.queue, Some(index))?;
+            }
+            timer.flush(&ctx.device, &ctx.queue)?;
+            print(&format!("tex12_{kind}_{tw}x{th}"), &timer.stats());
+        }
+    }
+
     // 2. glow default and fog integrated: per-pass timing on/off, clock warmer on/off (the scene
     // is uploaded before every frame)
     let scene = bench_scene(w, h);
@@ -514,6 +603,14 @@ fn main() -> sfumato::Result<()> {
             "passes_grid",
             Glow::NATURAL,
             DEFAULT_FUSION.with_passes(false, true, false),
+            false,
+        ),
+        (
+            "passes_grid_pairs",
+            Glow::NATURAL,
+            DEFAULT_FUSION
+                .with_passes(false, true, false)
+                .with_tail_grid(false),
             false,
         ),
         (

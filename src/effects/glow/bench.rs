@@ -291,6 +291,12 @@ pub fn bench_glow(
                 DEFAULT_FUSION.with_passes(true, true, true),
             ),
             (
+                "default_grid_pairs",
+                DEFAULT_FUSION
+                    .with_passes(false, true, false)
+                    .with_tail_grid(false),
+            ),
+            (
                 "default_passes_tailchain",
                 DEFAULT_FUSION
                     .with_passes(true, true, true)

@@ -245,13 +245,15 @@ pub struct BloomFusion {
     /// from there (else each mean gathers its own 4 texels: every texel twice). Gather
     /// sources only (not `Rgba32Float`, not with `max_mip_dimension` reducing level 1 further).
     pub gather_once: bool,
-    /// With `small_tiles`: the down pairs and the tail build their first level from a grid of
-    /// 2×2 means of the level below (one bilinear sample each) instead of 13 samples a texel.
+    /// With `small_tiles`: the down pairs build their first level from a grid of 2×2 means of
+    /// the level below (one bilinear sample each) instead of 13 samples a texel.
     pub means_grid: bool,
+    /// With `small_tiles`: the tail does as `means_grid` (the tail chain always does).
+    pub tail_grid: bool,
     /// The composite and the single up steps write 2×2 outputs per invocation (else one).
     pub px2: bool,
-    /// With `tail`, `small_tiles` and `means_grid`: the tail and an up chain of 3 after it in
-    /// one dispatch (`tail5-6-up2` for 6 levels).
+    /// With `tail` and `small_tiles`: the tail and an up chain of 3 after it in one dispatch
+    /// (`tail5-6-up2` for 6 levels).
     pub tail_chain: bool,
 }
 
@@ -273,19 +275,27 @@ impl BloomFusion {
             chain_u1,
             gather_once: false,
             means_grid: false,
+            tail_grid: false,
             px2: false,
             tail_chain: false,
         }
     }
 
-    /// `self` with the per-pass variants `gather_once`, `means_grid`, `px2` set.
+    /// `self` with the per-pass variants `gather_once`, `means_grid` (and `tail_grid`), `px2`
+    /// set.
     pub const fn with_passes(self, gather_once: bool, means_grid: bool, px2: bool) -> Self {
         Self {
             gather_once,
             means_grid,
+            tail_grid: means_grid,
             px2,
             ..self
         }
+    }
+
+    /// `self` with `tail_grid` set.
+    pub const fn with_tail_grid(self, tail_grid: bool) -> Self {
+        Self { tail_grid, ..self }
     }
 
     /// `self` with `tail_chain` set.
@@ -358,7 +368,7 @@ fn bloom_steps(n: usize, f: BloomFusion) -> Vec<Step> {
         }
     }
     v.push(Step::Composite);
-    if f.tail_chain && f.small_tiles && f.means_grid {
+    if f.tail_chain && f.small_tiles {
         // the tail and an up chain of 3 right after it share a dispatch
         if let Some(i) = v
             .windows(2)
@@ -874,10 +884,20 @@ impl GlowNode {
             let mut tiled = base.clone();
             if small_tiles {
                 tiled.insert("SMALL_TILE", ShaderDef::Bool(true));
-                if fusion.means_grid {
-                    tiled.insert("MEANS_GRID", ShaderDef::Bool(true));
-                }
             }
+            // the means grid: the pairs', the tail's, the tail chain's (always)
+            let mut grid = tiled.clone();
+            grid.insert("MEANS_GRID", ShaderDef::Bool(true));
+            let pair = if fusion.means_grid && small_tiles {
+                &grid
+            } else {
+                &tiled
+            };
+            let tail = if fusion.tail_grid && small_tiles {
+                &grid
+            } else {
+                &tiled
+            };
             let mut first = base.clone();
             if fusion.gather_once {
                 first.insert("GATHER_ONCE", ShaderDef::Bool(true));
@@ -895,9 +915,9 @@ impl GlowNode {
                 .map(|&s| match s {
                     Step::Down1 => self.pipeline(cx, format, &first, "PASS_DOWN_FIRST"),
                     Step::Down(_) => self.pipeline(cx, format, &base, "PASS_DOWN"),
-                    Step::DownPair(_) => self.pipeline(cx, format, &tiled, "PASS_DOWN_PAIR"),
-                    Step::Tail(_) => self.pipeline(cx, format, &tiled, "PASS_TAIL"),
-                    Step::TailChain(_) => self.pipeline(cx, format, &tiled, "PASS_TAIL_CHAIN"),
+                    Step::DownPair(_) => self.pipeline(cx, format, pair, "PASS_DOWN_PAIR"),
+                    Step::Tail(_) => self.pipeline(cx, format, tail, "PASS_TAIL"),
+                    Step::TailChain(_) => self.pipeline(cx, format, &grid, "PASS_TAIL_CHAIN"),
                     Step::Up(k) => {
                         let defs = if k == 0 { &up0 } else { &up };
                         self.pipeline(cx, format, defs, "PASS_UP")
