@@ -527,6 +527,7 @@ fn main() -> sfumato::Result<()> {
         ..Glow::NATURAL
     };
     let f = BloomFusion::new;
+    let p = f(true, true, true, 3, false);
     let variants = [
         ("natural", Glow::NATURAL, DEFAULT_FUSION, false),
         ("natural_unfused", Glow::NATURAL, BloomFusion::NONE, false),
@@ -573,50 +574,49 @@ fn main() -> sfumato::Result<()> {
             f(false, false, false, 4, false),
             false,
         ),
+        ("fuse_pairs8_tail8_up3", Glow::NATURAL, p, false),
+        // the per-pass variants on the pairs8_tail8_up3 fusion (`p`, the default before the
+        // means grid) and on the default
         (
-            "fuse_pairs8_tail8_up3",
+            "p_passes",
             Glow::NATURAL,
-            f(true, true, true, 3, false),
+            p.with_passes(true, true, true),
             false,
         ),
         (
-            "passes",
+            "p_passes_tailchain",
             Glow::NATURAL,
-            DEFAULT_FUSION.with_passes(true, true, true),
+            p.with_passes(true, true, true).with_tail_chain(true),
             false,
         ),
         (
-            "passes_tailchain",
+            "p_gather1",
             Glow::NATURAL,
-            DEFAULT_FUSION
-                .with_passes(true, true, true)
-                .with_tail_chain(true),
+            p.with_passes(true, false, false),
             false,
         ),
         (
-            "passes_gather1",
+            "p_grid",
             Glow::NATURAL,
-            DEFAULT_FUSION.with_passes(true, false, false),
+            p.with_passes(false, true, false),
             false,
         ),
         (
-            "passes_grid",
+            "p_px2",
             Glow::NATURAL,
-            DEFAULT_FUSION.with_passes(false, true, false),
+            p.with_passes(false, false, true),
             false,
         ),
         (
-            "passes_grid_pairs",
+            "unroll",
             Glow::NATURAL,
-            DEFAULT_FUSION
-                .with_passes(false, true, false)
-                .with_tail_grid(false),
+            DEFAULT_FUSION.with_unroll(true),
             false,
         ),
         (
-            "passes_px2",
+            "unroll_tailgrid",
             Glow::NATURAL,
-            DEFAULT_FUSION.with_passes(false, false, true),
+            DEFAULT_FUSION.with_unroll(true).with_tail_grid(true),
             false,
         ),
         ("mips3", three, DEFAULT_FUSION, false),

@@ -1131,6 +1131,9 @@ fn fused_chain_matches_the_unfused_chain() {
                 passes(BloomFusion::NONE),
                 passes(small).with_tail_chain(true),
                 passes(no_pairs).with_tail_chain(true),
+                passes(small).with_unroll(true),
+                no_pairs.with_unroll(true),
+                passes(small).with_tail_chain(true).with_unroll(true),
             ] {
                 let mut node = GlowNode::new(g).unwrap();
                 node.set_fusion(fuse);
@@ -1254,7 +1257,13 @@ fn bloom_workgroup_storage_fits_webgpu_default() {
         ),
         (
             "PASS_DOWN_FIRST",
-            &["MIP_OUT", "MEANS_13", "SEPARATE_SOURCE", "IN_PLACE"][..],
+            &[
+                "MIP_OUT",
+                "MEANS_13",
+                "SEPARATE_SOURCE",
+                "IN_PLACE",
+                "UNROLL",
+            ][..],
         ),
         (
             "PASS_DOWN_FIRST",
@@ -1275,8 +1284,9 @@ fn bloom_workgroup_storage_fits_webgpu_default() {
         ("PASS_TAIL", &["MIP_OUT"][..]),
         (
             "PASS_TAIL",
-            &["MIP_OUT", "SMALL_TILE", "MEANS_GRID", "MEANS_13"][..],
+            &["MIP_OUT", "SMALL_TILE", "MEANS_GRID", "MEANS_13", "UNROLL"][..],
         ),
+        ("PASS_TAIL", &["MIP_OUT", "SMALL_TILE", "UNROLL"][..]),
         (
             "PASS_TAIL_CHAIN",
             &["MIP_OUT", "SMALL_TILE", "MEANS_GRID", "MEANS_13"][..],

@@ -382,6 +382,15 @@ fn odd_mean(o: u32) -> vec3<f32> {
 }
 #endif
 
+/// Top-left tile texel of mean `n`: aligned (2A) for n < NA, odd (2B + 1) after.
+fn mean_corner(n: u32) -> vec2<i32> {
+    if (n < NA) {
+        return 2 * vec2<i32>(i32(n % NA_X), i32(n / NA_X));
+    }
+    let o = n - NA;
+    return 2 * vec2<i32>(i32(o % NO_X), i32(o / NO_X)) + vec2<i32>(1);
+}
+
 fn aligned(a: vec2<u32>) -> vec3<f32> {
     return tile_ld(a.y * NA_X + a.x);
 }
@@ -423,16 +432,23 @@ fn main(
         tile_st(NA + n1, o1);
     }
 #else
-    for (var n = li; n < MEANS; n += 256u) {
-        var t: vec2<i32>;
-        if (n < NA) {
-            t = 2 * vec2<i32>(i32(n % NA_X), i32(n / NA_X));
-        } else {
-            let o = n - NA;
-            t = 2 * vec2<i32>(i32(o % NO_X), i32(o / NO_X)) + vec2<i32>(1);
-        }
-        tile_st(n, block_mean(origin + t));
+#ifdef UNROLL
+    // all three means' gathers issued before any store (the third clamped to the last mean:
+    // MEANS = 637 < 3 * 256)
+    let n2 = li + 512u;
+    let m0 = block_mean(origin + mean_corner(li));
+    let m1 = block_mean(origin + mean_corner(li + 256u));
+    let m2 = block_mean(origin + mean_corner(min(n2, MEANS - 1u)));
+    tile_st(li, m0);
+    tile_st(li + 256u, m1);
+    if (n2 < MEANS) {
+        tile_st(n2, m2);
     }
+#else
+    for (var n = li; n < MEANS; n += 256u) {
+        tile_st(n, block_mean(origin + mean_corner(n)));
+    }
+#endif
 #endif
 #ifndef IN_PLACE
     // Fused copy: the target texels under the workgroup's 64x16 interior tile texels.
@@ -637,19 +653,39 @@ fn grid_pos(f0: vec2<i32>, i: u32, size: vec2<u32>) -> vec2<u32> {
     return vec2<u32>(vec2<i32>(x) - f0);
 }
 
+/// Mean `n` of the grid from `f0`: one bilinear sample at its texel corner.
+fn grid_mean(f0: vec2<i32>, n: u32) -> vec3<f32> {
+    var c: vec2<i32>;
+    if (n < GA * GA) {
+        c = 2 * (f0 + vec2<i32>(i32(n % GA), i32(n / GA))) - vec2<i32>(1);
+    } else {
+        let o = n - GA * GA;
+        c = 2 * (f0 + vec2<i32>(i32(o % GO), i32(o / GO)));
+    }
+    return textureSampleLevel(src, samp, vec2<f32>(c) * params.inv_src, 0.0).rgb;
+}
+
 /// Fills fine[0..FINE_W^2) with the region from `f0` of the level of size `size` above `src`
 /// (each texel as down13_tex gives it), for the whole workgroup (ends with a barrier).
 fn fine_from_grid(f0: vec2<i32>, li: u32, size: vec2<u32>) {
-    for (var n = li; n < GRID_LEN; n += 256u) {
-        var c: vec2<i32>;
-        if (n < GA * GA) {
-            c = 2 * (f0 + vec2<i32>(i32(n % GA), i32(n / GA))) - vec2<i32>(1);
-        } else {
-            let o = n - GA * GA;
-            c = 2 * (f0 + vec2<i32>(i32(o % GO), i32(o / GO)));
-        }
-        fine_st(n, textureSampleLevel(src, samp, vec2<f32>(c) * params.inv_src, 0.0).rgb);
+#ifdef UNROLL
+    // all four samples issued before any store (the fourth clamped: GRID_LEN = 925 < 4 * 256)
+    let n3 = li + 768u;
+    let s0 = grid_mean(f0, li);
+    let s1 = grid_mean(f0, li + 256u);
+    let s2 = grid_mean(f0, li + 512u);
+    let s3 = grid_mean(f0, min(n3, GRID_LEN - 1u));
+    fine_st(li, s0);
+    fine_st(li + 256u, s1);
+    fine_st(li + 512u, s2);
+    if (n3 < GRID_LEN) {
+        fine_st(n3, s3);
     }
+#else
+    for (var n = li; n < GRID_LEN; n += 256u) {
+        fine_st(n, grid_mean(f0, n));
+    }
+#endif
     workgroupBarrier();
     // FINE_W^2 = 400 texels: two per invocation at most
     let n1 = li + 256u;
@@ -806,6 +842,11 @@ fn main(
 #endif
 
 #ifdef PASS_TAIL
+/// Texel `i` of the fine region, relative to its origin.
+fn tile_texel(i: u32) -> vec2<i32> {
+    return vec2<i32>(i32(i % FINE_W), i32(i / FINE_W));
+}
+
 // src: level t-1, dst_size: level t (= U_t, written), aux_size: level t+1 = n. D_t over
 // texels a - 6 .. a + OUT_TILE + 5 (OUT_TILE + 12 a side: 28 or 20), the 13 taps of D_{t+1}'s region
 // (OUT_TILE / 2 + 4 a side from a / 2 - 2: 12 or 8).
@@ -822,10 +863,21 @@ fn main(
 #ifdef MEANS_GRID
     fine_from_grid(f0, li, params.dst_size);
 #else
-    for (var i = li; i < FINE_W * FINE_W; i += 256u) {
-        let r = vec2<i32>(i32(i % FINE_W), i32(i / FINE_W));
-        fine_st(i, down13_tex(clamp_to(f0 + r, params.dst_size)));
+#ifdef UNROLL
+    // SMALL_TILE: FINE_W^2 = 400, both texels' samples issued before the stores (the second
+    // clamped to the last texel)
+    let i1 = li + 256u;
+    let v0 = down13_tex(clamp_to(f0 + tile_texel(li), params.dst_size));
+    let v1 = down13_tex(clamp_to(f0 + tile_texel(min(i1, FINE_W * FINE_W - 1u)), params.dst_size));
+    fine_st(li, v0);
+    if (i1 < FINE_W * FINE_W) {
+        fine_st(i1, v1);
     }
+#else
+    for (var i = li; i < FINE_W * FINE_W; i += 256u) {
+        fine_st(i, down13_tex(clamp_to(f0 + tile_texel(i), params.dst_size)));
+    }
+#endif
     workgroupBarrier();
 #endif
     let o1 = next_origin(vec2<i32>(a));

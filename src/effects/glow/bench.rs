@@ -265,42 +265,30 @@ pub fn bench_glow(
             settings.push(("bloom_max_mip_dim".into(), m.to_string(), g, DEFAULT_FUSION));
         }
         let f = BloomFusion::new;
+        // the per-pass variants on the 8x8 pairs + tail + up chains of 3 (`p8t8u3`)
+        let p = f(true, true, true, 3, false);
         for (name, fusion) in [
             ("none", BloomFusion::NONE),
             ("all16", f(true, true, false, 4, true)),
             ("all8", f(true, true, true, 4, true)),
             ("tail8_up3", f(false, true, true, 3, false)),
             ("tail8_up4u1", f(false, true, true, 4, true)),
-            ("pairs8_tail8_up3", f(true, true, true, 3, false)),
+            ("pairs8_tail8_up3", p),
             ("tail16_up3", f(false, true, false, 3, false)),
             ("up4", f(false, false, false, 4, false)),
+            ("p8t8u3_gather1", p.with_passes(true, false, false)),
+            ("p8t8u3_grid", p.with_passes(false, true, false)),
+            ("p8t8u3_px2", p.with_passes(false, false, true)),
+            ("p8t8u3_passes", p.with_passes(true, true, true)),
             (
-                "default_gather1",
-                DEFAULT_FUSION.with_passes(true, false, false),
+                "p8t8u3_passes_tailchain",
+                p.with_passes(true, true, true).with_tail_chain(true),
             ),
+            ("default", DEFAULT_FUSION),
+            ("default_unroll", DEFAULT_FUSION.with_unroll(true)),
             (
-                "default_grid",
-                DEFAULT_FUSION.with_passes(false, true, false),
-            ),
-            (
-                "default_px2",
-                DEFAULT_FUSION.with_passes(false, false, true),
-            ),
-            (
-                "default_passes",
-                DEFAULT_FUSION.with_passes(true, true, true),
-            ),
-            (
-                "default_grid_pairs",
-                DEFAULT_FUSION
-                    .with_passes(false, true, false)
-                    .with_tail_grid(false),
-            ),
-            (
-                "default_passes_tailchain",
-                DEFAULT_FUSION
-                    .with_passes(true, true, true)
-                    .with_tail_chain(true),
+                "default_unroll_tailgrid",
+                DEFAULT_FUSION.with_unroll(true).with_tail_grid(true),
             ),
         ] {
             settings.push(("bloom_fusion".into(), name.into(), Glow::NATURAL, fusion));

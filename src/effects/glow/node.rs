@@ -255,6 +255,9 @@ pub struct BloomFusion {
     /// With `tail` and `small_tiles`: the tail and an up chain of 3 after it in one dispatch
     /// (`tail5-6-up2` for 6 levels).
     pub tail_chain: bool,
+    /// `down1`'s means, the means grid and the 8×8 tail's first level issue all their
+    /// samples before storing any (else a loop of sample-then-store).
+    pub unroll: bool,
 }
 
 impl BloomFusion {
@@ -278,6 +281,7 @@ impl BloomFusion {
             tail_grid: false,
             px2: false,
             tail_chain: false,
+            unroll: false,
         }
     }
 
@@ -291,6 +295,11 @@ impl BloomFusion {
             px2,
             ..self
         }
+    }
+
+    /// `self` with `unroll` set.
+    pub const fn with_unroll(self, unroll: bool) -> Self {
+        Self { unroll, ..self }
     }
 
     /// `self` with `tail_grid` set.
@@ -321,7 +330,9 @@ impl BloomFusion {
 /// unfused; 16×16 tiles leave the small levels too few workgroups, and an up chain ending at
 /// `U_1` runs its serial phases over every level-1 tile.
 #[doc(hidden)]
-pub const DEFAULT_FUSION: BloomFusion = BloomFusion::new(true, true, true, 3, false);
+pub const DEFAULT_FUSION: BloomFusion = BloomFusion::new(true, true, true, 3, false)
+    .with_passes(false, true, false)
+    .with_tail_grid(false);
 
 /// The dispatches of an `n`-level bloom, in order. [`BloomFusion::NONE`] (and every Rg11b10
 /// chain): `down1..n`, `up(n−1)..1`, `composite` (`2n`). Fused: `down1`, the levels up to
@@ -888,6 +899,14 @@ impl GlowNode {
             // the means grid: the pairs', the tail's, the tail chain's (always)
             let mut grid = tiled.clone();
             grid.insert("MEANS_GRID", ShaderDef::Bool(true));
+            let mut tail_tex = tiled.clone();
+            if fusion.unroll {
+                grid.insert("UNROLL", ShaderDef::Bool(true));
+                // (the unrolled tail holds an 8×8 tile's 400 texels)
+                if small_tiles {
+                    tail_tex.insert("UNROLL", ShaderDef::Bool(true));
+                }
+            }
             let pair = if fusion.means_grid && small_tiles {
                 &grid
             } else {
@@ -896,11 +915,14 @@ impl GlowNode {
             let tail = if fusion.tail_grid && small_tiles {
                 &grid
             } else {
-                &tiled
+                &tail_tex
             };
             let mut first = base.clone();
             if fusion.gather_once {
                 first.insert("GATHER_ONCE", ShaderDef::Bool(true));
+            }
+            if fusion.unroll {
+                first.insert("UNROLL", ShaderDef::Bool(true));
             }
             let mut composite = base.clone();
             // the single up steps (U_0 stored directly)
