@@ -50,7 +50,9 @@
 //!   coordinates clamped to its extent as clamp-to-edge does, and keeps that level in shared
 //!   memory as f32; 8×8 outputs per workgroup for the down steps, 16×16 for the up steps):
 //!   `down2-3`, `down4-5`, … write two levels each (the 20×20 finer texels under the 8×8
-//!   coarser ones), one `down` alone where one is left before the tail; `tail(n−1)-n`
+//!   coarser ones, from a grid of 22×22 + 21×21 2×2 means of the level below in shared
+//!   memory: one bilinear sample per mean, 925 where 13 taps a texel take 5200), one `down`
+//!   alone where one is left before the tail; `tail(n−1)-n`
 //!   computes `D_{n−1}` (20×20) and `D_n` (8×8) in shared memory and writes `U_{n−1}`;
 //!   `up(k+m)-(k+1)` writes `U_k` from `U_{k+m}` for up to m = 3 steps, with the texels of
 //!   `U_{k+m−1}..U_{k+1}` under its 16×16 outputs in shared memory (12×12, 10×10: a coarser
@@ -58,7 +60,7 @@
 //!   weights read from there), ending at `U_2`; `up1` runs alone (a chain ending at `U_1`
 //!   would run its serial phases over every level-1 tile). Default 6 levels: `down1`,
 //!   `down2-3`, `down4`, `tail5-6`, `up4-2`, `up1`, `composite` (7 dispatches instead of 12;
-//!   on an H100 at 1920×1080 0.0758 against 0.0870 ms); `D_5`, `D_6`, `U_3`, `U_4` get no
+//!   on an H100 at 1920×1080 0.0734 against 0.0877 ms); `D_5`, `D_6`, `U_3`, `U_4` get no
 //!   texture. Chains of 3 levels or fewer are not fused (their fused levels would be large
 //!   enough that the redundant halos cost more than the dependencies saved). The fused chain
 //!   gives the unfused one's pixels up to the f16 rounding of its levels (a test pins ≤ 4e-3
