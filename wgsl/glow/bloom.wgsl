@@ -989,7 +989,8 @@ fn up_tex(x: vec2<u32>) -> vec3<f32> {
 #endif
 
 #ifdef PASS_UP
-fn up_texel(x: vec2<u32>) {
+/// Output texel `x` (the entry point is shared with the composite: PX_MAIN).
+fn px_out(x: vec2<u32>) {
     if (any(x >= params.dst_size)) {
         return;
     }
@@ -997,25 +998,6 @@ fn up_texel(x: vec2<u32>) {
     write_mip(x, base + up_tex(x));
 }
 
-#ifdef PX2
-// 2x2 texels per invocation, 16 apart: 32x32 texels per workgroup.
-@compute @workgroup_size(16, 16, 1)
-fn main(
-    @builtin(workgroup_id) wg: vec3<u32>,
-    @builtin(local_invocation_id) lid: vec3<u32>,
-) {
-    let p = wg.xy * 32u + lid.xy;
-    up_texel(p);
-    up_texel(p + vec2<u32>(16u, 0u));
-    up_texel(p + vec2<u32>(0u, 16u));
-    up_texel(p + vec2<u32>(16u, 16u));
-}
-#else
-@compute @workgroup_size(16, 16, 1)
-fn main(@builtin(global_invocation_id) id: vec3<u32>) {
-    up_texel(id.xy);
-}
-#endif
 #endif
 
 #ifdef PASS_UP_CHAIN
@@ -1142,7 +1124,8 @@ fn u1_at(x: f32, y: f32) -> vec3<f32> {
     return textureSampleLevel(u1, samp, vec2<f32>(x, y) * params.inv_src, 0.0).rgb;
 }
 
-fn composite_pixel(x: vec2<u32>) {
+/// Output pixel `x` (the entry point is shared with PASS_UP: PX_MAIN).
+fn px_out(x: vec2<u32>) {
     if (any(x >= params.dst_size)) {
         return;
     }
@@ -1153,24 +1136,38 @@ fn composite_pixel(x: vec2<u32>) {
     composite_store(x, base, bloom);
 }
 
+#endif
+
+// PX_MAIN: PASS_UP or PASS_COMPOSITE (the exactly-one pass def excludes the others): the entry
+// point over the pass's `px_out`, one output per invocation or (PX2) 2x2 outputs 16 apart (each
+// step's loads of a workgroup stay contiguous), 32x32 per workgroup.
+#ifndef PASS_DOWN_FIRST
+#ifndef PASS_DOWN
+#ifndef PASS_DOWN_PAIR
+#ifndef PASS_TAIL
+#ifndef PASS_TAIL_CHAIN
+#ifndef PASS_UP_CHAIN
 #ifdef PX2
-// 2x2 pixels per invocation, 16 pixels apart (each step's loads of a workgroup stay
-// contiguous): 32x32 pixels per workgroup.
 @compute @workgroup_size(16, 16, 1)
 fn main(
     @builtin(workgroup_id) wg: vec3<u32>,
     @builtin(local_invocation_id) lid: vec3<u32>,
 ) {
     let p = wg.xy * 32u + lid.xy;
-    composite_pixel(p);
-    composite_pixel(p + vec2<u32>(16u, 0u));
-    composite_pixel(p + vec2<u32>(0u, 16u));
-    composite_pixel(p + vec2<u32>(16u, 16u));
+    px_out(p);
+    px_out(p + vec2<u32>(16u, 0u));
+    px_out(p + vec2<u32>(0u, 16u));
+    px_out(p + vec2<u32>(16u, 16u));
 }
 #else
 @compute @workgroup_size(16, 16, 1)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
-    composite_pixel(id.xy);
+    px_out(id.xy);
 }
+#endif
+#endif
+#endif
+#endif
+#endif
 #endif
 #endif
