@@ -13,7 +13,7 @@ use support::plot::{plot_error_vs_time, PlotPoint};
 /// (effect, knob, value) of each effect's default row.
 const DEFAULT_ROWS: &[(&str, &str, &str)] = &[
     ("noise", "volume_rgba8", "128"),
-    ("glow", "bloom_mips_rgba16f", "6"),
+    ("glow", "bloom_fusion", "default"),
     ("fog", "integrated_lights", "4"),
 ];
 

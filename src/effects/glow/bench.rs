@@ -284,12 +284,12 @@ pub fn bench_glow(
                 "p8t8u3_passes_tailchain",
                 p.with_passes(true, true, true).with_tail_chain(true),
             ),
-            ("default", DEFAULT_FUSION),
-            ("default_unroll", DEFAULT_FUSION.with_unroll(true)),
             (
-                "default_unroll_tailgrid",
-                DEFAULT_FUSION.with_unroll(true).with_tail_grid(true),
+                "p8t8u3_gridpairs",
+                p.with_passes(false, true, false).with_tail_grid(false),
             ),
+            ("default", DEFAULT_FUSION),
+            ("default_tailgrid", DEFAULT_FUSION.with_tail_grid(true)),
         ] {
             settings.push(("bloom_fusion".into(), name.into(), Glow::NATURAL, fusion));
         }

@@ -60,7 +60,7 @@
 //!   weights read from there), ending at `U_2`; `up1` runs alone (a chain ending at `U_1`
 //!   would run its serial phases over every level-1 tile). Default 6 levels: `down1`,
 //!   `down2-3`, `down4`, `tail5-6`, `up4-2`, `up1`, `composite` (7 dispatches instead of 12;
-//!   on an H100 at 1920×1080 0.0734 against 0.0877 ms); `D_5`, `D_6`, `U_3`, `U_4` get no
+//!   on an H100 at 1920×1080 0.0700 against 0.0877 ms); `D_5`, `D_6`, `U_3`, `U_4` get no
 //!   texture. Chains of 3 levels or fewer are not fused (their fused levels would be large
 //!   enough that the redundant halos cost more than the dependencies saved). The fused chain
 //!   gives the unfused one's pixels up to the f16 rounding of its levels (a test pins ≤ 4e-3

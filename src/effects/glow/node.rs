@@ -325,16 +325,17 @@ impl BloomFusion {
 }
 
 /// The fusion Rgba16Float chains use: down pairs (from the means grid) and the tail on 8×8
-/// tiles, up chains of up to 3 steps ending at `U_2` (`up1` alone). The fastest of the
-/// variants measured on an H100 (BENCHMARKS.md, `bloom_fusion` rows): 6 levels at 1920×1080
-/// in 0.0734 ms against 0.0877 unfused; 16×16 tiles leave the small levels too few
-/// workgroups, an up chain ending at `U_1` runs its serial phases over every level-1 tile,
-/// and the other per-pass variants (`gather_once`, `px2`, `tail_grid`, `tail_chain`)
-/// measured slower.
+/// tiles, up chains of up to 3 steps ending at `U_2` (`up1` alone), samples issued before
+/// the stores (`unroll`). The fastest of the variants measured on an H100 (BENCHMARKS.md,
+/// `bloom_fusion` rows): 6 levels at 1920×1080 in 0.0700 ms against 0.0877 unfused; 16×16
+/// tiles leave the small levels too few workgroups, an up chain ending at `U_1` runs its
+/// serial phases over every level-1 tile, and the other per-pass variants (`gather_once`,
+/// `px2`, `tail_grid`, `tail_chain`) measured slower.
 #[doc(hidden)]
 pub const DEFAULT_FUSION: BloomFusion = BloomFusion::new(true, true, true, 3, false)
     .with_passes(false, true, false)
-    .with_tail_grid(false);
+    .with_tail_grid(false)
+    .with_unroll(true);
 
 /// The dispatches of an `n`-level bloom, in order. [`BloomFusion::NONE`] (and every Rg11b10
 /// chain): `down1..n`, `up(n−1)..1`, `composite` (`2n`). Fused: `down1`, the levels up to
