@@ -262,7 +262,7 @@ pub struct BloomFusion {
 
 impl BloomFusion {
     /// The fusion with these fields, in their order, and the per-pass variants
-    /// (`gather_once`, `means_grid`, `px2`) off.
+    /// (`gather_once`, `means_grid`, `tail_grid`, `px2`, `tail_chain`, `unroll`) off.
     pub const fn new(
         down_pairs: bool,
         tail: bool,
@@ -312,10 +312,12 @@ impl BloomFusion {
         Self { tail_chain, ..self }
     }
 
-    /// Only the variants that do not fuse levels (`gather_once`, `px2`) of `self`:
+    /// Only the variants that do not fuse levels (`gather_once`, `px2`, `unroll`) of `self`:
     /// what Rg11b10 chains use.
     const fn unfused(self) -> Self {
-        Self::NONE.with_passes(self.gather_once, false, self.px2)
+        Self::NONE
+            .with_passes(self.gather_once, false, self.px2)
+            .with_unroll(self.unroll)
     }
 
     /// One dispatch per level and direction, no per-pass variant.
@@ -798,16 +800,8 @@ impl GlowNode {
             // no fused copy, so down1 reads only the glow source
             defs.remove("SEPARATE_SOURCE");
         }
-        if pass == "PASS_DOWN_FIRST" {
+        if pass == "PASS_DOWN_FIRST" || defs.contains_key("MEANS_GRID") {
             // the 13 taps from shared-memory means
-            defs.insert("MEANS_13", ShaderDef::Bool(true));
-            if defs.contains_key("MANUAL_BILINEAR") || defs.contains_key("FIRST_BOX") {
-                defs.remove("GATHER_ONCE");
-            }
-        } else {
-            defs.remove("GATHER_ONCE");
-        }
-        if defs.contains_key("MEANS_GRID") {
             defs.insert("MEANS_13", ShaderDef::Bool(true));
         }
         if pass != "PASS_CLASSIC_BLUR" && pass != "PASS_DOWN_FIRST" {
@@ -921,7 +915,11 @@ impl GlowNode {
                 &tail_tex
             };
             let mut first = base.clone();
-            if fusion.gather_once {
+            // (gathers: not the Rgba32Float source's loads, not FIRST_BOX's block means)
+            if fusion.gather_once
+                && !base.contains_key("MANUAL_BILINEAR")
+                && !base.contains_key("FIRST_BOX")
+            {
                 first.insert("GATHER_ONCE", ShaderDef::Bool(true));
             }
             if fusion.unroll {
@@ -1252,13 +1250,7 @@ impl GlowNode {
                 match step {
                     Step::Down1 => push(size, levels[0], none, 0.0, 1.0),
                     Step::Down(k) => push(levels[k - 1], levels[k], none, 0.0, 1.0),
-                    Step::TailChain(k) => push(
-                        levels[k + 2],
-                        levels[k],
-                        [levels[k + 1], levels[k + 2], levels[k + 3], levels[k + 4]],
-                        0.0,
-                        1.0,
-                    ),
+                    Step::TailChain(k) => push(levels[k + 2], levels[k], aux(k, k + 5), 0.0, 1.0),
                     Step::DownPair(k) | Step::Tail(k) => {
                         push(levels[k - 1], levels[k], aux(k, k + 2), 0.0, 1.0);
                     }
