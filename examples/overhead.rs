@@ -28,6 +28,52 @@ use sfumato::noise::{NoiseVolume, NoiseVolumeDesc};
 use sfumato::shader::{ShaderComposer, ShaderDef, ShaderDefs};
 use sfumato::View;
 
+/// `k` encodes of one node in one frame under its one node scope: the steady-state cost of a
+/// node is that scope's time / `k` (consecutive encodes are ordered through the color each reads
+/// and writes, as a frame orders the node after what rendered its input), free of the fixed
+/// cost of the scope's own timestamps and the frame's first dependency.
+struct Repeat<N> {
+    inner: N,
+    k: u32,
+}
+
+impl<N: EffectNode> EffectNode for Repeat<N> {
+    fn label(&self) -> &'static str {
+        self.inner.label()
+    }
+
+    fn inputs(&self) -> &'static [sfumato::Slot] {
+        self.inner.inputs()
+    }
+
+    fn outputs(&self) -> &'static [sfumato::Slot] {
+        self.inner.outputs()
+    }
+
+    fn prepare(
+        &mut self,
+        cx: &mut PrepareContext<'_>,
+        targets: &FrameTargets<'_>,
+    ) -> sfumato::Result<()> {
+        self.inner.prepare(cx, targets)
+    }
+
+    fn encode(
+        &mut self,
+        encoder: &mut wgpu::CommandEncoder,
+        targets: &FrameTargets<'_>,
+    ) -> sfumato::Result<()> {
+        for _ in 0..self.k {
+            self.inner.encode(encoder, targets)?;
+        }
+        Ok(())
+    }
+
+    fn stats(&self) -> sfumato::NodeStats {
+        self.inner.stats()
+    }
+}
+
 const FRAMES: u32 = 60;
 const WARMUP: u32 = 10;
 
@@ -91,7 +137,13 @@ impl Rig<'_> {
 }
 
 fn main() -> sfumato::Result<()> {
-    let args = support::args::parse("usage: overhead [--size WxH]");
+    let args = support::args::parse("usage: overhead [--size WxH] [--effects glow,fog]");
+    // `--effects`: the node sections to run (default both)
+    let want = |e: &str| {
+        args.effects
+            .as_ref()
+            .is_none_or(|v| v.iter().any(|x| x == e))
+    };
     let (w, h) = args.size.unwrap_or((1920, 1080));
     let ctx = HeadlessContext::new()?;
     eprintln!("overhead: {} at {w}x{h}", ctx.adapter_line());
@@ -287,30 +339,77 @@ fn main() -> sfumato::Result<()> {
                 },
             ],
         });
+        // the copy back (for the steady-state rows: 20 copies ping-ponging, each reading what
+        // the one before wrote)
+        let bg_back = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: None,
+            layout: &pipe.get_bind_group_layout(0),
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::TextureView(&copy_dst.color_view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::TextureView(&target.color_view),
+                },
+            ],
+        });
         let groups = [w.div_ceil(wx * px).max(1), h.div_ceil(wy * px).max(1)];
-        let mut timer = GpuTimer::new(&ctx.device)?;
-        for i in 0..WARMUP + FRAMES {
-            timer.set_recording(i >= WARMUP);
-            let mut enc = ctx.device.create_command_encoder(&Default::default());
-            warm(true, i == 0, &mut enc)?;
-            {
-                // scopes as the node rows have them: `node` (encoder timestamps) around
-                // `node/copy` (the pass's own)
-                let t = copy_dst.targets()?.with_profiler(timer.profiler());
-                let q = timer.profiler().begin_query("node", &mut enc);
-                compute_pass(&mut enc, &t.with_parent_scope(&q), "copy", |pass| {
-                    pass.set_pipeline(&pipe);
-                    pass.set_bind_group(0, &bg, &[]);
-                    pass.dispatch_workgroups(groups[0], groups[1], 1);
-                });
-                timer.profiler().end_query(&mut enc, q);
+        let reps: &[u32] = if (wx, wy, px) == (8, 8, 4) {
+            &[1, 20]
+        } else {
+            &[1]
+        };
+        for &k in reps {
+            let mut timer = GpuTimer::new(&ctx.device)?;
+            for i in 0..WARMUP + FRAMES {
+                timer.set_recording(i >= WARMUP);
+                let mut enc = ctx.device.create_command_encoder(&Default::default());
+                warm(true, i == 0, &mut enc)?;
+                {
+                    // scopes as the node rows have them: `node` (encoder timestamps) around
+                    // `node/copy` (the pass's own; k > 1: none)
+                    let t = copy_dst
+                        .targets()?
+                        .with_profiler(timer.profiler())
+                        .with_pass_timing(k == 1);
+                    let q = timer.profiler().begin_query("node", &mut enc);
+                    for r in 0..k {
+                        compute_pass(&mut enc, &t.with_parent_scope(&q), "copy", |pass| {
+                            pass.set_pipeline(&pipe);
+                            pass.set_bind_group(0, if r % 2 == 0 { &bg } else { &bg_back }, &[]);
+                            pass.dispatch_workgroups(groups[0], groups[1], 1);
+                        });
+                    }
+                    timer.profiler().end_query(&mut enc, q);
+                }
+                timer.resolve(&mut enc);
+                let index = ctx.queue.submit([enc.finish()]);
+                timer.end_frame_pipelined(&ctx.device, &ctx.queue, Some(index))?;
             }
-            timer.resolve(&mut enc);
-            let index = ctx.queue.submit([enc.finish()]);
-            timer.end_frame_pipelined(&ctx.device, &ctx.queue, Some(index))?;
+            timer.flush(&ctx.device, &ctx.queue)?;
+            if k == 1 {
+                print(&format!("copy_wg{wx}x{wy}_px{px}"), &timer.stats());
+            } else {
+                let per: BTreeMap<String, TimingStats> = timer
+                    .stats()
+                    .into_iter()
+                    .map(|(scope, s)| {
+                        let d = f64::from(k);
+                        (
+                            scope,
+                            TimingStats {
+                                median_ms: s.median_ms / d,
+                                p90_ms: s.p90_ms / d,
+                                frames: s.frames,
+                            },
+                        )
+                    })
+                    .collect();
+                print(&format!("copy_wg{wx}x{wy}_px{px}_x{k}_per_node"), &per);
+            }
         }
-        timer.flush(&ctx.device, &ctx.queue)?;
-        print(&format!("copy_wg{wx}x{wy}_px{px}"), &timer.stats());
     }
 
     // 1c. what a dependency between dispatches costs through textures: 12 dispatches of one
@@ -423,6 +522,9 @@ fn main() -> sfumato::Result<()> {
         ("nodeonly_cold", false, false),
     ];
     for effect in ["glow", "fog"] {
+        if !want(effect) {
+            continue;
+        }
         for (name, per_pass, hot) in cases {
             let mut nodes: Vec<Box<dyn EffectNode>> = match effect {
                 "glow" => vec![Box::new(GlowNode::new(Glow::NATURAL)?)],
@@ -501,7 +603,7 @@ fn main() -> sfumato::Result<()> {
             &["PROBE_SKIP_MARCH", "PROBE_ONE_TAP"],
         ),
     ];
-    for (name, fog, lights, defs) in probes {
+    for (name, fog, lights, defs) in probes.into_iter().filter(|_| want("fog")) {
         let volume = match fog.volume_request() {
             Some(desc) => Some(std::sync::Arc::new(NoiseVolume::new(
                 &ctx.device,
@@ -526,87 +628,11 @@ fn main() -> sfumato::Result<()> {
         mips: 3,
         ..Glow::NATURAL
     };
-    let f = BloomFusion::new;
-    let p = f(true, true, true, 3, false);
+    // (the other fusions' and per-pass variants' rows: docs/bench/overhead_efece87.csv)
+    let p = BloomFusion::new(true, true, true, 3, false);
     let variants = [
         ("natural", Glow::NATURAL, DEFAULT_FUSION, false),
         ("natural_unfused", Glow::NATURAL, BloomFusion::NONE, false),
-        ("natural_loads", Glow::NATURAL, DEFAULT_FUSION, true),
-        (
-            "fuse_all16",
-            Glow::NATURAL,
-            f(true, true, false, 4, true),
-            false,
-        ),
-        (
-            "fuse_all8",
-            Glow::NATURAL,
-            f(true, true, true, 4, true),
-            false,
-        ),
-        (
-            "fuse_tail8_up3",
-            Glow::NATURAL,
-            f(false, true, true, 3, false),
-            false,
-        ),
-        (
-            "fuse_tail8_up4u1",
-            Glow::NATURAL,
-            f(false, true, true, 4, true),
-            false,
-        ),
-        (
-            "fuse_tail8",
-            Glow::NATURAL,
-            f(false, true, true, 1, false),
-            false,
-        ),
-        (
-            "fuse_tail16_up3",
-            Glow::NATURAL,
-            f(false, true, false, 3, false),
-            false,
-        ),
-        (
-            "fuse_up4",
-            Glow::NATURAL,
-            f(false, false, false, 4, false),
-            false,
-        ),
-        ("fuse_pairs8_tail8_up3", Glow::NATURAL, p, false),
-        // the per-pass variants on the pairs8_tail8_up3 fusion (`p`, the default before the
-        // means grid) and on the default
-        (
-            "p_passes",
-            Glow::NATURAL,
-            p.with_passes(true, true, true),
-            false,
-        ),
-        (
-            "p_passes_tailchain",
-            Glow::NATURAL,
-            p.with_passes(true, true, true).with_tail_chain(true),
-            false,
-        ),
-        (
-            "p_gather1",
-            Glow::NATURAL,
-            p.with_passes(true, false, false),
-            false,
-        ),
-        (
-            "p_grid",
-            Glow::NATURAL,
-            p.with_passes(false, true, false),
-            false,
-        ),
-        (
-            "p_px2",
-            Glow::NATURAL,
-            p.with_passes(false, false, true),
-            false,
-        ),
         (
             "p_gridpairs",
             Glow::NATURAL,
@@ -614,15 +640,33 @@ fn main() -> sfumato::Result<()> {
             false,
         ),
         (
-            "tailgrid",
+            "notailunroll",
             Glow::NATURAL,
-            DEFAULT_FUSION.with_tail_grid(true),
+            DEFAULT_FUSION.with_tail_unroll(false),
+            false,
+        ),
+        (
+            "tall",
+            Glow::NATURAL,
+            DEFAULT_FUSION.with_first_tall(true),
+            false,
+        ),
+        (
+            "tall_notailunroll",
+            Glow::NATURAL,
+            DEFAULT_FUSION.with_first_tall(true).with_tail_unroll(false),
+            false,
+        ),
+        (
+            "tail4",
+            Glow::NATURAL,
+            DEFAULT_FUSION.with_tail_tile4(true),
             false,
         ),
         ("mips3", three, DEFAULT_FUSION, false),
         ("mips3_unfused", three, BloomFusion::NONE, false),
     ];
-    for (kind, g, fusion, manual) in variants {
+    for (kind, g, fusion, manual) in variants.into_iter().filter(|_| want("glow")) {
         for dispatch_timing in [false, true] {
             let mut node = GlowNode::new(g)?;
             node.set_fusion(fusion);
@@ -642,6 +686,36 @@ fn main() -> sfumato::Result<()> {
                 "node"
             };
             print(&format!("glow_{kind}_{what}"), &stats);
+        }
+    }
+    // 5. the steady-state cost per node: `k` encodes of one node under one node scope
+    // (`Repeat`), its time / k against k = 1, for the default bloom and the fastest copy
+    for (kind, g, fusion) in [
+        ("natural", Glow::NATURAL, DEFAULT_FUSION),
+        ("natural_unfused", Glow::NATURAL, BloomFusion::NONE),
+    ]
+    .into_iter()
+    .filter(|_| want("glow"))
+    {
+        for k in [1u32, 20] {
+            let mut node = GlowNode::new(g)?;
+            node.set_fusion(fusion);
+            let mut nodes: Vec<Box<dyn EffectNode>> = vec![Box::new(Repeat { inner: node, k })];
+            let stats = rig.time(&mut composer, &mut nodes, &mut warm, true, false, false)?;
+            let per_node = stats
+                .iter()
+                .map(|(scope, s)| {
+                    (
+                        scope.clone(),
+                        TimingStats {
+                            median_ms: s.median_ms / f64::from(k),
+                            p90_ms: s.p90_ms / f64::from(k),
+                            frames: s.frames,
+                        },
+                    )
+                })
+                .collect();
+            print(&format!("glow_{kind}_x{k}_per_node"), &per_node);
         }
     }
     ctx.check_errors()

@@ -1133,6 +1133,11 @@ fn fused_chain_matches_the_unfused_chain() {
                 passes(small).with_unroll(true),
                 no_pairs.with_unroll(true),
                 passes(small).with_tail_chain(true).with_unroll(true),
+                DEFAULT_FUSION.with_tail_unroll(false),
+                BloomFusion::NONE.with_first_tall(true),
+                DEFAULT_FUSION.with_first_tall(true).with_tail_unroll(false),
+                BloomFusion::NONE.with_first_tall(true).with_unroll(true),
+                DEFAULT_FUSION.with_tail_tile4(true),
             ] {
                 let mut node = GlowNode::new(g).unwrap();
                 node.set_fusion(fuse);
@@ -1152,10 +1157,13 @@ fn fused_chain_matches_the_unfused_chain() {
                     .fold(0.0, f64::max);
                 assert!(fused.iter().all(|p| p.iter().all(|v| v.is_finite())));
                 let rel = diff / peak;
-                // gather_once and px2 reorder no arithmetic (bit-exact on
+                // gather_once, px2 and first_tall reorder no arithmetic (bit-exact on
                 // lavapipe): only rounding may differ
-                if v == 6 {
-                    assert!(rel < 1e-3, "{w}x{h} mips {mips} per-pass variants: {diff}");
+                if v == 6 || v == 12 || v == 14 {
+                    assert!(
+                        rel < 1e-3,
+                        "{w}x{h} mips {mips} per-pass variant {v}: {diff}"
+                    );
                 }
                 worst = worst.max(rel);
                 assert!(
@@ -1269,6 +1277,16 @@ fn bloom_workgroup_storage_fits_webgpu_default() {
             &[
                 "MIP_OUT",
                 "MEANS_13",
+                "SEPARATE_SOURCE",
+                "FIRST_TALL",
+                "UNROLL",
+            ][..],
+        ),
+        (
+            "PASS_DOWN_FIRST",
+            &[
+                "MIP_OUT",
+                "MEANS_13",
                 "GATHER_ONCE",
                 "KARIS",
                 "SEPARATE_SOURCE",
@@ -1286,6 +1304,7 @@ fn bloom_workgroup_storage_fits_webgpu_default() {
             &["MIP_OUT", "SMALL_TILE", "MEANS_GRID", "MEANS_13", "UNROLL"][..],
         ),
         ("PASS_TAIL", &["MIP_OUT", "SMALL_TILE", "UNROLL"][..]),
+        ("PASS_TAIL", &["MIP_OUT", "SMALL_TILE", "TAIL_TILE4"][..]),
         (
             "PASS_TAIL_CHAIN",
             &["MIP_OUT", "SMALL_TILE", "MEANS_GRID", "MEANS_13"][..],

@@ -6,7 +6,8 @@
 #                                          # bench (all sweeps) + overhead into $OUT/b.tgz
 #                                          # (env BENCH_ARGS: bench arguments, e.g.
 #                                          # "--effects fog,glow"; SKIP_OVERHEAD=1: no overhead;
-#                                          # SKIP_BENCH=1: no bench)
+#                                          # SKIP_BENCH=1: no bench; OVERHEAD_ARGS: overhead arguments,
+#                                          # e.g. "--effects glow")
 #
 # One call measures everything (a cold machine start costs about a minute of device time, a
 # failed one 1-2 minutes), and the clock log shows the card stayed at its boost clock.
@@ -40,7 +41,7 @@ run)
     smi=$!
     # SKIP_OVERHEAD=1: bench only (when device time is short)
     if [ -z "${SKIP_OVERHEAD:-}" ]; then
-        /tmp/overhead > "$OUT/b/overhead.csv" 2> "$OUT/b/overhead.err"
+        /tmp/overhead ${OVERHEAD_ARGS:-} > "$OUT/b/overhead.csv" 2> "$OUT/b/overhead.err"
     fi
     if [ -z "${SKIP_BENCH:-}" ]; then
         /tmp/bench ${BENCH_ARGS:-} --out "$OUT/b" 2>&1 | tail -4

@@ -291,24 +291,35 @@ fn main(
     write_mip(x, taps13(lid.xy));
 }
 #else
-// 32x8 outputs per workgroup (a warp reads one row of means: no bank conflicts). The 13 taps
-// read 2x2 means of the prefiltered level-0 texels over a 68x20 tile (64x16 texels + 2 each side): NA_X x NA_Y "aligned" means (top-left
+// 32x8 outputs per workgroup (a warp reads one row of means: no bank conflicts; FIRST_TALL:
+// 32x16). The 13 taps read 2x2 means of the prefiltered level-0 texels over a 68x20 tile (64x16 texels + 2 each side): NA_X x NA_Y "aligned" means (top-left
 // tile texel 2A) from index 0, then NO_X x NO_Y "odd" means (top-left 2B + 1) from NA. Each mean
 // is computed straight from the source (3 textureGathers of its 2x2 texels; MANUAL_BILINEAR:
 // textureLoads), sanitized and prefiltered per texel, and stored once: 7.5 KiB in all.
+// FIRST_TALL: 32x16 outputs per workgroup, two per invocation (rows lid.y and lid.y + 8), over a
+// 68x36 tile: 612 aligned + 561 odd means (13.7 KiB), 4.6 per invocation where 32x8 take 2.5.
 const NA_X: u32 = 34u;
-const NA_Y: u32 = 10u;
 const NO_X: u32 = 33u;
+#ifdef FIRST_TALL
+const ROWS: u32 = 16u;
+const NA_Y: u32 = 18u;
+const NO_Y: u32 = 17u;
+const NA: u32 = 612u;
+const MEANS: u32 = 1173u;
+#else
+const ROWS: u32 = 8u;
+const NA_Y: u32 = 10u;
 const NO_Y: u32 = 9u;
 const NA: u32 = 340u;
 const MEANS: u32 = 637u;
+#endif
 #ifdef GATHER_ONCE
 // GATHER_ONCE: the 68x20 tile texels themselves first (each gathered once: 3 textureGathers
 // per aligned 2x2 block), then the means from them into the same storage (15.9 KiB).
 const TILE_X: u32 = 68u;
 const TILE_LEN: u32 = 1360u;
 #else
-const TILE_LEN: u32 = 637u;
+const TILE_LEN: u32 = MEANS;
 #endif
 var<workgroup> tile_r: array<f32, TILE_LEN>;
 var<workgroup> tile_g: array<f32, TILE_LEN>;
@@ -406,7 +417,7 @@ fn main(
     @builtin(local_invocation_index) li: u32,
 ) {
     // first tile texel of the tile (2 before the workgroup's 64x16)
-    let origin = vec2<i32>(wg.xy) * vec2<i32>(64, 16) - vec2<i32>(2);
+    let origin = vec2<i32>(wg.xy) * vec2<i32>(64, 2 * i32(ROWS)) - vec2<i32>(2);
 #ifdef GATHER_ONCE
     // The aligned blocks: their texels into the tile, their means kept (NA = 340 < 2 * 256).
     let n1 = li + 256u;
@@ -433,6 +444,23 @@ fn main(
     }
 #else
 #ifdef UNROLL
+#ifdef FIRST_TALL
+    // all five means' gathers issued before any store (the fifth clamped to the last mean:
+    // MEANS = 1173 < 5 * 256)
+    let n4 = li + 1024u;
+    let m0 = block_mean(origin + mean_corner(li));
+    let m1 = block_mean(origin + mean_corner(li + 256u));
+    let m2 = block_mean(origin + mean_corner(li + 512u));
+    let m3 = block_mean(origin + mean_corner(li + 768u));
+    let m4 = block_mean(origin + mean_corner(min(n4, MEANS - 1u)));
+    tile_st(li, m0);
+    tile_st(li + 256u, m1);
+    tile_st(li + 512u, m2);
+    tile_st(li + 768u, m3);
+    if (n4 < MEANS) {
+        tile_st(n4, m4);
+    }
+#else
     // all three means' gathers issued before any store (the third clamped to the last mean:
     // MEANS = 637 < 3 * 256)
     let n2 = li + 512u;
@@ -444,6 +472,7 @@ fn main(
     if (n2 < MEANS) {
         tile_st(n2, m2);
     }
+#endif
 #else
     for (var n = li; n < MEANS; n += 256u) {
         tile_st(n, block_mean(origin + mean_corner(n)));
@@ -454,7 +483,7 @@ fn main(
     // Fused copy: the target texels under the workgroup's 64x16 interior tile texels.
     {
         let size = vec2<i32>(params.src_size);
-        let span = vec2<i32>(64, 16);
+        let span = vec2<i32>(64, 2 * i32(ROWS));
         let q0 = origin + vec2<i32>(2);
         for (var i = i32(li); i < span.x * span.y; i += 256) {
             let q = q0 + vec2<i32>(i % span.x, i / span.x);
@@ -470,7 +499,13 @@ fn main(
     }
 #endif
     workgroupBarrier();
-    let x = wg.xy * vec2<u32>(32u, 8u) + lid.xy;
+    let x = wg.xy * vec2<u32>(32u, ROWS) + lid.xy;
+#ifdef FIRST_TALL
+    let x2 = x + vec2<u32>(0u, 8u);
+    if (all(x2 < params.dst_size)) {
+        write_mip(x2, taps13(lid.xy + vec2<u32>(0u, 8u)));
+    }
+#endif
     if (any(x >= params.dst_size)) {
         return;
     }
@@ -786,7 +821,13 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
 // SMALL_TILE 8: four times the workgroups, each with less of its region per invocation).
 // (OUT_TILE is declared for every pass; only these two read it.)
 #ifdef SMALL_TILE
+#ifdef TAIL_TILE4
+// TAIL_TILE4 (the tail only): 4x4 outputs, the first level's 16x16 region one texel per
+// invocation
+const OUT_TILE: u32 = 4u;
+#else
 const OUT_TILE: u32 = 8u;
+#endif
 #else
 const OUT_TILE: u32 = 16u;
 #endif

@@ -290,6 +290,20 @@ pub fn bench_glow(
             ),
             ("default", DEFAULT_FUSION),
             ("default_tailgrid", DEFAULT_FUSION.with_tail_grid(true)),
+            (
+                "default_notailunroll",
+                DEFAULT_FUSION.with_tail_unroll(false),
+            ),
+            ("default_tall", DEFAULT_FUSION.with_first_tall(true)),
+            (
+                "default_tall_notailunroll",
+                DEFAULT_FUSION.with_first_tall(true).with_tail_unroll(false),
+            ),
+            ("default_tail4", DEFAULT_FUSION.with_tail_tile4(true)),
+            (
+                "default_tall_tail4",
+                DEFAULT_FUSION.with_first_tall(true).with_tail_tile4(true),
+            ),
         ] {
             settings.push(("bloom_fusion".into(), name.into(), Glow::NATURAL, fusion));
         }

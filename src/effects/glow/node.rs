@@ -255,9 +255,19 @@ pub struct BloomFusion {
     /// With `tail` and `small_tiles`: the tail and an up chain of 3 after it in one dispatch
     /// (`tail5-6-up2` for 6 levels).
     pub tail_chain: bool,
-    /// `down1`'s means, the means grid and the 8×8 tail's first level issue all their
-    /// samples before storing any (else a loop of sample-then-store).
+    /// `down1`'s means and the means grid issue all their samples before storing any (else a
+    /// loop of sample-then-store).
     pub unroll: bool,
+    /// As `unroll` for the 8×8 tail's first level (its two texels' 26 samples).
+    pub tail_unroll: bool,
+    /// `down1` takes 32×16 outputs per workgroup, two per invocation (8 rows apart), from
+    /// 1173 means (4.6 per invocation) where 32×8 take 637 (2.5): less halo, half the
+    /// workgroups. Not with `gather_once` (its tile would not fit 16 KiB).
+    pub first_tall: bool,
+    /// With `small_tiles`, not `tail_grid`: the tail takes 4×4 outputs per workgroup (its
+    /// 16×16 texels of the first level one per invocation, no `tail_unroll`): four times the
+    /// workgroups, one round of samples each.
+    pub tail_tile4: bool,
 }
 
 impl BloomFusion {
@@ -282,6 +292,9 @@ impl BloomFusion {
             px2: false,
             tail_chain: false,
             unroll: false,
+            tail_unroll: false,
+            first_tall: false,
+            tail_tile4: false,
         }
     }
 
@@ -297,9 +310,31 @@ impl BloomFusion {
         }
     }
 
-    /// `self` with `unroll` set.
+    /// `self` with `unroll` and `tail_unroll` set.
     pub const fn with_unroll(self, unroll: bool) -> Self {
-        Self { unroll, ..self }
+        Self {
+            unroll,
+            tail_unroll: unroll,
+            ..self
+        }
+    }
+
+    /// `self` with `tail_unroll` set.
+    pub const fn with_tail_unroll(self, tail_unroll: bool) -> Self {
+        Self {
+            tail_unroll,
+            ..self
+        }
+    }
+
+    /// `self` with `tail_tile4` set.
+    pub const fn with_tail_tile4(self, tail_tile4: bool) -> Self {
+        Self { tail_tile4, ..self }
+    }
+
+    /// `self` with `first_tall` set.
+    pub const fn with_first_tall(self, first_tall: bool) -> Self {
+        Self { first_tall, ..self }
     }
 
     /// `self` with `tail_grid` set.
@@ -312,12 +347,13 @@ impl BloomFusion {
         Self { tail_chain, ..self }
     }
 
-    /// Only the variants that do not fuse levels (`gather_once`, `px2`, `unroll`) of `self`:
-    /// what Rg11b10 chains use.
+    /// Only the variants that do not fuse levels (`gather_once`, `px2`, `unroll`,
+    /// `first_tall`) of `self`: what Rg11b10 chains use.
     const fn unfused(self) -> Self {
         Self::NONE
             .with_passes(self.gather_once, false, self.px2)
             .with_unroll(self.unroll)
+            .with_first_tall(self.first_tall)
     }
 
     /// One dispatch per level and direction, no per-pass variant.
@@ -871,6 +907,12 @@ impl GlowNode {
             None => return Err(not_prepared()),
         };
         let small_tiles = fusion.small_tiles;
+        // (gathers: not the Rgba32Float source's loads, not FIRST_BOX's block means)
+        let gather_once = fusion.gather_once
+            && !base.contains_key("MANUAL_BILINEAR")
+            && !base.contains_key("FIRST_BOX");
+        let first_tall = fusion.first_tall && !gather_once && !base.contains_key("FIRST_BOX");
+        let tail4 = fusion.tail_tile4 && small_tiles && !fusion.tail_grid;
         let tile = if small_tiles { 8 } else { 16 };
         // outputs per invocation a side of the composite and the single up steps
         let px = if fusion.px2 { 2 } else { 1 };
@@ -899,10 +941,12 @@ impl GlowNode {
             let mut tail_tex = tiled.clone();
             if fusion.unroll {
                 grid.insert("UNROLL", ShaderDef::Bool(true));
+            }
+            if tail4 {
+                tail_tex.insert("TAIL_TILE4", ShaderDef::Bool(true));
+            } else if fusion.tail_unroll && small_tiles {
                 // (the unrolled tail holds an 8×8 tile's 400 texels)
-                if small_tiles {
-                    tail_tex.insert("UNROLL", ShaderDef::Bool(true));
-                }
+                tail_tex.insert("UNROLL", ShaderDef::Bool(true));
             }
             let pair = if fusion.means_grid && small_tiles {
                 &grid
@@ -915,12 +959,11 @@ impl GlowNode {
                 &tail_tex
             };
             let mut first = base.clone();
-            // (gathers: not the Rgba32Float source's loads, not FIRST_BOX's block means)
-            if fusion.gather_once
-                && !base.contains_key("MANUAL_BILINEAR")
-                && !base.contains_key("FIRST_BOX")
-            {
+            if gather_once {
                 first.insert("GATHER_ONCE", ShaderDef::Bool(true));
+            }
+            if first_tall {
+                first.insert("FIRST_TALL", ShaderDef::Bool(true));
             }
             if fusion.unroll {
                 first.insert("UNROLL", ShaderDef::Bool(true));
@@ -1062,11 +1105,12 @@ impl GlowNode {
                             // textureGather of the source
                             e.push(sampler_entry());
                         }
-                        // 32x8 outputs per workgroup (FIRST_BOX: 16x16)
+                        // 32x8 outputs per workgroup (FIRST_TALL: 32x16; FIRST_BOX: 16x16)
                         let groups = if base.contains_key("FIRST_BOX") {
                             [levels[0][0].div_ceil(16), levels[0][1].div_ceil(16), 1]
                         } else {
-                            [levels[0][0].div_ceil(32), levels[0][1].div_ceil(8), 1]
+                            let rows = if first_tall { 16 } else { 8 };
+                            [levels[0][0].div_ceil(32), levels[0][1].div_ceil(rows), 1]
                         };
                         (e, groups, rg.then_some((Chain::Down, 0, levels[0])))
                     }
@@ -1111,7 +1155,11 @@ impl GlowNode {
                             entry(2, tv(d_view(k - 1)?)),
                             sampler_entry(),
                         ],
-                        tiles(levels[k]),
+                        if tail4 {
+                            [levels[k][0].div_ceil(4), levels[k][1].div_ceil(4), 1]
+                        } else {
+                            tiles(levels[k])
+                        },
                         None,
                     ),
                     Step::Up(k) => {
