@@ -663,6 +663,18 @@ fn main() -> sfumato::Result<()> {
             DEFAULT_FUSION.with_tail_tile4(true),
             false,
         ),
+        (
+            "deep",
+            Glow::NATURAL,
+            DEFAULT_FUSION.with_deep_tail(true),
+            false,
+        ),
+        (
+            "deep_tall",
+            Glow::NATURAL,
+            DEFAULT_FUSION.with_deep_tail(true).with_first_tall(true),
+            false,
+        ),
         ("mips3", three, DEFAULT_FUSION, false),
         ("mips3_unfused", three, BloomFusion::NONE, false),
     ];
@@ -693,6 +705,11 @@ fn main() -> sfumato::Result<()> {
     for (kind, g, fusion) in [
         ("natural", Glow::NATURAL, DEFAULT_FUSION),
         ("natural_unfused", Glow::NATURAL, BloomFusion::NONE),
+        (
+            "deep_tall",
+            Glow::NATURAL,
+            DEFAULT_FUSION.with_deep_tail(true).with_first_tall(true),
+        ),
     ]
     .into_iter()
     .filter(|_| want("glow"))

@@ -1138,6 +1138,8 @@ fn fused_chain_matches_the_unfused_chain() {
                 DEFAULT_FUSION.with_first_tall(true).with_tail_unroll(false),
                 BloomFusion::NONE.with_first_tall(true).with_unroll(true),
                 DEFAULT_FUSION.with_tail_tile4(true),
+                DEFAULT_FUSION.with_deep_tail(true),
+                DEFAULT_FUSION.with_deep_tail(true).with_first_tall(true),
             ] {
                 let mut node = GlowNode::new(g).unwrap();
                 node.set_fusion(fuse);
@@ -1305,6 +1307,7 @@ fn bloom_workgroup_storage_fits_webgpu_default() {
         ),
         ("PASS_TAIL", &["MIP_OUT", "SMALL_TILE", "UNROLL"][..]),
         ("PASS_TAIL", &["MIP_OUT", "SMALL_TILE", "TAIL_TILE4"][..]),
+        ("PASS_TAIL_DEEP", &["MIP_OUT"][..]),
         (
             "PASS_TAIL_CHAIN",
             &["MIP_OUT", "SMALL_TILE", "MEANS_GRID", "MEANS_13"][..],

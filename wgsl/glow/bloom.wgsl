@@ -758,6 +758,9 @@ const REG_LEN: u32 = 308u;
 #ifdef PASS_TAIL_CHAIN
 const REG_LEN: u32 = 372u;
 #endif
+#ifdef PASS_TAIL_DEEP
+const REG_LEN: u32 = 36u;
+#endif
 var<workgroup> reg_r: array<f32, REG_LEN>;
 var<workgroup> reg_g: array<f32, REG_LEN>;
 var<workgroup> reg_b: array<f32, REG_LEN>;
@@ -998,6 +1001,64 @@ fn main(
 }
 #endif
 
+#ifdef PASS_TAIL_DEEP
+// The tail one level deeper (PASS_TAIL with the level before it): from src = D_{t-2}, D_{t-1}
+// over 36x36 texels from 2 (a - 6) - 2 (each as PASS_DOWN; its own 8x8 texels written to
+// mip_out2), D_t over 16x16 from a - 6 (6x6 texels of D_{t-1} each, into the same storage at
+// row stride 36 once every invocation has its texel), D_{t+1} 6x6 from next_origin(a), then
+// U_t = D_t + tent3x3(D_{t+1}) for 4x4 outputs. dst_size: level t (U_t), aux_size: level
+// t+1 = n, aux2_size: level t-1. 15.6 KiB of workgroup storage.
+const FINE_W: u32 = 36u;
+@group(0) @binding(7) var mip_out2: texture_storage_2d<rgba16float, write>;
+
+@compute @workgroup_size(16, 16, 1)
+fn main(
+    @builtin(workgroup_id) wg: vec3<u32>,
+    @builtin(local_invocation_index) li: u32,
+) {
+    let a = wg.xy * 4u;
+    let f0 = vec2<i32>(a) - vec2<i32>(6);
+    let g0 = 2 * f0 - vec2<i32>(2);
+    for (var i = li; i < FINE_W * FINE_W; i += 256u) {
+        let r = vec2<i32>(i32(i % FINE_W), i32(i / FINE_W));
+        let c = g0 + r;
+        let v = down13_tex(clamp_to(c, params.aux2_size));
+        fine_st(i, v);
+        // the workgroup's own texels of D_{t-1}: 2a .. 2a + 7
+        let own = all(r >= vec2<i32>(14)) && all(r < vec2<i32>(22));
+        if (own && all(c < vec2<i32>(params.aux2_size))) {
+            textureStore(mip_out2, c, vec4<f32>(clamp(v, vec3<f32>(0.0), vec3<f32>(F16_MAX)), 1.0));
+        }
+    }
+    workgroupBarrier();
+    // D_t, one texel per invocation: its 6x6 texels of D_{t-1} start at 2 x - 2
+    let x = clamp_to(f0 + vec2<i32>(i32(li % 16u), i32(li / 16u)), params.dst_size);
+    let o = vec2<u32>(2 * vec2<i32>(x) - vec2<i32>(2) - g0);
+    let d = down6x6(o.y * FINE_W + o.x);
+    workgroupBarrier();
+    fine_st((li / 16u) * FINE_W + li % 16u, d);
+    workgroupBarrier();
+    let o1 = next_origin(vec2<i32>(a));
+    if (li < 36u) {
+        // D_{t+1}: its 6x6 texels of D_t start at 2 cx - 2
+        let cx = region_texel(li, 6u, o1, params.aux_size);
+        let oc = vec2<u32>(2 * vec2<i32>(cx) - vec2<i32>(2) - f0);
+        reg_st(li, down6x6(oc.y * FINE_W + oc.x));
+    }
+    workgroupBarrier();
+    if (li >= 16u) {
+        return;
+    }
+    let t = vec2<u32>(li % 4u, li / 4u);
+    let xo = a + t;
+    if (any(xo >= params.dst_size)) {
+        return;
+    }
+    let dt = fine_ld((t.y + 6u) * FINE_W + t.x + 6u);
+    write_mip(xo, dt + tent_region(xo, o1, 6u, 0u));
+}
+#endif
+
 // ---------------------------------------------------------------- upsample
 // U of a level from the texture of the level above.
 // UP_TEX: PASS_UP or PASS_UP_CHAIN (the exactly-one pass def excludes the others)
@@ -1006,6 +1067,7 @@ fn main(
 #ifndef PASS_DOWN_PAIR
 #ifndef PASS_TAIL
 #ifndef PASS_TAIL_CHAIN
+#ifndef PASS_TAIL_DEEP
 #ifndef PASS_COMPOSITE
 @group(0) @binding(2) var src: texture_2d<f32>;
 @group(0) @binding(5) var samp: sampler;
@@ -1022,6 +1084,7 @@ fn up_tex(x: vec2<u32>) -> vec3<f32> {
         + t.w.w * (t.w.x * textureSampleLevel(src, samp, t.pos.xw * s, 0.0).rgb
         + t.w.y * textureSampleLevel(src, samp, t.pos.yw * s, 0.0).rgb);
 }
+#endif
 #endif
 #endif
 #endif
@@ -1187,6 +1250,7 @@ fn px_out(x: vec2<u32>) {
 #ifndef PASS_DOWN_PAIR
 #ifndef PASS_TAIL
 #ifndef PASS_TAIL_CHAIN
+#ifndef PASS_TAIL_DEEP
 #ifndef PASS_UP_CHAIN
 #ifdef PX2
 @compute @workgroup_size(16, 16, 1)
@@ -1205,6 +1269,7 @@ fn main(
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     px_out(id.xy);
 }
+#endif
 #endif
 #endif
 #endif

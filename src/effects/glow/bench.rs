@@ -300,6 +300,11 @@ pub fn bench_glow(
                 DEFAULT_FUSION.with_first_tall(true).with_tail_unroll(false),
             ),
             ("default_tail4", DEFAULT_FUSION.with_tail_tile4(true)),
+            ("default_deep", DEFAULT_FUSION.with_deep_tail(true)),
+            (
+                "default_deep_tall",
+                DEFAULT_FUSION.with_deep_tail(true).with_first_tall(true),
+            ),
             (
                 "default_tall_tail4",
                 DEFAULT_FUSION.with_first_tall(true).with_tail_tile4(true),

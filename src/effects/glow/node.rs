@@ -177,6 +177,9 @@ enum Step {
     DownPair(usize),
     /// `U_k` from `D_{k−1}`, with `D_k` and `D_{k+1}` (the last level) in shared memory.
     Tail(usize),
+    /// `U_k` and `D_{k−1}` from `D_{k−2}`, with `D_{k−1}`, `D_k` and `D_{k+1}` (the last level)
+    /// in shared memory (4×4 outputs per workgroup).
+    DeepTail(usize),
     /// `U_k` from `D_{k+2}` and `D_k..D_{k+2}`: `Tail(k + 3)` and `UpChain(k, 3)` in one
     /// dispatch (`D_{k+3}`, `D_{k+4}`, `U_{k+3}..U_{k+1}` in shared memory; the last level is
     /// `k + 4`).
@@ -198,6 +201,7 @@ impl Step {
             Step::Down(k) => format!("down{}", k + 1),
             Step::DownPair(k) => format!("down{}-{}", k + 1, k + 2),
             Step::Tail(k) => format!("tail{}-{}", k + 1, k + 2),
+            Step::DeepTail(k) => format!("tail{}-{}", k, k + 2),
             Step::TailChain(k) => format!("tail{}-{}-up{}", k + 4, k + 5, k + 1),
             Step::Up(k) => format!("up{}", k + 1),
             Step::UpChain(k, m) => format!("up{}-{}", k + m, k + 1),
@@ -211,6 +215,7 @@ impl Step {
             Step::Down1 => k == 0,
             Step::Down(j) => k == j,
             Step::DownPair(j) => k == j || k == j + 1,
+            Step::DeepTail(j) => k + 1 == j,
             _ => false,
         }
     }
@@ -218,7 +223,11 @@ impl Step {
     /// The level whose `U` it writes.
     fn writes_up(self) -> Option<usize> {
         match self {
-            Step::Tail(k) | Step::TailChain(k) | Step::Up(k) | Step::UpChain(k, _) => Some(k),
+            Step::Tail(k)
+            | Step::DeepTail(k)
+            | Step::TailChain(k)
+            | Step::Up(k)
+            | Step::UpChain(k, _) => Some(k),
             _ => None,
         }
     }
@@ -268,7 +277,17 @@ pub struct BloomFusion {
     /// 16×16 texels of the first level one per invocation, no `tail_unroll`): four times the
     /// workgroups, one round of samples each.
     pub tail_tile4: bool,
+    /// With `tail` and `small_tiles`: where the tail's level has at most
+    /// [`DEEP_TAIL_MAX_TEXELS`], the tail starts one level earlier (`tail4-6` for 6 levels at
+    /// 1920×1080: `D_4` from `D_3` in its workgroups, its own texels written), one dispatch
+    /// fewer.
+    pub deep_tail: bool,
 }
+
+/// The largest tail level (texels) [`BloomFusion::deep_tail`] takes: its 4×4 tiles, each
+/// computing 36×36 texels of the level before, stay within ~256 workgroups.
+#[doc(hidden)]
+pub const DEEP_TAIL_MAX_TEXELS: u32 = 64 * 64;
 
 impl BloomFusion {
     /// The fusion with these fields, in their order, and the per-pass variants
@@ -295,6 +314,7 @@ impl BloomFusion {
             tail_unroll: false,
             first_tall: false,
             tail_tile4: false,
+            deep_tail: false,
         }
     }
 
@@ -325,6 +345,11 @@ impl BloomFusion {
             tail_unroll,
             ..self
         }
+    }
+
+    /// `self` with `deep_tail` set.
+    pub const fn with_deep_tail(self, deep_tail: bool) -> Self {
+        Self { deep_tail, ..self }
     }
 
     /// `self` with `tail_tile4` set.
@@ -382,7 +407,8 @@ pub const DEFAULT_FUSION: BloomFusion = BloomFusion::new(true, true, true, 3, fa
 /// `max_up_chain` per dispatch (`up4-1` writes `U_1` from `U_5`; with `chain_u1 == false` the
 /// chains stop at `U_2` and `up1` runs alone), `composite`. Chains of 3 levels or fewer never
 /// fuse.
-fn bloom_steps(n: usize, f: BloomFusion) -> Vec<Step> {
+fn bloom_steps(levels: &[[u32; 2]], f: BloomFusion) -> Vec<Step> {
+    let n = levels.len();
     let mut v = vec![Step::Down1];
     // Three levels or fewer run unfused: their fused levels would be 2 and 3, large enough that
     // the redundant halos cost more than the dependencies saved (on an H100, 3 levels with a
@@ -390,7 +416,20 @@ fn bloom_steps(n: usize, f: BloomFusion) -> Vec<Step> {
     let f = if n >= 4 { f } else { BloomFusion::NONE };
     // the tail takes the last two levels (it reads D of level n−3, 0-based)
     let tail = f.tail;
-    let downs_end = if tail { n - 2 } else { n };
+    // the deep tail also takes the level before (it reads D of level n−4, 0-based)
+    let deep = tail
+        && f.small_tiles
+        && f.deep_tail
+        && n >= 4
+        && u64::from(levels[n - 2][0]) * u64::from(levels[n - 2][1])
+            <= u64::from(DEEP_TAIL_MAX_TEXELS);
+    let downs_end = if deep {
+        n - 3
+    } else if tail {
+        n - 2
+    } else {
+        n
+    };
     let mut k = 1;
     while k < downs_end {
         if f.down_pairs && k + 1 < downs_end {
@@ -403,7 +442,11 @@ fn bloom_steps(n: usize, f: BloomFusion) -> Vec<Step> {
     }
     // the level whose U is ready (the last level's U is its D)
     let mut k = if tail {
-        v.push(Step::Tail(n - 2));
+        v.push(if deep {
+            Step::DeepTail(n - 2)
+        } else {
+            Step::Tail(n - 2)
+        });
         n - 2
     } else {
         n.saturating_sub(1)
@@ -715,8 +758,7 @@ impl GlowNode {
         let mut steps = Vec::new();
         let slots;
         if key.tier == GlowTier::Bloom {
-            let n = key.levels.len();
-            steps = bloom_steps(n, key.fusion);
+            steps = bloom_steps(&key.levels, key.fusion);
             let mip_usage = match key.mip_format {
                 MipFormat::Rgba16Float => usage,
                 MipFormat::Rg11b10Ufloat => {
@@ -983,6 +1025,7 @@ impl GlowNode {
                     Step::Down(_) => self.pipeline(cx, format, &base, "PASS_DOWN"),
                     Step::DownPair(_) => self.pipeline(cx, format, pair, "PASS_DOWN_PAIR"),
                     Step::Tail(_) => self.pipeline(cx, format, tail, "PASS_TAIL"),
+                    Step::DeepTail(_) => self.pipeline(cx, format, &base, "PASS_TAIL_DEEP"),
                     Step::TailChain(_) => self.pipeline(cx, format, &grid, "PASS_TAIL_CHAIN"),
                     Step::Up(k) => {
                         let defs = if k == 0 { &up0 } else { &up };
@@ -1148,6 +1191,17 @@ impl GlowNode {
                         workgroups_2d(levels[k][0], levels[k][1]),
                         None,
                     ),
+                    Step::DeepTail(k) => (
+                        vec![
+                            u,
+                            entry(1, tv(u_view(k)?)),
+                            entry(7, tv(d_view(k - 1)?)),
+                            entry(2, tv(d_view(k - 2)?)),
+                            sampler_entry(),
+                        ],
+                        [levels[k][0].div_ceil(4), levels[k][1].div_ceil(4), 1],
+                        None,
+                    ),
                     Step::Tail(k) => (
                         vec![
                             u,
@@ -1299,6 +1353,13 @@ impl GlowNode {
                     Step::Down1 => push(size, levels[0], none, 0.0, 1.0),
                     Step::Down(k) => push(levels[k - 1], levels[k], none, 0.0, 1.0),
                     Step::TailChain(k) => push(levels[k + 2], levels[k], aux(k, k + 5), 0.0, 1.0),
+                    Step::DeepTail(k) => push(
+                        levels[k - 2],
+                        levels[k],
+                        [levels[k + 1], levels[k - 1], [0; 2], [0; 2]],
+                        0.0,
+                        1.0,
+                    ),
                     Step::DownPair(k) | Step::Tail(k) => {
                         push(levels[k - 1], levels[k], aux(k, k + 2), 0.0, 1.0);
                     }
@@ -1511,5 +1572,52 @@ impl EffectNode for GlowNode {
             passes_per_frame: passes,
             noise_volume: false,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn labels(levels: &[[u32; 2]], f: BloomFusion) -> Vec<String> {
+        bloom_steps(levels, f)
+            .into_iter()
+            .map(Step::label)
+            .collect()
+    }
+
+    /// The deep tail takes the level before the tail only where the tail's level has at most
+    /// `DEEP_TAIL_MAX_TEXELS` (6 levels at 1920×1080: 60×34; 5 levels: 120×68, too large).
+    #[test]
+    fn deep_tail_depends_on_the_tail_level_size() {
+        let deep = DEFAULT_FUSION.with_deep_tail(true);
+        let mut l = Vec::new();
+        mip_sizes_into(&mut l, 1920, 1080, 6, None);
+        assert_eq!(l[4], [60, 34]);
+        assert_eq!(
+            labels(&l, deep),
+            ["down1", "down2-3", "tail4-6", "up4-2", "up1", "composite"]
+        );
+        assert_eq!(
+            labels(&l, DEFAULT_FUSION),
+            [
+                "down1",
+                "down2-3",
+                "down4",
+                "tail5-6",
+                "up4-2",
+                "up1",
+                "composite"
+            ]
+        );
+        mip_sizes_into(&mut l, 1920, 1080, 5, None);
+        assert_eq!(l[3], [120, 68]);
+        assert_eq!(labels(&l, deep), labels(&l, DEFAULT_FUSION));
+        // 4 levels of a small target: the deep tail reads level 1
+        mip_sizes_into(&mut l, 64, 40, 4, None);
+        assert_eq!(
+            labels(&l, deep),
+            ["down1", "tail2-4", "up2", "up1", "composite"]
+        );
     }
 }
