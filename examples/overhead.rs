@@ -675,6 +675,15 @@ fn main() -> sfumato::Result<()> {
             DEFAULT_FUSION.with_deep_tail(true).with_first_tall(true),
             false,
         ),
+        (
+            "deep_tall_tent2x",
+            Glow::NATURAL,
+            DEFAULT_FUSION
+                .with_deep_tail(true)
+                .with_first_tall(true)
+                .with_tent_2x(true),
+            false,
+        ),
         ("mips3", three, DEFAULT_FUSION, false),
         ("mips3_unfused", three, BloomFusion::NONE, false),
     ];
@@ -709,6 +718,14 @@ fn main() -> sfumato::Result<()> {
             "deep_tall",
             Glow::NATURAL,
             DEFAULT_FUSION.with_deep_tail(true).with_first_tall(true),
+        ),
+        (
+            "deep_tall_tent2x",
+            Glow::NATURAL,
+            DEFAULT_FUSION
+                .with_deep_tail(true)
+                .with_first_tall(true)
+                .with_tent_2x(true),
         ),
     ]
     .into_iter()

@@ -1140,6 +1140,11 @@ fn fused_chain_matches_the_unfused_chain() {
                 DEFAULT_FUSION.with_tail_tile4(true),
                 DEFAULT_FUSION.with_deep_tail(true),
                 DEFAULT_FUSION.with_deep_tail(true).with_first_tall(true),
+                BloomFusion::NONE.with_tent_2x(true),
+                DEFAULT_FUSION
+                    .with_deep_tail(true)
+                    .with_first_tall(true)
+                    .with_tent_2x(true),
             ] {
                 let mut node = GlowNode::new(g).unwrap();
                 node.set_fusion(fuse);
@@ -1321,6 +1326,9 @@ fn bloom_workgroup_storage_fits_webgpu_default() {
         ("PASS_COMPOSITE", &[][..]),
         ("PASS_COMPOSITE", &["PX2"][..]),
         ("PASS_UP", &["MIP_OUT", "PX2"][..]),
+        ("PASS_UP", &["MIP_OUT", "TENT_2X"][..]),
+        ("PASS_UP_CHAIN", &["MIP_OUT", "UP_CHAIN3", "TENT_2X"][..]),
+        ("PASS_COMPOSITE", &["IN_PLACE", "TENT_2X"][..]),
     ] {
         let mut defs = ShaderDefs::new();
         for d in std::iter::once(&pass).chain(extra) {

@@ -129,6 +129,20 @@ fn tent_pairs(q: vec2<f32>) -> TentPairs {
     return TentPairs(pos, w);
 }
 
+/// tent_pairs at the texel-centre coordinate q = (x + 0.5) / 2 - 0.5 of texel `x` of the level
+/// twice as fine (the exact 2x upsample), without its divisions: even x = 2j has i = j - 1,
+/// fr = 3/4 (pairs at j - 2/3 and j + 4/5, weights 3/8 and 5/8), odd x = 2j + 1 has i = j,
+/// fr = 1/4 (j + 1/5 and j + 5/3, weights 5/8 and 3/8).
+fn tent_pairs_2x(x: vec2<u32>) -> TentPairs {
+    let j = vec2<f32>(x >> vec2<u32>(1u));
+    let odd = (x & vec2<u32>(1u)) == vec2<u32>(1u);
+    let pa = j + select(vec2<f32>(-2.0 / 3.0), vec2<f32>(0.2), odd);
+    let pb = j + select(vec2<f32>(0.8), vec2<f32>(5.0 / 3.0), odd);
+    let wa = select(vec2<f32>(0.375), vec2<f32>(0.625), odd);
+    let wb = vec2<f32>(1.0) - wa;
+    return TentPairs(vec4<f32>(pa.x, pb.x, pa.y, pb.y), vec4<f32>(wa.x, wb.x, wa.y, wb.y));
+}
+
 #ifdef THRESHOLD
 /// Soft-knee threshold on brightness = max(r, g, b).
 fn prefilter(c: vec3<f32>) -> vec3<f32> {
@@ -1076,8 +1090,12 @@ fn main(
 /// tent3x3 of `src` (the coarser level) at texel `x` of the finer level: the tent of 9
 /// bilinear samples at p + {-1, 0, 1}^2 as 4 bilinear samples (tent_pairs).
 fn up_tex(x: vec2<u32>) -> vec3<f32> {
+#ifdef TENT_2X
+    let t = tent_pairs_2x(x);
+#else
     let p = (vec2<f32>(x) + vec2<f32>(0.5)) * 0.5;
     let t = tent_pairs(p - vec2<f32>(0.5));
+#endif
     let s = params.inv_src;
     return t.w.z * (t.w.x * textureSampleLevel(src, samp, t.pos.xz * s, 0.0).rgb
         + t.w.y * textureSampleLevel(src, samp, t.pos.yz * s, 0.0).rgb)
@@ -1234,7 +1252,11 @@ fn px_out(x: vec2<u32>) {
         return;
     }
     let base = load_base(vec2<i32>(x));
+#ifdef TENT_2X
+    let t = tent_pairs_2x(x);
+#else
     let t = tent_pairs(vec2<f32>(level1_q(x.x), level1_q(x.y)));
+#endif
     let bloom = t.w.z * (t.w.x * u1_at(t.pos.x, t.pos.z) + t.w.y * u1_at(t.pos.y, t.pos.z))
         + t.w.w * (t.w.x * u1_at(t.pos.x, t.pos.w) + t.w.y * u1_at(t.pos.y, t.pos.w));
     composite_store(x, base, bloom);

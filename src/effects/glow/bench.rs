@@ -305,6 +305,14 @@ pub fn bench_glow(
                 "default_deep_tall",
                 DEFAULT_FUSION.with_deep_tail(true).with_first_tall(true),
             ),
+            ("default_tent2x", DEFAULT_FUSION.with_tent_2x(true)),
+            (
+                "default_deep_tall_tent2x",
+                DEFAULT_FUSION
+                    .with_deep_tail(true)
+                    .with_first_tall(true)
+                    .with_tent_2x(true),
+            ),
             (
                 "default_tall_tail4",
                 DEFAULT_FUSION.with_first_tall(true).with_tail_tile4(true),

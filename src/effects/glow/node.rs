@@ -282,6 +282,10 @@ pub struct BloomFusion {
     /// 1920×1080: `D_4` from `D_3` in its workgroups, its own texels written), one dispatch
     /// fewer.
     pub deep_tail: bool,
+    /// The up steps' and the composite's tents of bilinear samples from the two phases'
+    /// constant pair positions and weights (`tent_pairs_2x`) instead of computing them per
+    /// texel (4 divisions each). Not with `max_mip_dimension` reducing level 1 further.
+    pub tent_2x: bool,
 }
 
 /// The largest tail level (texels) [`BloomFusion::deep_tail`] takes: its 4×4 tiles, each
@@ -291,7 +295,8 @@ pub const DEEP_TAIL_MAX_TEXELS: u32 = 64 * 64;
 
 impl BloomFusion {
     /// The fusion with these fields, in their order, and the per-pass variants
-    /// (`gather_once`, `means_grid`, `tail_grid`, `px2`, `tail_chain`, `unroll`) off.
+    /// (`gather_once`, `means_grid`, `tail_grid`, `px2`, `tail_chain`, `unroll`,
+    /// `tail_unroll`, `first_tall`, `tail_tile4`, `deep_tail`, `tent_2x`) off.
     pub const fn new(
         down_pairs: bool,
         tail: bool,
@@ -315,6 +320,7 @@ impl BloomFusion {
             first_tall: false,
             tail_tile4: false,
             deep_tail: false,
+            tent_2x: false,
         }
     }
 
@@ -347,6 +353,11 @@ impl BloomFusion {
         }
     }
 
+    /// `self` with `tent_2x` set.
+    pub const fn with_tent_2x(self, tent_2x: bool) -> Self {
+        Self { tent_2x, ..self }
+    }
+
     /// `self` with `deep_tail` set.
     pub const fn with_deep_tail(self, deep_tail: bool) -> Self {
         Self { deep_tail, ..self }
@@ -373,12 +384,13 @@ impl BloomFusion {
     }
 
     /// Only the variants that do not fuse levels (`gather_once`, `px2`, `unroll`,
-    /// `first_tall`) of `self`: what Rg11b10 chains use.
+    /// `first_tall`, `tent_2x`) of `self`: what Rg11b10 chains use.
     const fn unfused(self) -> Self {
         Self::NONE
             .with_passes(self.gather_once, false, self.px2)
             .with_unroll(self.unroll)
             .with_first_tall(self.first_tall)
+            .with_tent_2x(self.tent_2x)
     }
 
     /// One dispatch per level and direction, no per-pass variant.
@@ -1018,6 +1030,15 @@ impl GlowNode {
                     d.insert("PX2", ShaderDef::Bool(true));
                 }
             }
+            // (the composite's level-1 coordinate is x / 2 only without FIRST_BOX)
+            if fusion.tent_2x {
+                for d in [&mut up0, &mut up] {
+                    d.insert("TENT_2X", ShaderDef::Bool(true));
+                }
+                if !base.contains_key("FIRST_BOX") {
+                    composite.insert("TENT_2X", ShaderDef::Bool(true));
+                }
+            }
             steps
                 .iter()
                 .map(|&s| match s {
@@ -1033,6 +1054,9 @@ impl GlowNode {
                     }
                     Step::UpChain(k, m) => {
                         let mut defs = if k == 0 { direct.clone() } else { base.clone() };
+                        if fusion.tent_2x {
+                            defs.insert("TENT_2X", ShaderDef::Bool(true));
+                        }
                         match m {
                             3 => defs.insert("UP_CHAIN3", ShaderDef::Bool(true)),
                             4 => defs.insert("UP_CHAIN4", ShaderDef::Bool(true)),
