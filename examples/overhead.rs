@@ -684,6 +684,16 @@ fn main() -> sfumato::Result<()> {
                 .with_tent_2x(true),
             false,
         ),
+        (
+            "deep_tall_tent2x_sanbits",
+            Glow::NATURAL,
+            DEFAULT_FUSION
+                .with_deep_tail(true)
+                .with_first_tall(true)
+                .with_tent_2x(true)
+                .with_sanitize_bits(true),
+            false,
+        ),
         ("mips3", three, DEFAULT_FUSION, false),
         ("mips3_unfused", three, BloomFusion::NONE, false),
     ];
@@ -720,12 +730,13 @@ fn main() -> sfumato::Result<()> {
             DEFAULT_FUSION.with_deep_tail(true).with_first_tall(true),
         ),
         (
-            "deep_tall_tent2x",
+            "deep_tall_tent2x_sanbits",
             Glow::NATURAL,
             DEFAULT_FUSION
                 .with_deep_tail(true)
                 .with_first_tall(true)
-                .with_tent_2x(true),
+                .with_tent_2x(true)
+                .with_sanitize_bits(true),
         ),
     ]
     .into_iter()

@@ -1141,10 +1141,12 @@ fn fused_chain_matches_the_unfused_chain() {
                 DEFAULT_FUSION.with_deep_tail(true),
                 DEFAULT_FUSION.with_deep_tail(true).with_first_tall(true),
                 BloomFusion::NONE.with_tent_2x(true),
+                BloomFusion::NONE.with_sanitize_bits(true),
                 DEFAULT_FUSION
                     .with_deep_tail(true)
                     .with_first_tall(true)
-                    .with_tent_2x(true),
+                    .with_tent_2x(true)
+                    .with_sanitize_bits(true),
             ] {
                 let mut node = GlowNode::new(g).unwrap();
                 node.set_fusion(fuse);
@@ -1164,9 +1166,9 @@ fn fused_chain_matches_the_unfused_chain() {
                     .fold(0.0, f64::max);
                 assert!(fused.iter().all(|p| p.iter().all(|v| v.is_finite())));
                 let rel = diff / peak;
-                // gather_once, px2 and first_tall reorder no arithmetic (bit-exact on
+                // gather_once, px2, first_tall and sanitize_bits reorder no arithmetic (bit-exact on
                 // lavapipe): only rounding may differ
-                if v == 6 || v == 12 || v == 14 {
+                if v == 6 || v == 12 || v == 14 || v == 19 {
                     assert!(
                         rel < 1e-3,
                         "{w}x{h} mips {mips} per-pass variant {v}: {diff}"
@@ -1329,6 +1331,10 @@ fn bloom_workgroup_storage_fits_webgpu_default() {
         ("PASS_UP", &["MIP_OUT", "TENT_2X"][..]),
         ("PASS_UP_CHAIN", &["MIP_OUT", "UP_CHAIN3", "TENT_2X"][..]),
         ("PASS_COMPOSITE", &["IN_PLACE", "TENT_2X"][..]),
+        (
+            "PASS_DOWN_FIRST",
+            &["MIP_OUT", "MEANS_13", "SANITIZE_BITS", "THRESHOLD", "KARIS"][..],
+        ),
     ] {
         let mut defs = ShaderDefs::new();
         for d in std::iter::once(&pass).chain(extra) {

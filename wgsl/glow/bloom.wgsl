@@ -365,6 +365,29 @@ fn block_mean(t: vec2<i32>) -> vec3<f32> {
 #else
     // the 2x2 texels around the corner t + 1 (clamp-to-edge addressing clamps each texel)
     let uv = vec2<f32>(t + vec2<i32>(1)) * params.inv_src;
+#ifdef SANITIZE_BITS
+    // an Rgba16Float source (the gathers' only one): finite values lie within +-F16_MAX, so
+    // sanitize_glow is one bit test a value: non-negative and finite <=> bits <= F16_MAX's
+    // (negative values, NaN and +-Inf -> 0)
+    let lim = vec4<u32>(0x477fe000u);
+    let r0 = textureGather(0, src, samp, uv);
+    let g0 = textureGather(1, src, samp, uv);
+    let b0 = textureGather(2, src, samp, uv);
+    let r = select(vec4<f32>(0.0), r0, bitcast<vec4<u32>>(r0) <= lim);
+    let g = select(vec4<f32>(0.0), g0, bitcast<vec4<u32>>(g0) <= lim);
+    let b = select(vec4<f32>(0.0), b0, bitcast<vec4<u32>>(b0) <= lim);
+#ifdef THRESHOLD
+    let a = prefilter(vec3<f32>(r.x, g.x, b.x));
+    let bb = prefilter(vec3<f32>(r.y, g.y, b.y));
+    let c = prefilter(vec3<f32>(r.z, g.z, b.z));
+    let d = prefilter(vec3<f32>(r.w, g.w, b.w));
+#else
+    let a = vec3<f32>(r.x, g.x, b.x);
+    let bb = vec3<f32>(r.y, g.y, b.y);
+    let c = vec3<f32>(r.z, g.z, b.z);
+    let d = vec3<f32>(r.w, g.w, b.w);
+#endif
+#else
     let r = textureGather(0, src, samp, uv);
     let g = textureGather(1, src, samp, uv);
     let b = textureGather(2, src, samp, uv);
@@ -372,6 +395,7 @@ fn block_mean(t: vec2<i32>) -> vec3<f32> {
     let bb = glow_texel(vec4<f32>(r.y, g.y, b.y, 0.0));
     let c = glow_texel(vec4<f32>(r.z, g.z, b.z, 0.0));
     let d = glow_texel(vec4<f32>(r.w, g.w, b.w, 0.0));
+#endif
     return 0.25 * (a + bb + c + d);
 #endif
 }

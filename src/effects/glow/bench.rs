@@ -306,6 +306,15 @@ pub fn bench_glow(
                 DEFAULT_FUSION.with_deep_tail(true).with_first_tall(true),
             ),
             ("default_tent2x", DEFAULT_FUSION.with_tent_2x(true)),
+            ("default_sanbits", DEFAULT_FUSION.with_sanitize_bits(true)),
+            (
+                "default_deep_tall_tent2x_sanbits",
+                DEFAULT_FUSION
+                    .with_deep_tail(true)
+                    .with_first_tall(true)
+                    .with_tent_2x(true)
+                    .with_sanitize_bits(true),
+            ),
             (
                 "default_deep_tall_tent2x",
                 DEFAULT_FUSION

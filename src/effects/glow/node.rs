@@ -286,6 +286,11 @@ pub struct BloomFusion {
     /// constant pair positions and weights (`tent_pairs_2x`) instead of computing them per
     /// texel (4 divisions each). Not with `max_mip_dimension` reducing level 1 further.
     pub tent_2x: bool,
+    /// `down1`'s gathered texels (an Rgba16Float source, whose finite values lie within
+    /// ±F16_MAX) sanitized by one bit test a value (non-negative and finite ⇔ its bits ≤
+    /// F16_MAX's) instead of a finiteness test and a clamp: the same values, fewer
+    /// instructions.
+    pub sanitize_bits: bool,
 }
 
 /// The largest tail level (texels) [`BloomFusion::deep_tail`] takes: its 4×4 tiles, each
@@ -296,7 +301,7 @@ pub const DEEP_TAIL_MAX_TEXELS: u32 = 64 * 64;
 impl BloomFusion {
     /// The fusion with these fields, in their order, and the per-pass variants
     /// (`gather_once`, `means_grid`, `tail_grid`, `px2`, `tail_chain`, `unroll`,
-    /// `tail_unroll`, `first_tall`, `tail_tile4`, `deep_tail`, `tent_2x`) off.
+    /// `tail_unroll`, `first_tall`, `tail_tile4`, `deep_tail`, `tent_2x`, `sanitize_bits`) off.
     pub const fn new(
         down_pairs: bool,
         tail: bool,
@@ -321,6 +326,7 @@ impl BloomFusion {
             tail_tile4: false,
             deep_tail: false,
             tent_2x: false,
+            sanitize_bits: false,
         }
     }
 
@@ -349,6 +355,14 @@ impl BloomFusion {
     pub const fn with_tail_unroll(self, tail_unroll: bool) -> Self {
         Self {
             tail_unroll,
+            ..self
+        }
+    }
+
+    /// `self` with `sanitize_bits` set.
+    pub const fn with_sanitize_bits(self, sanitize_bits: bool) -> Self {
+        Self {
+            sanitize_bits,
             ..self
         }
     }
@@ -384,13 +398,14 @@ impl BloomFusion {
     }
 
     /// Only the variants that do not fuse levels (`gather_once`, `px2`, `unroll`,
-    /// `first_tall`, `tent_2x`) of `self`: what Rg11b10 chains use.
+    /// `first_tall`, `tent_2x`, `sanitize_bits`) of `self`: what Rg11b10 chains use.
     const fn unfused(self) -> Self {
         Self::NONE
             .with_passes(self.gather_once, false, self.px2)
             .with_unroll(self.unroll)
             .with_first_tall(self.first_tall)
             .with_tent_2x(self.tent_2x)
+            .with_sanitize_bits(self.sanitize_bits)
     }
 
     /// One dispatch per level and direction, no per-pass variant.
@@ -1018,6 +1033,13 @@ impl GlowNode {
             }
             if first_tall {
                 first.insert("FIRST_TALL", ShaderDef::Bool(true));
+            }
+            // (block_mean's gathers: an Rgba16Float source)
+            if fusion.sanitize_bits
+                && !base.contains_key("MANUAL_BILINEAR")
+                && !base.contains_key("FIRST_BOX")
+            {
+                first.insert("SANITIZE_BITS", ShaderDef::Bool(true));
             }
             if fusion.unroll {
                 first.insert("UNROLL", ShaderDef::Bool(true));
