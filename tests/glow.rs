@@ -1330,7 +1330,10 @@ fn bloom_workgroup_storage_fits_webgpu_default() {
         ("PASS_UP", &["MIP_OUT", "PX2"][..]),
         ("PASS_UP", &["MIP_OUT", "TENT_2X"][..]),
         ("PASS_UP_CHAIN", &["MIP_OUT", "UP_CHAIN3", "TENT_2X"][..]),
-        ("PASS_COMPOSITE", &["IN_PLACE", "TENT_2X"][..]),
+        (
+            "PASS_COMPOSITE",
+            &["IN_PLACE", "TENT_2X", "SANITIZE_BITS"][..],
+        ),
         (
             "PASS_DOWN_FIRST",
             &["MIP_OUT", "MEANS_13", "SANITIZE_BITS", "THRESHOLD", "KARIS"][..],

@@ -1243,7 +1243,15 @@ fn level1_q(x: u32) -> f32 {
 /// The color at `x` as the composite passes it through.
 fn load_base(x: vec2<i32>) -> vec4<f32> {
 #ifdef IN_PLACE
+#ifdef SANITIZE_BITS
+    // an Rgba16Float color: its finite values lie within +-F16_MAX (sanitize_base's clamp
+    // keeps them), so only the non-finite ones go to 0
+    let v = textureLoad(out_tex, x);
+    let e = vec4<u32>(0x7f800000u);
+    return select(vec4<f32>(0.0), v, (bitcast<vec4<u32>>(v) & e) != e);
+#else
     return sanitize_base(textureLoad(out_tex, x));
+#endif
 #else
     return textureLoad(copy_in, x, 0);
 #endif

@@ -288,8 +288,8 @@ pub struct BloomFusion {
     pub tent_2x: bool,
     /// `down1`'s gathered texels (an Rgba16Float source, whose finite values lie within
     /// ±F16_MAX) sanitized by one bit test a value (non-negative and finite ⇔ its bits ≤
-    /// F16_MAX's) instead of a finiteness test and a clamp: the same values, fewer
-    /// instructions.
+    /// F16_MAX's) instead of a finiteness test and a clamp, and the in-place composite's
+    /// Rgba16Float color by its finiteness test alone: the same values, fewer instructions.
     pub sanitize_bits: bool,
 }
 
@@ -1051,6 +1051,10 @@ impl GlowNode {
                 for d in [&mut composite, &mut up0, &mut up] {
                     d.insert("PX2", ShaderDef::Bool(true));
                 }
+            }
+            // (the in-place composite's color load: an Rgba16Float color)
+            if fusion.sanitize_bits && !base.contains_key("OUT_RGBA32F") {
+                composite.insert("SANITIZE_BITS", ShaderDef::Bool(true));
             }
             // (the composite's level-1 coordinate is x / 2 only without FIRST_BOX)
             if fusion.tent_2x {
