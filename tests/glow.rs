@@ -1139,6 +1139,7 @@ fn fused_chain_matches_the_unfused_chain() {
                 BloomFusion::NONE.with_first_tall(true).with_unroll(true),
                 DEFAULT_FUSION.with_tail_tile4(true),
                 DEFAULT_FUSION.with_deep_tail(true),
+                DEFAULT_FUSION.with_deep_tail(true).with_tail_unroll(false),
                 DEFAULT_FUSION.with_deep_tail(true).with_first_tall(true),
                 BloomFusion::NONE.with_tent_2x(true),
                 BloomFusion::NONE.with_sanitize_bits(true),
@@ -1168,7 +1169,7 @@ fn fused_chain_matches_the_unfused_chain() {
                 let rel = diff / peak;
                 // gather_once, px2, first_tall and sanitize_bits reorder no arithmetic (bit-exact on
                 // lavapipe): only rounding may differ
-                if v == 6 || v == 12 || v == 14 || v == 19 {
+                if v == 6 || v == 12 || v == 14 || v == 20 {
                     assert!(
                         rel < 1e-3,
                         "{w}x{h} mips {mips} per-pass variant {v}: {diff}"
@@ -1315,6 +1316,7 @@ fn bloom_workgroup_storage_fits_webgpu_default() {
         ("PASS_TAIL", &["MIP_OUT", "SMALL_TILE", "UNROLL"][..]),
         ("PASS_TAIL", &["MIP_OUT", "SMALL_TILE", "TAIL_TILE4"][..]),
         ("PASS_TAIL_DEEP", &["MIP_OUT"][..]),
+        ("PASS_TAIL_DEEP", &["MIP_OUT", "UNROLL"][..]),
         (
             "PASS_TAIL_CHAIN",
             &["MIP_OUT", "SMALL_TILE", "MEANS_GRID", "MEANS_13"][..],

@@ -1049,6 +1049,24 @@ fn main(
 const FINE_W: u32 = 36u;
 @group(0) @binding(7) var mip_out2: texture_storage_2d<rgba16float, write>;
 
+/// Texel `i` of the D_{t-1} region from `g0` (its coordinate clamped to the level).
+fn deep_texel(g0: vec2<i32>, i: u32) -> vec3<f32> {
+    let c = g0 + vec2<i32>(i32(i % FINE_W), i32(i / FINE_W));
+    return down13_tex(clamp_to(c, params.aux2_size));
+}
+
+/// Stores region texel `i` (value `v`), and into mip_out2 where it is one of the workgroup's
+/// own texels of D_{t-1} (2a .. 2a + 7: region 14..21).
+fn deep_store(g0: vec2<i32>, i: u32, v: vec3<f32>) {
+    fine_st(i, v);
+    let r = vec2<i32>(i32(i % FINE_W), i32(i / FINE_W));
+    let c = g0 + r;
+    let own = all(r >= vec2<i32>(14)) && all(r < vec2<i32>(22));
+    if (own && all(c < vec2<i32>(params.aux2_size))) {
+        textureStore(mip_out2, c, vec4<f32>(clamp(v, vec3<f32>(0.0), vec3<f32>(F16_MAX)), 1.0));
+    }
+}
+
 @compute @workgroup_size(16, 16, 1)
 fn main(
     @builtin(workgroup_id) wg: vec3<u32>,
@@ -1057,17 +1075,23 @@ fn main(
     let a = wg.xy * 4u;
     let f0 = vec2<i32>(a) - vec2<i32>(6);
     let g0 = 2 * f0 - vec2<i32>(2);
-    for (var i = li; i < FINE_W * FINE_W; i += 256u) {
-        let r = vec2<i32>(i32(i % FINE_W), i32(i / FINE_W));
-        let c = g0 + r;
-        let v = down13_tex(clamp_to(c, params.aux2_size));
-        fine_st(i, v);
-        // the workgroup's own texels of D_{t-1}: 2a .. 2a + 7
-        let own = all(r >= vec2<i32>(14)) && all(r < vec2<i32>(22));
-        if (own && all(c < vec2<i32>(params.aux2_size))) {
-            textureStore(mip_out2, c, vec4<f32>(clamp(v, vec3<f32>(0.0), vec3<f32>(F16_MAX)), 1.0));
+#ifdef UNROLL
+    // two texels' 26 samples issued before their stores (1296 = 5 * 256 + 16: the sixth
+    // texel clamped to the last, stored only when valid)
+    for (var i = li; i < 3u * 512u; i += 512u) {
+        let i1 = min(i + 256u, FINE_W * FINE_W - 1u);
+        let v0 = deep_texel(g0, i);
+        let v1 = deep_texel(g0, i1);
+        deep_store(g0, i, v0);
+        if (i + 256u < FINE_W * FINE_W) {
+            deep_store(g0, i1, v1);
         }
     }
+#else
+    for (var i = li; i < FINE_W * FINE_W; i += 256u) {
+        deep_store(g0, i, deep_texel(g0, i));
+    }
+#endif
     workgroupBarrier();
     // D_t, one texel per invocation: its 6x6 texels of D_{t-1} start at 2 x - 2
     let x = clamp_to(f0 + vec2<i32>(i32(li % 16u), i32(li / 16u)), params.dst_size);

@@ -302,6 +302,10 @@ pub fn bench_glow(
             ("default_tail4", DEFAULT_FUSION.with_tail_tile4(true)),
             ("default_deep", DEFAULT_FUSION.with_deep_tail(true)),
             (
+                "default_deep_notailunroll",
+                DEFAULT_FUSION.with_deep_tail(true).with_tail_unroll(false),
+            ),
+            (
                 "default_deep_tall",
                 DEFAULT_FUSION.with_deep_tail(true).with_first_tall(true),
             ),

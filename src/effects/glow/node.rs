@@ -267,7 +267,8 @@ pub struct BloomFusion {
     /// `down1`'s means and the means grid issue all their samples before storing any (else a
     /// loop of sample-then-store).
     pub unroll: bool,
-    /// As `unroll` for the 8×8 tail's first level (its two texels' 26 samples).
+    /// As `unroll` for the 8×8 tail's first level (its two texels' 26 samples) and the deep
+    /// tail's (two texels at a time).
     pub tail_unroll: bool,
     /// `down1` takes 32×16 outputs per workgroup, two per invocation (8 rows apart), from
     /// 1173 means (4.6 per invocation) where 32×8 take 637 (2.5): less halo, half the
@@ -1017,6 +1018,10 @@ impl GlowNode {
                 // (the unrolled tail holds an 8×8 tile's 400 texels)
                 tail_tex.insert("UNROLL", ShaderDef::Bool(true));
             }
+            let mut deep = base.clone();
+            if fusion.tail_unroll {
+                deep.insert("UNROLL", ShaderDef::Bool(true));
+            }
             let pair = if fusion.means_grid && small_tiles {
                 &grid
             } else {
@@ -1072,7 +1077,7 @@ impl GlowNode {
                     Step::Down(_) => self.pipeline(cx, format, &base, "PASS_DOWN"),
                     Step::DownPair(_) => self.pipeline(cx, format, pair, "PASS_DOWN_PAIR"),
                     Step::Tail(_) => self.pipeline(cx, format, tail, "PASS_TAIL"),
-                    Step::DeepTail(_) => self.pipeline(cx, format, &base, "PASS_TAIL_DEEP"),
+                    Step::DeepTail(_) => self.pipeline(cx, format, &deep, "PASS_TAIL_DEEP"),
                     Step::TailChain(_) => self.pipeline(cx, format, &grid, "PASS_TAIL_CHAIN"),
                     Step::Up(k) => {
                         let defs = if k == 0 { &up0 } else { &up };
