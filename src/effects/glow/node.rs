@@ -418,10 +418,12 @@ impl BloomFusion {
 /// The fusion Rgba16Float chains use: down pairs (from the means grid) and the tail on 8×8
 /// tiles, up chains of up to 3 steps ending at `U_2` (`up1` alone), samples issued before
 /// the stores (`unroll`). The fastest of the variants measured on an H100 (BENCHMARKS.md,
-/// `bloom_fusion` rows): 6 levels at 1920×1080 in 0.0700 ms against 0.0877 unfused; 16×16
+/// `bloom_fusion` rows): 6 levels at 1920×1080 in 0.0702 ms against 0.0879 unfused; 16×16
 /// tiles leave the small levels too few workgroups, an up chain ending at `U_1` runs its
 /// serial phases over every level-1 tile, and the other per-pass variants (`gather_once`,
-/// `px2`, `tail_grid`, `tail_chain`) measured slower.
+/// `px2`, `tail_grid`, `tail_chain`, `deep_tail`, `first_tall`) measured slower;
+/// `tail_tile4`, `tent_2x`, `sanitize_bits` and the tail without `tail_unroll` within the
+/// run-to-run spread (~1.5 µs).
 #[doc(hidden)]
 pub const DEFAULT_FUSION: BloomFusion = BloomFusion::new(true, true, true, 3, false)
     .with_passes(false, true, false)
