@@ -74,6 +74,24 @@ impl<N: EffectNode> EffectNode for Repeat<N> {
     }
 }
 
+/// Each scope's time / `k` (the steady-state rows: `k` encodes under one scope).
+fn per_node(stats: &BTreeMap<String, TimingStats>, k: u32) -> BTreeMap<String, TimingStats> {
+    stats
+        .iter()
+        .map(|(scope, s)| {
+            let d = f64::from(k);
+            (
+                scope.clone(),
+                TimingStats {
+                    median_ms: s.median_ms / d,
+                    p90_ms: s.p90_ms / d,
+                    frames: s.frames,
+                },
+            )
+        })
+        .collect()
+}
+
 const FRAMES: u32 = 60;
 const WARMUP: u32 = 10;
 
@@ -325,36 +343,26 @@ fn main() -> sfumato::Result<()> {
             &defs,
             "copy variant",
         )?;
-        let bg = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: None,
-            layout: &pipe.get_bind_group_layout(0),
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: wgpu::BindingResource::TextureView(&target.color_view),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: wgpu::BindingResource::TextureView(&copy_dst.color_view),
-                },
-            ],
-        });
+        let copy_bind = |src: &wgpu::TextureView, dst: &wgpu::TextureView| {
+            ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: None,
+                layout: &pipe.get_bind_group_layout(0),
+                entries: &[
+                    wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: wgpu::BindingResource::TextureView(src),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 1,
+                        resource: wgpu::BindingResource::TextureView(dst),
+                    },
+                ],
+            })
+        };
+        let bg = copy_bind(&target.color_view, &copy_dst.color_view);
         // the copy back (for the steady-state rows: 20 copies ping-ponging, each reading what
         // the one before wrote)
-        let bg_back = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: None,
-            layout: &pipe.get_bind_group_layout(0),
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: wgpu::BindingResource::TextureView(&copy_dst.color_view),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: wgpu::BindingResource::TextureView(&target.color_view),
-                },
-            ],
-        });
+        let bg_back = copy_bind(&copy_dst.color_view, &target.color_view);
         let groups = [w.div_ceil(wx * px).max(1), h.div_ceil(wy * px).max(1)];
         let reps: &[u32] = if (wx, wy, px) == (8, 8, 4) {
             &[1, 20]
@@ -392,22 +400,10 @@ fn main() -> sfumato::Result<()> {
             if k == 1 {
                 print(&format!("copy_wg{wx}x{wy}_px{px}"), &timer.stats());
             } else {
-                let per: BTreeMap<String, TimingStats> = timer
-                    .stats()
-                    .into_iter()
-                    .map(|(scope, s)| {
-                        let d = f64::from(k);
-                        (
-                            scope,
-                            TimingStats {
-                                median_ms: s.median_ms / d,
-                                p90_ms: s.p90_ms / d,
-                                frames: s.frames,
-                            },
-                        )
-                    })
-                    .collect();
-                print(&format!("copy_wg{wx}x{wy}_px{px}_x{k}_per_node"), &per);
+                print(
+                    &format!("copy_wg{wx}x{wy}_px{px}_x{k}_per_node"),
+                    &per_node(&timer.stats(), k),
+                );
             }
         }
     }
@@ -747,20 +743,7 @@ fn main() -> sfumato::Result<()> {
             node.set_fusion(fusion);
             let mut nodes: Vec<Box<dyn EffectNode>> = vec![Box::new(Repeat { inner: node, k })];
             let stats = rig.time(&mut composer, &mut nodes, &mut warm, true, false, false)?;
-            let per_node = stats
-                .iter()
-                .map(|(scope, s)| {
-                    (
-                        scope.clone(),
-                        TimingStats {
-                            median_ms: s.median_ms / f64::from(k),
-                            p90_ms: s.p90_ms / f64::from(k),
-                            frames: s.frames,
-                        },
-                    )
-                })
-                .collect();
-            print(&format!("glow_{kind}_x{k}_per_node"), &per_node);
+            print(&format!("glow_{kind}_x{k}_per_node"), &per_node(&stats, k));
         }
     }
     ctx.check_errors()
