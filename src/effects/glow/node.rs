@@ -979,10 +979,10 @@ impl GlowNode {
             None => return Err(not_prepared()),
         };
         let small_tiles = fusion.small_tiles;
-        // (gathers: not the Rgba32Float source's loads, not FIRST_BOX's block means)
-        let gather_once = fusion.gather_once
-            && !base.contains_key("MANUAL_BILINEAR")
-            && !base.contains_key("FIRST_BOX");
+        // whether down1 gathers an Rgba16Float source (not the Rgba32Float source's loads, not
+        // FIRST_BOX's block means)
+        let gathers = !base.contains_key("MANUAL_BILINEAR") && !base.contains_key("FIRST_BOX");
+        let gather_once = fusion.gather_once && gathers;
         let first_tall = fusion.first_tall && !gather_once && !base.contains_key("FIRST_BOX");
         let tail4 = fusion.tail_tile4 && small_tiles && !fusion.tail_grid;
         let tile = if small_tiles { 8 } else { 16 };
@@ -1041,11 +1041,7 @@ impl GlowNode {
             if first_tall {
                 first.insert("FIRST_TALL", ShaderDef::Bool(true));
             }
-            // (block_mean's gathers: an Rgba16Float source)
-            if fusion.sanitize_bits
-                && !base.contains_key("MANUAL_BILINEAR")
-                && !base.contains_key("FIRST_BOX")
-            {
+            if fusion.sanitize_bits && gathers {
                 first.insert("SANITIZE_BITS", ShaderDef::Bool(true));
             }
             if fusion.unroll {
@@ -1200,8 +1196,7 @@ impl GlowNode {
                                 e.push(entry(3, tv(&key.color)));
                             }
                         }
-                        if !base.contains_key("MANUAL_BILINEAR") && !base.contains_key("FIRST_BOX")
-                        {
+                        if gathers {
                             // textureGather of the source
                             e.push(sampler_entry());
                         }
