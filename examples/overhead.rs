@@ -690,6 +690,18 @@ fn main() -> sfumato::Result<()> {
                 .with_sanitize_bits(true),
             false,
         ),
+        (
+            "cascade",
+            Glow::NATURAL,
+            DEFAULT_FUSION.with_cascade(true),
+            false,
+        ),
+        (
+            "cascade_tent2x",
+            Glow::NATURAL,
+            DEFAULT_FUSION.with_cascade(true).with_tent_2x(true),
+            false,
+        ),
         ("mips3", three, DEFAULT_FUSION, false),
         ("mips3_unfused", three, BloomFusion::NONE, false),
     ];
@@ -719,6 +731,7 @@ fn main() -> sfumato::Result<()> {
     // (`Repeat`), its time / k against k = 1, for the default bloom and the fastest copy
     for (kind, g, fusion) in [
         ("natural", Glow::NATURAL, DEFAULT_FUSION),
+        ("cascade", Glow::NATURAL, DEFAULT_FUSION.with_cascade(true)),
         ("natural_unfused", Glow::NATURAL, BloomFusion::NONE),
         (
             "deep_tall",

@@ -1396,3 +1396,77 @@ fn pass_timing_scope_is_one_bloom_pass() {
     println!("{keys:?}");
     assert_eq!(keys, ["glow", "glow/bloom"], "{keys:?}");
 }
+
+/// The cascade (`down1`, the down steps and the tail in one dispatch, each tile run by the
+/// workgroup that completes its inputs) against the unfused chain: every level count and the
+/// sizes whose tiles split unevenly (several tiles a stage, thin, odd), in place and with the
+/// copy, a threshold and a separate glow source, over three frames (its counters must return
+/// to 0 after each frame, or the next frame's tiles would run early or never).
+#[test]
+fn cascade_matches_the_unfused_chain() {
+    let ctx = ctx();
+    let mut composer = ShaderComposer::new().unwrap();
+    let mut worst = 0.0f64;
+    let mut cascades = 0;
+    for (w, h) in [
+        (37, 21),
+        (131, 7),
+        (9, 140),
+        (96, 64),
+        (257, 131),
+        (515, 301),
+    ] {
+        let scene = bench_scene(w, h);
+        for (rw, threshold) in [(true, 0.0), (false, 0.8)] {
+            let mut t = Offscreen::new(&ctx.device, w, h, F16, false);
+            t.read_write = rw && ctx.color_read_write(F16);
+            for mips in [3, 4, 5, 6, 7, 8, 11] {
+                let g = Glow {
+                    mips,
+                    intensity: 1.0,
+                    threshold,
+                    ..Glow::NATURAL
+                };
+                let mut node = GlowNode::new(g).unwrap();
+                node.set_fusion(BloomFusion::NONE);
+                let unfused = node_frame(&ctx, &mut composer, &mut node, &t, &scene);
+                let peak = unfused
+                    .iter()
+                    .flat_map(|p| p[..3].iter().map(|&v| f64::from(v).abs()))
+                    .fold(1e-6, f64::max);
+                let mut node = GlowNode::new(g).unwrap();
+                node.set_fusion(DEFAULT_FUSION.with_cascade(true));
+                for frame in 0..3 {
+                    let out = node_frame(&ctx, &mut composer, &mut node, &t, &scene);
+                    let diff = out
+                        .iter()
+                        .zip(&unfused)
+                        .flat_map(|(a, b)| (0..3).map(move |c| f64::from(a[c] - b[c]).abs()))
+                        .fold(0.0, f64::max);
+                    assert!(out.iter().all(|p| p.iter().all(|v| v.is_finite())));
+                    let rel = diff / peak;
+                    worst = worst.max(rel);
+                    assert!(
+                        rel < 4e-3,
+                        "{w}x{h} mips {mips} rw {rw} frame {frame}: max diff {diff} of peak {peak}"
+                    );
+                }
+                // the default plan's dispatches after its tail, after one cascade dispatch
+                let d = node.planned_dispatches();
+                let mut fused = GlowNode::new(g).unwrap();
+                node_frame(&ctx, &mut composer, &mut fused, &t, &scene);
+                let f = fused.planned_dispatches();
+                if node.levels(w, h).len() >= 4 {
+                    cascades += 1;
+                    let tail = f.iter().position(|l| l.starts_with("tail")).unwrap();
+                    assert_eq!(d[0], format!("down1-{}", f[tail]), "{w}x{h} mips {mips}");
+                    assert_eq!(d[1..], f[tail + 1..], "{w}x{h} mips {mips}");
+                } else {
+                    assert_eq!(d, f, "{w}x{h} mips {mips}");
+                }
+            }
+        }
+    }
+    assert!(cascades > 20, "{cascades}");
+    println!("cascade against unfused: worst max diff / peak {worst:.2e}");
+}

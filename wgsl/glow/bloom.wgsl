@@ -56,7 +56,11 @@
 // mip afterwards), otherwise rgba16float storage. Copy/color formats: COPY_RGBA32F, OUT_RGBA32F.
 // Workgroup storage stays within WebGPU's default 16 KiB (one array per channel).
 // Params must stay in sync with `BloomParams` in src/effects/glow/node.rs.
-#import sfumato::math::{is_finite_f32, F16_MAX}
+#import sfumato::math::F16_MAX
+#import sfumato::bloom::{
+    sanitize_glow, sanitize_base, luma, tent_weights, clamp_to, region_texel, next_origin,
+    unpack_rgb,
+}
 
 struct Params {
     src_size: vec2<u32>,
@@ -72,37 +76,10 @@ struct Params {
     aux2_size: vec2<u32>,
     aux3_size: vec2<u32>,
     aux4_size: vec2<u32>,
+    d_off: vec4<u32>,
 }
 
 @group(0) @binding(0) var<uniform> params: Params;
-
-fn finite0(x: f32) -> f32 {
-    return select(0.0, x, is_finite_f32(x));
-}
-
-/// A glow-source texel as the bloom sees it: non-finite -> 0, clamped to [0, F16_MAX].
-fn sanitize_glow(v: vec4<f32>) -> vec3<f32> {
-    let c = vec3<f32>(finite0(v.x), finite0(v.y), finite0(v.z));
-    return clamp(c, vec3<f32>(0.0), vec3<f32>(F16_MAX));
-}
-
-/// A color texel as the composite passes it through: non-finite -> 0, clamped to +-F16_MAX.
-fn sanitize_base(v: vec4<f32>) -> vec4<f32> {
-    let c = vec4<f32>(finite0(v.x), finite0(v.y), finite0(v.z), finite0(v.w));
-    return clamp(c, vec4<f32>(-F16_MAX), vec4<f32>(F16_MAX));
-}
-
-fn luma(c: vec3<f32>) -> f32 {
-    return dot(c, vec3<f32>(0.2126, 0.7152, 0.0722));
-}
-
-/// 1D weights of texels i-1, i, i+1, i+2 for the tent (1/4, 1/2, 1/4 at offsets -1, 0, +1) of
-/// linear interpolations at q + {-1, 0, 1}, q = i + fr (texel-center units, i = floor(q)). The
-/// 3x3 tent of bilinear samples is the outer product of two of these.
-fn tent_weights(fr: f32) -> vec4<f32> {
-    let g = 1.0 - fr;
-    return vec4<f32>(0.25 * g, 0.25 * fr + 0.5 * g, 0.5 * fr + 0.25 * g, 0.25 * fr);
-}
 
 /// The 4 bilinear samples that evaluate the 3x3 tent of bilinear samples around texel-centre
 /// coordinate q (q = i + fr, i = floor(q)): each pair of the 4 1D texel weights (tent_weights)
@@ -639,11 +616,6 @@ fn down13_tex(x: vec2<u32>) -> vec3<f32> {
 #endif
 #endif
 
-/// Coordinate `c` of a level of size `size`, clamped to its extent (as clamp-to-edge).
-fn clamp_to(c: vec2<i32>, size: vec2<u32>) -> vec2<u32> {
-    return vec2<u32>(clamp(c, vec2<i32>(0), vec2<i32>(size) - vec2<i32>(1)));
-}
-
 // A square region of the finer level, FINE_W texels a side, one array per channel; down6x6
 // applies the 13 taps to it.
 // FINE_REGION: PASS_DOWN_PAIR or PASS_TAIL (the exactly-one pass def excludes the others)
@@ -811,17 +783,6 @@ fn reg_st(i: u32, v: vec3<f32>) {
     reg_r[i] = v.x;
     reg_g[i] = v.y;
     reg_b[i] = v.z;
-}
-
-/// Texel `n` (n < w^2) of the w x w region at `o` of a level of size `size`: its coordinate,
-/// clamped to the level.
-fn region_texel(n: u32, w: u32, o: vec2<i32>, size: vec2<u32>) -> vec2<u32> {
-    return clamp_to(o + vec2<i32>(i32(n % w), i32(n / w)), size);
-}
-
-/// The origin of the region of the next coarser level under a region from `o`.
-fn next_origin(o: vec2<i32>) -> vec2<i32> {
-    return ((2 * o - vec2<i32>(1)) >> vec2<u32>(2u)) - vec2<i32>(1);
 }
 
 /// tent3x3 of the coarser level at texel `x` of the finer one, from the coarser level's region
@@ -1133,7 +1094,27 @@ fn main(
 #ifndef PASS_COMPOSITE
 @group(0) @binding(2) var src: texture_2d<f32>;
 @group(0) @binding(5) var samp: sampler;
+#ifdef D_BUF
+// D_BUF (after the cascade): the D levels from its level buffer, two words a texel
+// (pack_rgb) from each level's texel offset in params.d_off.
+@group(0) @binding(11) var<storage, read> dbuf: array<vec2<u32>>;
+
+fn dbuf_at(off: u32, w: u32, x: vec2<u32>) -> vec3<f32> {
+    return unpack_rgb(dbuf[off + x.y * w + x.x]);
+}
+
+/// D_k (the level written) at `x`.
+fn d_at0(x: vec2<u32>) -> vec3<f32> {
+    return dbuf_at(params.d_off.x, params.dst_size.x, x);
+}
+#else
 @group(0) @binding(6) var add: texture_2d<f32>;
+
+/// D_k (the level written) at `x`.
+fn d_at0(x: vec2<u32>) -> vec3<f32> {
+    return textureLoad(add, vec2<i32>(x), 0).rgb;
+}
+#endif
 
 /// tent3x3 of `src` (the coarser level) at texel `x` of the finer level: the tent of 9
 /// bilinear samples at p + {-1, 0, 1}^2 as 4 bilinear samples (tent_pairs).
@@ -1164,8 +1145,7 @@ fn px_out(x: vec2<u32>) {
     if (any(x >= params.dst_size)) {
         return;
     }
-    let base = textureLoad(add, vec2<i32>(x), 0).rgb;
-    write_mip(x, base + up_tex(x));
+    write_mip(x, d_at0(x) + up_tex(x));
 }
 
 #endif
@@ -1174,13 +1154,45 @@ fn px_out(x: vec2<u32>) {
 // src: U_{k+m}; add: D_k, add2: D_{k+1}, add3: D_{k+2}, add4: D_{k+3}; dst_size: level k,
 // aux_size, aux2_size, aux3_size: levels k+1, k+2, k+3. Regions in reg_*: U_{k+1} 12x12 from
 // index 0, U_{k+2} 10x10 from 144, U_{k+3} 8x8 from 244.
+#ifdef D_BUF
+/// D_{k+1}, D_{k+2}, D_{k+3} at `x`.
+fn d_at1(x: vec2<u32>) -> vec3<f32> {
+    return dbuf_at(params.d_off.y, params.aux_size.x, x);
+}
+
+fn d_at2(x: vec2<u32>) -> vec3<f32> {
+    return dbuf_at(params.d_off.z, params.aux2_size.x, x);
+}
+
+fn d_at3(x: vec2<u32>) -> vec3<f32> {
+    return dbuf_at(params.d_off.w, params.aux3_size.x, x);
+}
+#else
 @group(0) @binding(8) var add2: texture_2d<f32>;
+
+/// D_{k+1}, D_{k+2}, D_{k+3} at `x`.
+fn d_at1(x: vec2<u32>) -> vec3<f32> {
+    return textureLoad(add2, vec2<i32>(x), 0).rgb;
+}
 #ifdef UP_CHAIN3
 @group(0) @binding(9) var add3: texture_2d<f32>;
+
+fn d_at2(x: vec2<u32>) -> vec3<f32> {
+    return textureLoad(add3, vec2<i32>(x), 0).rgb;
+}
 #endif
 #ifdef UP_CHAIN4
 @group(0) @binding(9) var add3: texture_2d<f32>;
 @group(0) @binding(10) var add4: texture_2d<f32>;
+
+fn d_at2(x: vec2<u32>) -> vec3<f32> {
+    return textureLoad(add3, vec2<i32>(x), 0).rgb;
+}
+
+fn d_at3(x: vec2<u32>) -> vec3<f32> {
+    return textureLoad(add4, vec2<i32>(x), 0).rgb;
+}
+#endif
 #endif
 
 @compute @workgroup_size(16, 16, 1)
@@ -1196,34 +1208,34 @@ fn main(
     let o3 = next_origin(o2);
     if (li < 64u) {
         let cx = region_texel(li, 8u, o3, params.aux3_size);
-        reg_st(244u + li, textureLoad(add4, vec2<i32>(cx), 0).rgb + up_tex(cx));
+        reg_st(244u + li, d_at3(cx) + up_tex(cx));
     }
     workgroupBarrier();
     if (li < 100u) {
         let cx = region_texel(li, 10u, o2, params.aux2_size);
-        reg_st(144u + li, textureLoad(add3, vec2<i32>(cx), 0).rgb + tent_region(cx, o3, 8u, 244u));
+        reg_st(144u + li, d_at2(cx) + tent_region(cx, o3, 8u, 244u));
     }
     workgroupBarrier();
     if (li < 144u) {
         let cx = region_texel(li, 12u, o1, params.aux_size);
-        reg_st(li, textureLoad(add2, vec2<i32>(cx), 0).rgb + tent_region(cx, o2, 10u, 144u));
+        reg_st(li, d_at1(cx) + tent_region(cx, o2, 10u, 144u));
     }
 #else
 #ifdef UP_CHAIN3
     let o2 = next_origin(o1);
     if (li < 100u) {
         let cx = region_texel(li, 10u, o2, params.aux2_size);
-        reg_st(144u + li, textureLoad(add3, vec2<i32>(cx), 0).rgb + up_tex(cx));
+        reg_st(144u + li, d_at2(cx) + up_tex(cx));
     }
     workgroupBarrier();
     if (li < 144u) {
         let cx = region_texel(li, 12u, o1, params.aux_size);
-        reg_st(li, textureLoad(add2, vec2<i32>(cx), 0).rgb + tent_region(cx, o2, 10u, 144u));
+        reg_st(li, d_at1(cx) + tent_region(cx, o2, 10u, 144u));
     }
 #else
     if (li < 144u) {
         let cx = region_texel(li, 12u, o1, params.aux_size);
-        reg_st(li, textureLoad(add2, vec2<i32>(cx), 0).rgb + up_tex(cx));
+        reg_st(li, d_at1(cx) + up_tex(cx));
     }
 #endif
 #endif
@@ -1232,7 +1244,7 @@ fn main(
     if (any(x >= params.dst_size)) {
         return;
     }
-    let base = textureLoad(add, vec2<i32>(x), 0).rgb;
+    let base = d_at0(x);
     write_mip(x, base + tent_region(x, o1, 12u, 0u));
 }
 #endif

@@ -330,6 +330,18 @@ pub fn bench_glow(
                 "default_tall_tail4",
                 DEFAULT_FUSION.with_first_tall(true).with_tail_tile4(true),
             ),
+            ("default_cascade", DEFAULT_FUSION.with_cascade(true)),
+            (
+                "default_cascade_tent2x",
+                DEFAULT_FUSION.with_cascade(true).with_tent_2x(true),
+            ),
+            (
+                "default_cascade_tent2x_sanbits",
+                DEFAULT_FUSION
+                    .with_cascade(true)
+                    .with_tent_2x(true)
+                    .with_sanitize_bits(true),
+            ),
         ] {
             settings.push(("bloom_fusion".into(), name.into(), Glow::NATURAL, fusion));
         }

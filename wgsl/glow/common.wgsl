@@ -1,0 +1,79 @@
+// Pure helpers of the bloom shaders (bloom.wgsl, cascade.wgsl): sanitizing, luma, the tent's
+// texel weights, clamped level coordinates and the regions of coarser levels.
+#define_import_path sfumato::bloom
+#import sfumato::math::{is_finite_f32, F16_MAX}
+
+fn finite0(x: f32) -> f32 {
+    return select(0.0, x, is_finite_f32(x));
+}
+
+/// A glow-source texel as the bloom sees it: non-finite -> 0, clamped to [0, F16_MAX].
+fn sanitize_glow(v: vec4<f32>) -> vec3<f32> {
+    let c = vec3<f32>(finite0(v.x), finite0(v.y), finite0(v.z));
+    return clamp(c, vec3<f32>(0.0), vec3<f32>(F16_MAX));
+}
+
+/// A color texel as the composite passes it through: non-finite -> 0, clamped to +-F16_MAX.
+fn sanitize_base(v: vec4<f32>) -> vec4<f32> {
+    let c = vec4<f32>(finite0(v.x), finite0(v.y), finite0(v.z), finite0(v.w));
+    return clamp(c, vec4<f32>(-F16_MAX), vec4<f32>(F16_MAX));
+}
+
+fn luma(c: vec3<f32>) -> f32 {
+    return dot(c, vec3<f32>(0.2126, 0.7152, 0.0722));
+}
+
+/// 1D weights of texels i-1, i, i+1, i+2 for the tent (1/4, 1/2, 1/4 at offsets -1, 0, +1) of
+/// linear interpolations at q + {-1, 0, 1}, q = i + fr (texel-center units, i = floor(q)). The
+/// 3x3 tent of bilinear samples is the outer product of two of these.
+fn tent_weights(fr: f32) -> vec4<f32> {
+    let g = 1.0 - fr;
+    return vec4<f32>(0.25 * g, 0.25 * fr + 0.5 * g, 0.5 * fr + 0.25 * g, 0.25 * fr);
+}
+
+/// Coordinate `c` of a level of size `size`, clamped to its extent (as clamp-to-edge).
+fn clamp_to(c: vec2<i32>, size: vec2<u32>) -> vec2<u32> {
+    return vec2<u32>(clamp(c, vec2<i32>(0), vec2<i32>(size) - vec2<i32>(1)));
+}
+
+/// Texel `n` (n < w^2) of the w x w region at `o` of a level of size `size`: its coordinate,
+/// clamped to the level.
+fn region_texel(n: u32, w: u32, o: vec2<i32>, size: vec2<u32>) -> vec2<u32> {
+    return clamp_to(o + vec2<i32>(i32(n % w), i32(n / w)), size);
+}
+
+/// The origin of the region of the next coarser level under a region from `o`.
+fn next_origin(o: vec2<i32>) -> vec2<i32> {
+    return ((2 * o - vec2<i32>(1)) >> vec2<u32>(2u)) - vec2<i32>(1);
+}
+
+/// The binary16 bits of `v` in [0, F16_MAX] (finite, non-negative), rounded to nearest even
+/// (what an Rgba16Float store keeps; no f16 capability needed).
+fn f16_bits(v: f32) -> u32 {
+    let b = bitcast<u32>(v);
+    let e = i32(b >> 23u) - 112;
+    let m = b & 0x7fffffu;
+    let r = (u32(max(e, 0)) << 10u) | (m >> 13u);
+    let rem = m & 0x1fffu;
+    let up = u32(rem > 0x1000u || (rem == 0x1000u && (r & 1u) == 1u));
+    // below 2^-14 the f16 is subnormal: v * 2^24 rounded (half to even; 2^-14 itself gives
+    // the smallest normal's bits)
+    return select(r + up, u32(round(v * 16777216.0)), e <= 0);
+}
+
+/// The value of non-negative binary16 bits `h` (f16_bits' inverse on its range).
+fn f16_value(h: u32) -> f32 {
+    let e = (h >> 10u) & 0x1fu;
+    let m = h & 0x3ffu;
+    return select(bitcast<f32>(((e + 112u) << 23u) | (m << 13u)), f32(m) * (1.0 / 16777216.0), e == 0u);
+}
+
+/// An rgb texel as two words (f16 bits of r | g << 16, of b), values in [0, F16_MAX].
+fn pack_rgb(c: vec3<f32>) -> vec2<u32> {
+    return vec2<u32>(f16_bits(c.x) | (f16_bits(c.y) << 16u), f16_bits(c.z));
+}
+
+/// pack_rgb's inverse.
+fn unpack_rgb(w: vec2<u32>) -> vec3<f32> {
+    return vec3<f32>(f16_value(w.x & 0xffffu), f16_value(w.x >> 16u), f16_value(w.y));
+}
