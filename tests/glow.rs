@@ -603,6 +603,12 @@ fn uniform_structs_match_wgsl() {
             std::mem::size_of::<BloomParams>(),
         ),
         (
+            "wgsl/glow/cascade.wgsl",
+            include_str!("../wgsl/glow/cascade.wgsl"),
+            "PASS_CASCADE",
+            std::mem::size_of::<BloomParams>(),
+        ),
+        (
             "wgsl/glow/classic.wgsl",
             include_str!("../wgsl/glow/classic.wgsl"),
             "PASS_BLUR",
@@ -1265,6 +1271,7 @@ fn alternating_targets_keep_two_plans() {
 fn bloom_workgroup_storage_fits_webgpu_default() {
     let mut c = ShaderComposer::new().unwrap();
     let src = include_str!("../wgsl/glow/bloom.wgsl");
+    let cascade = include_str!("../wgsl/glow/cascade.wgsl");
     let limit = wgpu::Limits::default().max_compute_workgroup_storage_size;
     assert_eq!(limit, 16384);
     for (pass, extra) in [
@@ -1340,12 +1347,25 @@ fn bloom_workgroup_storage_fits_webgpu_default() {
             "PASS_DOWN_FIRST",
             &["MIP_OUT", "MEANS_13", "SANITIZE_BITS", "THRESHOLD", "KARIS"][..],
         ),
+        ("PASS_UP", &["MIP_OUT", "D_BUF", "TENT_2X"][..]),
+        ("PASS_UP_CHAIN", &["MIP_OUT", "UP_CHAIN3", "D_BUF"][..]),
+        ("PASS_UP_CHAIN", &["MIP_OUT", "UP_CHAIN4", "D_BUF"][..]),
+        ("PASS_CASCADE", &["KARIS", "THRESHOLD", "IN_PLACE"][..]),
+        (
+            "PASS_CASCADE",
+            &["SEPARATE_SOURCE", "MANUAL_BILINEAR", "COPY_RGBA32F"][..],
+        ),
     ] {
         let mut defs = ShaderDefs::new();
         for d in std::iter::once(&pass).chain(extra) {
             defs.insert(*d, ShaderDef::Bool(true));
         }
-        let m = c.compose("wgsl/glow/bloom.wgsl", src, &defs).unwrap();
+        let m = if pass == "PASS_CASCADE" {
+            c.compose("wgsl/glow/cascade.wgsl", cascade, &defs)
+        } else {
+            c.compose("wgsl/glow/bloom.wgsl", src, &defs)
+        }
+        .unwrap();
         let mut layouter = wgpu::naga::proc::Layouter::default();
         layouter.update(m.to_ctx()).unwrap();
         let bytes: u32 = m

@@ -77,6 +77,7 @@ struct Params {
     aux3_size: vec2<u32>,
     aux4_size: vec2<u32>,
     d_off: vec4<u32>,
+    d_plane: u32,
 }
 
 @group(0) @binding(0) var<uniform> params: Params;
@@ -1095,12 +1096,13 @@ fn main(
 @group(0) @binding(2) var src: texture_2d<f32>;
 @group(0) @binding(5) var samp: sampler;
 #ifdef D_BUF
-// D_BUF (after the cascade): the D levels from its level buffer, two words a texel
-// (pack_rgb) from each level's texel offset in params.d_off.
-@group(0) @binding(11) var<storage, read> dbuf: array<vec2<u32>>;
+// D_BUF (after the cascade): the D levels from its level buffer (pack_rgb's words in two
+// planes: rg from each level's texel offset in params.d_off, b from d_plane after it).
+@group(0) @binding(11) var<storage, read> dbuf: array<u32>;
 
 fn dbuf_at(off: u32, w: u32, x: vec2<u32>) -> vec3<f32> {
-    return unpack_rgb(dbuf[off + x.y * w + x.x]);
+    let i = off + x.y * w + x.x;
+    return unpack_rgb(vec2<u32>(dbuf[i], dbuf[params.d_plane + i]));
 }
 
 /// D_k (the level written) at `x`.

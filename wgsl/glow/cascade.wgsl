@@ -12,7 +12,8 @@
 // dependent dispatches of the unfused chain and their drains are gone.
 //
 // The levels a later step reads (D_1 .. D_{t-1}, 0-based D_0 .. here 1-based) live in one
-// storage buffer, two words a texel (pack_rgb: f16 bits of r, g and of b), written and read with
+// storage buffer, two words a texel in two planes (pack_rgb: f16 bits of r, g; of b: each
+// store of a warp one contiguous run), written and read with
 // atomics (device-coherent: L2, never a stale cache line) and ordered by the device-scope
 // storage barriers around the counters (release before the add, acquire after it). The
 // counters reset themselves: the workgroup that completes one stores 0. The tail writes U_t
@@ -42,6 +43,7 @@ struct Params {
     aux3_size: vec2<u32>,
     aux4_size: vec2<u32>,
     d_off: vec4<u32>,
+    d_plane: u32,
 }
 
 // down1's: src_size the target, dst_size D_0, inv_src, threshold, knee
@@ -62,12 +64,14 @@ struct Params {
 #ifndef MANUAL_BILINEAR
 @group(0) @binding(5) var samp: sampler;
 #endif
-// the chain's D levels, two words a texel from each level's texel offset
+// the chain's D levels from each level's texel offset: the rg words (pack_rgb) of every texel,
+// then the b words from lv_plane()
 @group(0) @binding(11) var<storage, read_write> lv: array<atomic<u32>>;
 // one counter per tile of every stage after the first
 @group(0) @binding(12) var<storage, read_write> cnt: array<atomic<u32>>;
 // stage s at 4 s: (kind, tiles x, tiles y, first counter), (read level w, h, offset, 0),
-// (level w, h, offset, 0), (second level w, h, offset, 0)
+// (level w, h, offset, 0), (second level w, h, offset, 0); stage 0's second word's w: the
+// texels of the level buffer (its b plane's first word)
 @group(0) @binding(13) var<uniform> stages: array<vec4<u32>, 64>;
 
 const KIND_DOWN1: u32 = 0u;
@@ -107,16 +111,21 @@ fn reg_ld(i: u32) -> vec3<f32> {
 }
 
 // ---------------------------------------------------------------- the level buffer
+/// The word plane of the b values (the rg words fill the first: one word a texel each).
+fn lv_plane() -> u32 {
+    return stages[1].w;
+}
+
 fn lv_store(off: u32, w: u32, x: vec2<u32>, v: vec3<f32>) {
     let p = pack_rgb(clamp(v, vec3<f32>(0.0), vec3<f32>(F16_MAX)));
-    let i = 2u * (off + x.y * w + x.x);
+    let i = off + x.y * w + x.x;
     atomicStore(&lv[i], p.x);
-    atomicStore(&lv[i + 1u], p.y);
+    atomicStore(&lv[lv_plane() + i], p.y);
 }
 
 fn lv_load(off: u32, w: u32, x: vec2<u32>) -> vec3<f32> {
-    let i = 2u * (off + x.y * w + x.x);
-    return unpack_rgb(vec2<u32>(atomicLoad(&lv[i]), atomicLoad(&lv[i + 1u])));
+    let i = off + x.y * w + x.x;
+    return unpack_rgb(vec2<u32>(atomicLoad(&lv[i]), atomicLoad(&lv[lv_plane() + i])));
 }
 
 // ---------------------------------------------------------------- the 13 taps

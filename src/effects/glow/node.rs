@@ -55,6 +55,11 @@ pub struct BloomParams {
     /// After a cascade (def `D_BUF`): the texel offsets of `D_k .. D_{k+3}` in its level
     /// buffer for the up steps writing `U_k`; 0 elsewhere.
     pub d_off: [u32; 4],
+    /// After a cascade: the first word of its level buffer's b plane (its texel count); 0
+    /// elsewhere.
+    pub d_plane: u32,
+    /// Padding (the WGSL struct's size is a multiple of 16 bytes).
+    pub _pad: [u32; 3],
 }
 
 /// Uniform of the classic passes. Must be kept in sync with `Params` in
@@ -551,7 +556,7 @@ const CASCADE_MAX_STAGES: usize = 16;
 struct CascadeLayout {
     /// 16 words a stage: (kind, tiles x, tiles y, first counter), (read level w, h, texel
     /// offset, 0), (level w, h, offset, 0), (second level w, h, offset, 0); kinds 0 down1, 1
-    /// pair, 2 single level, 3 tail.
+    /// pair, 2 single level, 3 tail. Word 7 (stage 0 reads no level): `texels`.
     table: Vec<u32>,
     /// Counters (one per tile of every stage after the first).
     counters: u32,
@@ -579,7 +584,8 @@ fn cascade_layout(levels: &[[u32; 2]], f: BloomFusion, t: usize) -> CascadeLayou
     let mut counters = 0u32;
     let [w0, h0] = levels[0];
     table.extend([0, w0.div_ceil(32), h0.div_ceil(8), 0]);
-    table.extend([0; 4]);
+    // (stage 0 reads no level: its word 7 holds the b plane's start)
+    table.extend([0, 0, 0, texels]);
     table.extend(lvl(0));
     table.extend([0; 4]);
     for s in bloom_steps(levels, f.with_cascade(false)) {
@@ -613,7 +619,7 @@ fn cascade_layout(levels: &[[u32; 2]], f: BloomFusion, t: usize) -> CascadeLayou
 /// A cascade's GPU resources (see [`CascadeLayout`]).
 struct CascadeRes {
     layout: CascadeLayout,
-    /// The `D` levels, two words a texel.
+    /// The `D` levels, two words a texel in two planes (rg, then b from word `texels`).
     levels: wgpu::Buffer,
     counters: wgpu::Buffer,
     table: wgpu::Buffer,
@@ -1571,6 +1577,7 @@ impl GlowNode {
             let first_factor = first_mip_factor(size[0], size[1], p.max_mip_dimension);
             // the cascade's D level offsets from level k (the up steps after it)
             let offsets = res.cascade.as_ref().map(|c| &c.layout.offsets);
+            let plane = res.cascade.as_ref().map_or(0, |c| c.layout.texels);
             let d_off = |k: usize| -> [u32; 4] {
                 std::array::from_fn(|j| offsets.and_then(|o| o.get(k + j)).copied().unwrap_or(0))
             };
@@ -1600,6 +1607,8 @@ impl GlowNode {
                     aux3_size: aux[2],
                     aux4_size: aux[3],
                     d_off: d,
+                    d_plane: if d == [0; 4] { 0 } else { plane },
+                    _pad: [0; 3],
                 };
                 let start = buf.len();
                 buf.extend_from_slice(bytemuck::bytes_of(&u));
