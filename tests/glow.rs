@@ -1154,6 +1154,8 @@ fn fused_chain_matches_the_unfused_chain() {
                     .with_first_tall(true)
                     .with_tent_2x(true)
                     .with_sanitize_bits(true),
+                DEFAULT_FUSION.with_cascade(true).with_tent_2x(true),
+                BloomFusion::ALL.with_cascade(true),
             ] {
                 let mut node = GlowNode::new(g).unwrap();
                 node.set_fusion(fuse);
