@@ -702,6 +702,21 @@ fn main() -> sfumato::Result<()> {
             DEFAULT_FUSION.with_cascade(true).with_tent_2x(true),
             false,
         ),
+        (
+            "cascade_up",
+            Glow::NATURAL,
+            DEFAULT_FUSION.with_cascade(true).with_up_cascade(true),
+            false,
+        ),
+        (
+            "cascade_up_tent2x",
+            Glow::NATURAL,
+            DEFAULT_FUSION
+                .with_cascade(true)
+                .with_up_cascade(true)
+                .with_tent_2x(true),
+            false,
+        ),
         ("mips3", three, DEFAULT_FUSION, false),
         ("mips3_unfused", three, BloomFusion::NONE, false),
     ];
@@ -732,6 +747,11 @@ fn main() -> sfumato::Result<()> {
     for (kind, g, fusion) in [
         ("natural", Glow::NATURAL, DEFAULT_FUSION),
         ("cascade", Glow::NATURAL, DEFAULT_FUSION.with_cascade(true)),
+        (
+            "cascade_up",
+            Glow::NATURAL,
+            DEFAULT_FUSION.with_cascade(true).with_up_cascade(true),
+        ),
         ("natural_unfused", Glow::NATURAL, BloomFusion::NONE),
         (
             "deep_tall",

@@ -1422,14 +1422,14 @@ fn pass_timing_scope_is_one_bloom_pass() {
 /// The cascade (`down1`, the down steps and the tail in one dispatch, each tile run by the
 /// workgroup that completes its inputs) against the unfused chain: every level count and the
 /// sizes whose tiles split unevenly (several tiles a stage, thin, odd), in place and with the
-/// copy, a threshold and a separate glow source, over three frames (its counters must return
-/// to 0 after each frame, or the next frame's tiles would run early or never).
+/// copy and a threshold, over three frames each (its counters must return to 0 after each
+/// frame, or the next frame's tiles would run early or never); with the up cascade too.
 #[test]
 fn cascade_matches_the_unfused_chain() {
     let ctx = ctx();
     let mut composer = ShaderComposer::new().unwrap();
     let mut worst = 0.0f64;
-    let mut cascades = 0;
+    let (mut cascades, mut up_cascades) = (0, 0);
     for (w, h) in [
         (37, 21),
         (131, 7),
@@ -1456,10 +1456,18 @@ fn cascade_matches_the_unfused_chain() {
                     .iter()
                     .flat_map(|p| p[..3].iter().map(|&v| f64::from(v).abs()))
                     .fold(1e-6, f64::max);
+                let cascade = DEFAULT_FUSION.with_cascade(true);
                 let mut node = GlowNode::new(g).unwrap();
-                node.set_fusion(DEFAULT_FUSION.with_cascade(true));
-                for frame in 0..3 {
-                    let out = node_frame(&ctx, &mut composer, &mut node, &t, &scene);
+                node.set_fusion(cascade);
+                let mut up_node = GlowNode::new(g).unwrap();
+                up_node.set_fusion(cascade.with_up_cascade(true));
+                for frame in 0..6 {
+                    let node = if frame % 2 == 0 {
+                        &mut node
+                    } else {
+                        &mut up_node
+                    };
+                    let out = node_frame(&ctx, &mut composer, node, &t, &scene);
                     let diff = out
                         .iter()
                         .zip(&unfused)
@@ -1483,12 +1491,26 @@ fn cascade_matches_the_unfused_chain() {
                     let tail = f.iter().position(|l| l.starts_with("tail")).unwrap();
                     assert_eq!(d[0], format!("down1-{}", f[tail]), "{w}x{h} mips {mips}");
                     assert_eq!(d[1..], f[tail + 1..], "{w}x{h} mips {mips}");
+                    // the up cascade: an up chain writing U_2 and up1 become one dispatch
+                    let u = up_node.planned_dispatches();
+                    let mut want = d.clone();
+                    if let Some(i) = want.iter().position(|l| l == "up1") {
+                        if want[i - 1].starts_with("up") && want[i - 1].ends_with("-2") {
+                            let top = want[i - 1].trim_end_matches("-2").to_string();
+                            want.splice(i - 1..=i, [format!("{top}-1")]);
+                            up_cascades += 1;
+                        }
+                    }
+                    assert_eq!(u, want, "{w}x{h} mips {mips}");
                 } else {
                     assert_eq!(d, f, "{w}x{h} mips {mips}");
                 }
             }
         }
     }
-    assert!(cascades > 20, "{cascades}");
+    assert!(
+        cascades > 20 && up_cascades > 10,
+        "{cascades} {up_cascades}"
+    );
     println!("cascade against unfused: worst max diff / peak {worst:.2e}");
 }

@@ -44,6 +44,8 @@ struct Params {
     aux4_size: vec2<u32>,
     d_off: vec4<u32>,
     d_plane: u32,
+    up_pad: u32,
+    up0_size: vec2<u32>,
 }
 
 // down1's: src_size the target, dst_size D_0, inv_src, threshold, knee

@@ -332,6 +332,17 @@ pub fn bench_glow(
             ),
             ("default_cascade", DEFAULT_FUSION.with_cascade(true)),
             (
+                "default_cascade_up",
+                DEFAULT_FUSION.with_cascade(true).with_up_cascade(true),
+            ),
+            (
+                "default_cascade_up_tent2x",
+                DEFAULT_FUSION
+                    .with_cascade(true)
+                    .with_up_cascade(true)
+                    .with_tent_2x(true),
+            ),
+            (
                 "default_cascade_tent2x",
                 DEFAULT_FUSION.with_cascade(true).with_tent_2x(true),
             ),

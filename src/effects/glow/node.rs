@@ -58,8 +58,10 @@ pub struct BloomParams {
     /// After a cascade: the first word of its level buffer's b plane (its texel count); 0
     /// elsewhere.
     pub d_plane: u32,
-    /// Padding (the WGSL struct's size is a multiple of 16 bytes).
-    pub _pad: [u32; 3],
+    /// Padding.
+    pub up_pad: u32,
+    /// The up cascade (`UP_CASCADE`): the size of level 1 (`U_0`, texels); 0 elsewhere.
+    pub up0_size: [u32; 2],
 }
 
 /// Uniform of the classic passes. Must be kept in sync with `Params` in
@@ -206,6 +208,9 @@ enum Step {
     /// `Down1`, every down step and `Tail(k)` in one dispatch ([`BloomFusion::cascade`]):
     /// writes `U_k`, the `D` levels before `k` into its level buffer.
     Cascade(usize),
+    /// `UpChain(1, m)` (`.0` = m) and `Up(0)` in one dispatch after a cascade
+    /// ([`BloomFusion::up_cascade`]): writes `U_0`, `U_1` into its buffer.
+    UpCascade(usize),
 }
 
 impl Step {
@@ -222,6 +227,7 @@ impl Step {
             Step::UpChain(k, m) => format!("up{}-{}", k + m, k + 1),
             Step::Composite => "composite".into(),
             Step::Cascade(k) => format!("down1-tail{}-{}", k + 1, k + 2),
+            Step::UpCascade(m) => format!("up{}-1", m + 1),
         }
     }
 
@@ -245,6 +251,7 @@ impl Step {
             | Step::TailChain(k)
             | Step::Up(k)
             | Step::UpChain(k, _) => Some(k),
+            Step::UpCascade(_) => Some(0),
             _ => None,
         }
     }
@@ -318,6 +325,11 @@ pub struct BloomFusion {
     /// say; the up steps read the `D` levels from the cascade's buffer. Not with
     /// `max_mip_dimension` reducing level 1 further, `deep_tail` or `tail_chain`.
     pub cascade: bool,
+    /// With `cascade`, where its plan has an up chain writing `U_1` then `up1`: both in one
+    /// dispatch (`UP_CASCADE` in `wgsl/glow/bloom.wgsl`), each 32×32 tile of `U_0` run by the
+    /// workgroup whose `U_1` tile completes its inputs, as the cascade does (6 levels at
+    /// 1920×1080: `down1-tail5-6`, `up4-1`, `composite`).
+    pub up_cascade: bool,
 }
 
 /// The largest tail level (texels) [`BloomFusion::deep_tail`] takes: its 4×4 tiles, each
@@ -355,6 +367,7 @@ impl BloomFusion {
             tent_2x: false,
             sanitize_bits: false,
             cascade: false,
+            up_cascade: false,
         }
     }
 
@@ -393,6 +406,11 @@ impl BloomFusion {
             sanitize_bits,
             ..self
         }
+    }
+
+    /// `self` with `up_cascade` set.
+    pub const fn with_up_cascade(self, up_cascade: bool) -> Self {
+        Self { up_cascade, ..self }
     }
 
     /// `self` with `cascade` set.
@@ -530,6 +548,17 @@ fn bloom_steps(levels: &[[u32; 2]], f: BloomFusion) -> Vec<Step> {
         if let Some(i) = v.iter().position(|s| matches!(s, Step::Tail(_))) {
             if let Step::Tail(t) = v[i] {
                 v.splice(0..=i, [Step::Cascade(t)]);
+                if f.up_cascade {
+                    // the up chain writing U_1 and up1 after it
+                    if let Some(j) = v
+                        .windows(2)
+                        .position(|w| matches!(w, [Step::UpChain(1, _), Step::Up(0)]))
+                    {
+                        if let Step::UpChain(_, m) = v[j] {
+                            v.splice(j..j + 2, [Step::UpCascade(m)]);
+                        }
+                    }
+                }
             }
         }
     }
@@ -619,6 +648,8 @@ fn cascade_layout(levels: &[[u32; 2]], f: BloomFusion, t: usize) -> CascadeLayou
 /// A cascade's GPU resources (see [`CascadeLayout`]).
 struct CascadeRes {
     layout: CascadeLayout,
+    /// With [`Step::UpCascade`]: `U_1` (two word planes) and the `U_0` tiles' counters.
+    up: Option<(wgpu::Buffer, wgpu::Buffer)>,
     /// The `D` levels, two words a texel in two planes (rg, then b from word `texels`).
     levels: wgpu::Buffer,
     counters: wgpu::Buffer,
@@ -985,8 +1016,23 @@ impl GlowNode {
                     },
                 );
                 bytes += levels.size() + counters.size() + table.size();
+                let up = steps
+                    .iter()
+                    .any(|s| matches!(s, Step::UpCascade(_)))
+                    .then(|| {
+                        let [w1, h1] = key.levels[1];
+                        let [w0, h0] = key.levels[0];
+                        let u = storage("sfumato glow up cascade U_1", u64::from(w1 * h1) * 8);
+                        let c = storage(
+                            "sfumato glow up cascade counters",
+                            u64::from(w0.div_ceil(32) * h0.div_ceil(32)) * 4,
+                        );
+                        bytes += u.size() + c.size();
+                        (u, c)
+                    });
                 cascade = Some(CascadeRes {
                     layout,
+                    up,
                     levels,
                     counters,
                     table,
@@ -1267,6 +1313,19 @@ impl GlowNode {
                         self.pipeline(cx, format, &defs, "PASS_UP_CHAIN")
                     }
                     Step::Composite => self.pipeline(cx, format, &composite, "PASS_COMPOSITE"),
+                    Step::UpCascade(m) => {
+                        let mut defs = up_base.clone();
+                        defs.insert("UP_CASCADE", ShaderDef::Bool(true));
+                        if fusion.tent_2x {
+                            defs.insert("TENT_2X", ShaderDef::Bool(true));
+                        }
+                        match m {
+                            3 => defs.insert("UP_CHAIN3", ShaderDef::Bool(true)),
+                            4 => defs.insert("UP_CHAIN4", ShaderDef::Bool(true)),
+                            _ => None,
+                        };
+                        self.pipeline(cx, format, &defs, "PASS_UP_CHAIN")
+                    }
                     Step::Cascade(_) => {
                         let mut defs = base.clone();
                         defs.remove("D_BUF");
@@ -1504,6 +1563,20 @@ impl GlowNode {
                         }
                         (e, px_groups([w, h]), None)
                     }
+                    Step::UpCascade(m) => {
+                        let c = cascade.ok_or_else(not_prepared)?;
+                        let (ub, ucnt) = c.up.as_ref().ok_or_else(not_prepared)?;
+                        let e = vec![
+                            u,
+                            entry(2, tv(u_view(1 + m)?)),
+                            sampler_entry(),
+                            entry(11, c.levels.as_entire_binding()),
+                            entry(14, tv(u_view(0)?)),
+                            entry(15, ub.as_entire_binding()),
+                            entry(16, ucnt.as_entire_binding()),
+                        ];
+                        (e, workgroups_2d(levels[1][0], levels[1][1]), None)
+                    }
                     Step::Cascade(t) => {
                         let c = cascade.ok_or_else(not_prepared)?;
                         let mut e = vec![
@@ -1586,7 +1659,7 @@ impl GlowNode {
                             aux: [[u32; 2]; 4],
                             glow: f32,
                             base: f32,
-                            d: [u32; 4]| {
+                            d: ([u32; 4], [u32; 2])| {
                 let row = if res.key.mip_format == MipFormat::Rg11b10Ufloat {
                     padded_row(dst[0]) / 4
                 } else {
@@ -1606,9 +1679,10 @@ impl GlowNode {
                     aux2_size: aux[1],
                     aux3_size: aux[2],
                     aux4_size: aux[3],
-                    d_off: d,
-                    d_plane: if d == [0; 4] { 0 } else { plane },
-                    _pad: [0; 3],
+                    d_off: d.0,
+                    d_plane: plane,
+                    up_pad: 0,
+                    up0_size: d.1,
                 };
                 let start = buf.len();
                 buf.extend_from_slice(bytemuck::bytes_of(&u));
@@ -1626,11 +1700,13 @@ impl GlowNode {
             };
             for &step in &res.steps {
                 let none = [[0; 2]; 4];
+                // no level buffer offsets, no U_0 size
+                const NO_D: ([u32; 4], [u32; 2]) = ([0; 4], [0; 2]);
                 match step {
-                    Step::Down1 => push(size, levels[0], none, 0.0, 1.0, [0; 4]),
-                    Step::Down(k) => push(levels[k - 1], levels[k], none, 0.0, 1.0, [0; 4]),
+                    Step::Down1 => push(size, levels[0], none, 0.0, 1.0, NO_D),
+                    Step::Down(k) => push(levels[k - 1], levels[k], none, 0.0, 1.0, NO_D),
                     Step::TailChain(k) => {
-                        push(levels[k + 2], levels[k], aux(k, k + 5), 0.0, 1.0, [0; 4])
+                        push(levels[k + 2], levels[k], aux(k, k + 5), 0.0, 1.0, NO_D)
                     }
                     Step::DeepTail(k) => push(
                         levels[k - 2],
@@ -1638,16 +1714,33 @@ impl GlowNode {
                         [levels[k + 1], levels[k - 1], [0; 2], [0; 2]],
                         0.0,
                         1.0,
-                        [0; 4],
+                        NO_D,
                     ),
                     Step::DownPair(k) | Step::Tail(k) => {
-                        push(levels[k - 1], levels[k], aux(k, k + 2), 0.0, 1.0, [0; 4]);
+                        push(levels[k - 1], levels[k], aux(k, k + 2), 0.0, 1.0, NO_D);
                     }
-                    Step::Up(k) => push(levels[k + 1], levels[k], none, 0.0, 1.0, d_off(k)),
+                    Step::Up(k) => {
+                        push(levels[k + 1], levels[k], none, 0.0, 1.0, (d_off(k), [0; 2]))
+                    }
                     Step::UpChain(k, m) => {
-                        push(levels[k + m], levels[k], aux(k, k + m), 0.0, 1.0, d_off(k));
+                        push(
+                            levels[k + m],
+                            levels[k],
+                            aux(k, k + m),
+                            0.0,
+                            1.0,
+                            (d_off(k), [0; 2]),
+                        );
                     }
-                    Step::Cascade(_) => push(size, levels[0], none, 0.0, 1.0, [0; 4]),
+                    Step::UpCascade(m) => push(
+                        levels[1 + m],
+                        levels[1],
+                        aux(1, 1 + m),
+                        0.0,
+                        1.0,
+                        (d_off(1), levels[0]),
+                    ),
+                    Step::Cascade(_) => push(size, levels[0], none, 0.0, 1.0, NO_D),
                     Step::Composite => {
                         push(
                             levels[0],
@@ -1655,7 +1748,7 @@ impl GlowNode {
                             none,
                             p.intensity / n as f32,
                             p.base_scale(),
-                            [0; 4],
+                            NO_D,
                         );
                     }
                 }
