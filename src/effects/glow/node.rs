@@ -1296,12 +1296,14 @@ impl GlowNode {
                         let defs = if k == 0 { &up0 } else { &up };
                         self.pipeline(cx, format, defs, "PASS_UP")
                     }
-                    Step::UpChain(k, m) => {
-                        let mut defs = if k == 0 {
-                            direct.clone()
-                        } else {
-                            up_base.clone()
+                    Step::UpChain(_, m) | Step::UpCascade(m) => {
+                        let mut defs = match s {
+                            Step::UpChain(0, _) => direct.clone(),
+                            _ => up_base.clone(),
                         };
+                        if matches!(s, Step::UpCascade(_)) {
+                            defs.insert("UP_CASCADE", ShaderDef::Bool(true));
+                        }
                         if fusion.tent_2x {
                             defs.insert("TENT_2X", ShaderDef::Bool(true));
                         }
@@ -1313,19 +1315,6 @@ impl GlowNode {
                         self.pipeline(cx, format, &defs, "PASS_UP_CHAIN")
                     }
                     Step::Composite => self.pipeline(cx, format, &composite, "PASS_COMPOSITE"),
-                    Step::UpCascade(m) => {
-                        let mut defs = up_base.clone();
-                        defs.insert("UP_CASCADE", ShaderDef::Bool(true));
-                        if fusion.tent_2x {
-                            defs.insert("TENT_2X", ShaderDef::Bool(true));
-                        }
-                        match m {
-                            3 => defs.insert("UP_CHAIN3", ShaderDef::Bool(true)),
-                            4 => defs.insert("UP_CHAIN4", ShaderDef::Bool(true)),
-                            _ => None,
-                        };
-                        self.pipeline(cx, format, &defs, "PASS_UP_CHAIN")
-                    }
                     Step::Cascade(_) => {
                         let mut defs = base.clone();
                         defs.remove("D_BUF");
