@@ -828,10 +828,11 @@ fn max_rel_diff(a: &[[f32; 4]], b: &[[f32; 4]]) -> f64 {
 #[test]
 fn in_place_and_fallback_composites_agree() {
     let ctx = ctx();
-    if !ctx.color_read_write(F16) || !ctx.color_read_write(F32) {
-        eprintln!("skipped: this device cannot bind Rgba16Float/Rgba32Float read_write");
-        return;
-    }
+    // (a device without it would pass this test vacuously: lavapipe has it)
+    assert!(
+        ctx.color_read_write(F16) && ctx.color_read_write(F32),
+        "this test needs Rgba16Float and Rgba32Float storage read_write (lavapipe has both)"
+    );
     let with_nan = |w: u32, h: u32| {
         let mut v = bench_scene(w, h);
         for (i, p) in v.iter_mut().enumerate() {
@@ -1386,10 +1387,10 @@ fn bloom_workgroup_storage_fits_webgpu_default() {
 #[test]
 fn pass_timing_scope_is_one_bloom_pass() {
     let ctx = ctx();
-    if !ctx.has_timestamps() {
-        eprintln!("skipped: no timestamp queries on this device");
-        return;
-    }
+    assert!(
+        ctx.has_timestamps(),
+        "this test needs timestamp queries (lavapipe has them)"
+    );
     let mut composer = ShaderComposer::new().unwrap();
     let (w, h) = (64, 40);
     let target = Offscreen::new(&ctx.device, w, h, F16, false);
