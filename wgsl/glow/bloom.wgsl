@@ -55,31 +55,11 @@
 // Mip outputs: MIP_RG11B10 packs texels into a storage buffer (copied into the Rg11b10Ufloat
 // mip afterwards), otherwise rgba16float storage. Copy/color formats: COPY_RGBA32F, OUT_RGBA32F.
 // Workgroup storage stays within WebGPU's default 16 KiB (one array per channel).
-// Params must stay in sync with `BloomParams` in src/effects/glow/node.rs.
+// Params (sfumato::bloom) must stay in sync with `BloomParams` in src/effects/glow/node.rs.
 #import sfumato::math::F16_MAX
 #import sfumato::bloom::{
     sanitize_glow, sanitize_base, luma, tent_weights, clamp_to, region_texel, next_origin,
-    pack_rgb, unpack_rgb,
-}
-
-struct Params {
-    src_size: vec2<u32>,
-    dst_size: vec2<u32>,
-    inv_src: vec2<f32>,
-    glow_scale: f32,
-    base_scale: f32,
-    threshold: f32,
-    knee: f32,
-    row_words: u32,
-    first_factor: u32,
-    aux_size: vec2<u32>,
-    aux2_size: vec2<u32>,
-    aux3_size: vec2<u32>,
-    aux4_size: vec2<u32>,
-    d_off: vec4<u32>,
-    d_plane: u32,
-    up_pad: u32,
-    up0_size: vec2<u32>,
+    pack_rgb, unpack_rgb, Params,
 }
 
 @group(0) @binding(0) var<uniform> params: Params;

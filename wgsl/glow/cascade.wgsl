@@ -20,32 +20,12 @@
 // (rgba16float texture) for the up chain; the up steps read the D levels from the buffer
 // (D_BUF in bloom.wgsl).
 //
-// Params must stay in sync with `BloomParams` in src/effects/glow/node.rs, the stage table
-// with `cascade_stages` there.
+// Params (sfumato::bloom) must stay in sync with `BloomParams` in src/effects/glow/node.rs,
+// the stage table with `cascade_layout` there.
 #import sfumato::math::F16_MAX
 #import sfumato::bloom::{
     sanitize_glow, sanitize_base, luma, tent_weights, clamp_to, region_texel, next_origin, pack_rgb,
-    unpack_rgb,
-}
-
-struct Params {
-    src_size: vec2<u32>,
-    dst_size: vec2<u32>,
-    inv_src: vec2<f32>,
-    glow_scale: f32,
-    base_scale: f32,
-    threshold: f32,
-    knee: f32,
-    row_words: u32,
-    first_factor: u32,
-    aux_size: vec2<u32>,
-    aux2_size: vec2<u32>,
-    aux3_size: vec2<u32>,
-    aux4_size: vec2<u32>,
-    d_off: vec4<u32>,
-    d_plane: u32,
-    up_pad: u32,
-    up0_size: vec2<u32>,
+    unpack_rgb, Params,
 }
 
 // down1's: src_size the target, dst_size D_0, inv_src, threshold, knee

@@ -3,6 +3,28 @@
 #define_import_path sfumato::bloom
 #import sfumato::math::{is_finite_f32, F16_MAX}
 
+/// The uniform of every bloom pass (bloom.wgsl, cascade.wgsl). Must be kept in sync with
+/// `BloomParams` in src/effects/glow/node.rs (checked by the uniform-layout test).
+struct Params {
+    src_size: vec2<u32>,
+    dst_size: vec2<u32>,
+    inv_src: vec2<f32>,
+    glow_scale: f32,
+    base_scale: f32,
+    threshold: f32,
+    knee: f32,
+    row_words: u32,
+    first_factor: u32,
+    aux_size: vec2<u32>,
+    aux2_size: vec2<u32>,
+    aux3_size: vec2<u32>,
+    aux4_size: vec2<u32>,
+    d_off: vec4<u32>,
+    d_plane: u32,
+    up_pad: u32,
+    up0_size: vec2<u32>,
+}
+
 fn finite0(x: f32) -> f32 {
     return select(0.0, x, is_finite_f32(x));
 }

@@ -19,7 +19,7 @@ const CASCADE_SRC: &str = include_str!("../../../wgsl/glow/cascade.wgsl");
 const CLASSIC_PATH: &str = "wgsl/glow/classic.wgsl";
 const CLASSIC_SRC: &str = include_str!("../../../wgsl/glow/classic.wgsl");
 
-/// Uniform of one bloom pass. Must be kept in sync with `Params` in `wgsl/glow/bloom.wgsl`.
+/// Uniform of one bloom pass. Must be kept in sync with `Params` in `wgsl/glow/common.wgsl`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, bytemuck::Zeroable, bytemuck::Pod)]
 pub struct BloomParams {
