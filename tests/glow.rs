@@ -1353,6 +1353,14 @@ fn bloom_workgroup_storage_fits_webgpu_default() {
         ("PASS_UP", &["MIP_OUT", "D_BUF", "TENT_2X"][..]),
         ("PASS_UP_CHAIN", &["MIP_OUT", "UP_CHAIN3", "D_BUF"][..]),
         ("PASS_UP_CHAIN", &["MIP_OUT", "UP_CHAIN4", "D_BUF"][..]),
+        (
+            "PASS_UP_CHAIN",
+            &["MIP_OUT", "UP_CHAIN4", "D_BUF", "UP_CASCADE", "TENT_2X"][..],
+        ),
+        (
+            "PASS_UP_CHAIN",
+            &["MIP_OUT", "UP_CHAIN3", "D_BUF", "UP_CASCADE"][..],
+        ),
         ("PASS_CASCADE", &["KARIS", "THRESHOLD", "IN_PLACE"][..]),
         (
             "PASS_CASCADE",
