@@ -1227,6 +1227,7 @@ fn run_u0(c: vec2<u32>, li: u32) {
     for (var j = 0u; j < 4u; j++) {
         let x = c * 32u + vec2<u32>(li % 32u, li / 32u + 8u * j);
         if (all(x < params.up0_size)) {
+            // (D_0 at word 0 of the level buffer: cascade_layout puts it first)
             let d = dbuf_at(0u, params.up0_size.x, x);
             let u = clamp(d + tent_region(x, o, 20u, 0u), vec3<f32>(0.0), vec3<f32>(F16_MAX));
             textureStore(u0_out, vec2<i32>(x), vec4<f32>(u, 1.0));
@@ -1247,24 +1248,19 @@ fn up_cascade(p: vec2<u32>, li: u32) {
     let ty = (params.up0_size.y + 31u) / 32u;
     if (li == 0u) {
         var n = 0u;
-        // tiles c - 1 .. c + 1 of a parent p: the U_0 tiles whose footprint meets it
+        // the U_0 tiles whose footprint meets parent p: c = p - 1 .. p + 1 (footprint
+        // 16 c - 2 .. 16 c + 17 against the parent's 16 p .. 16 p + 15), those that exist
         let lo = vec2<u32>(max(vec2<i32>(p) - vec2<i32>(1), vec2<i32>(0)));
         let hi = min(p + vec2<u32>(1u), vec2<u32>(tx, ty) - vec2<u32>(1u));
         for (var cy = lo.y; cy <= hi.y; cy++) {
             for (var cx = lo.x; cx <= hi.x; cx++) {
-                let pc = vec2<i32>(i32(cx), i32(cy)) * 16;
-                // (footprint 16 c - 2 .. 16 c + 17 against the parent's 16 p .. 16 p + 15)
-                let p0 = vec2<i32>(p * 16u);
-                let meets = all(pc - vec2<i32>(2) <= p0 + vec2<i32>(15)) && all(pc + vec2<i32>(17) >= p0);
-                if (meets) {
-                    let need = up_parents(cx, params.dst_size.x) * up_parents(cy, params.dst_size.y);
-                    let idx = cy * tx + cx;
-                    let old = atomicAdd(&ucnt[idx], 1u);
-                    if (old + 1u == need) {
-                        atomicStore(&ucnt[idx], 0u);
-                        uq[n] = idx;
-                        n += 1u;
-                    }
+                let need = up_parents(cx, params.dst_size.x) * up_parents(cy, params.dst_size.y);
+                let idx = cy * tx + cx;
+                let old = atomicAdd(&ucnt[idx], 1u);
+                if (old + 1u == need) {
+                    atomicStore(&ucnt[idx], 0u);
+                    uq[n] = idx;
+                    n += 1u;
                 }
             }
         }

@@ -55,10 +55,10 @@ pub struct BloomParams {
     /// After a cascade (def `D_BUF`): the texel offsets of `D_k .. D_{k+3}` in its level
     /// buffer for the up steps writing `U_k`; 0 elsewhere.
     pub d_off: [u32; 4],
-    /// After a cascade: the first word of its level buffer's b plane (its texel count); 0
-    /// elsewhere.
+    /// In a plan with a cascade (every pass; the `D_BUF` ones read it): the first word of its
+    /// level buffer's b plane (its texel count); 0 without one.
     pub d_plane: u32,
-    /// Padding.
+    /// Padding (0).
     pub up_pad: u32,
     /// The up cascade (`UP_CASCADE`): the size of level 1 (`U_0`, texels); 0 elsewhere.
     pub up0_size: [u32; 2],
