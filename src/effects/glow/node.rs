@@ -323,12 +323,15 @@ pub struct BloomFusion {
     /// 1920×1080: `down1-tail5-6`, `up4-2`, `up1`, `composite`). The pairs, single levels and
     /// the tail take 8×8 tiles from the means grid whatever `small_tiles` and `means_grid`
     /// say; the up steps read the `D` levels from the cascade's buffer. Not with
-    /// `max_mip_dimension` reducing level 1 further, `deep_tail` or `tail_chain`.
+    /// `max_mip_dimension` reducing level 1 further, `deep_tail` or `tail_chain`. Measured
+    /// slower: on an H200 at 1920×1080, 0.1805 ms against 0.0672 for [`DEFAULT_FUSION`] in
+    /// the same run (BENCHMARKS.md).
     pub cascade: bool,
     /// With `cascade`, where its plan has an up chain writing `U_1` then `up1`: both in one
     /// dispatch (`UP_CASCADE` in `wgsl/glow/bloom.wgsl`), each 32×32 tile of `U_0` run by the
     /// workgroup whose `U_1` tile completes its inputs, as the cascade does (6 levels at
-    /// 1920×1080: `down1-tail5-6`, `up4-1`, `composite`).
+    /// 1920×1080: `down1-tail5-6`, `up4-1`, `composite`). Measured slower: on an H200,
+    /// `up4-1` takes 0.0466 ms against 0.0105 + 0.0105 for `up4-2` and `up1`.
     pub up_cascade: bool,
 }
 
@@ -473,7 +476,8 @@ impl BloomFusion {
 /// serial phases over every level-1 tile, and the other per-pass variants (`gather_once`,
 /// `px2`, `tail_grid`, `tail_chain`, `deep_tail`, `first_tall`) measured slower;
 /// `tail_tile4`, `tent_2x`, `sanitize_bits` and the tail without `tail_unroll` within the
-/// run-to-run spread (~1.5 µs).
+/// run-to-run spread (~1.5 µs); `cascade` and `up_cascade` (3 dispatches) 2.7× to 3.2×
+/// slower on an H200.
 #[doc(hidden)]
 pub const DEFAULT_FUSION: BloomFusion = BloomFusion::new(true, true, true, 3, false)
     .with_passes(false, true, false)
