@@ -624,6 +624,16 @@ fn main() -> sfumato::Result<()> {
         mips: 3,
         ..Glow::NATURAL
     };
+    // the shortest chains (down1 and the composite; one level between them): what the
+    // full-resolution passes and the scope cost without the small levels
+    let one = Glow {
+        mips: 1,
+        ..Glow::NATURAL
+    };
+    let two = Glow {
+        mips: 2,
+        ..Glow::NATURAL
+    };
     // (the other fusions' and per-pass variants' rows: docs/bench/overhead_efece87.csv)
     let p = BloomFusion::new(true, true, true, 3, false);
     let variants = [
@@ -690,33 +700,8 @@ fn main() -> sfumato::Result<()> {
                 .with_sanitize_bits(true),
             false,
         ),
-        (
-            "cascade",
-            Glow::NATURAL,
-            DEFAULT_FUSION.with_cascade(true),
-            false,
-        ),
-        (
-            "cascade_tent2x",
-            Glow::NATURAL,
-            DEFAULT_FUSION.with_cascade(true).with_tent_2x(true),
-            false,
-        ),
-        (
-            "cascade_up",
-            Glow::NATURAL,
-            DEFAULT_FUSION.with_cascade(true).with_up_cascade(true),
-            false,
-        ),
-        (
-            "cascade_up_tent2x",
-            Glow::NATURAL,
-            DEFAULT_FUSION
-                .with_cascade(true)
-                .with_up_cascade(true)
-                .with_tent_2x(true),
-            false,
-        ),
+        ("mips1", one, DEFAULT_FUSION, false),
+        ("mips2", two, DEFAULT_FUSION, false),
         ("mips3", three, DEFAULT_FUSION, false),
         ("mips3_unfused", three, BloomFusion::NONE, false),
     ];
@@ -746,12 +731,6 @@ fn main() -> sfumato::Result<()> {
     // (`Repeat`), its time / k against k = 1, for the default bloom and the fastest copy
     for (kind, g, fusion) in [
         ("natural", Glow::NATURAL, DEFAULT_FUSION),
-        ("cascade", Glow::NATURAL, DEFAULT_FUSION.with_cascade(true)),
-        (
-            "cascade_up",
-            Glow::NATURAL,
-            DEFAULT_FUSION.with_cascade(true).with_up_cascade(true),
-        ),
         ("natural_unfused", Glow::NATURAL, BloomFusion::NONE),
         (
             "deep_tall",

@@ -603,12 +603,6 @@ fn uniform_structs_match_wgsl() {
             std::mem::size_of::<BloomParams>(),
         ),
         (
-            "wgsl/glow/cascade.wgsl",
-            include_str!("../wgsl/glow/cascade.wgsl"),
-            "PASS_CASCADE",
-            std::mem::size_of::<BloomParams>(),
-        ),
-        (
             "wgsl/glow/classic.wgsl",
             include_str!("../wgsl/glow/classic.wgsl"),
             "PASS_BLUR",
@@ -1155,8 +1149,6 @@ fn fused_chain_matches_the_unfused_chain() {
                     .with_first_tall(true)
                     .with_tent_2x(true)
                     .with_sanitize_bits(true),
-                DEFAULT_FUSION.with_cascade(true).with_tent_2x(true),
-                BloomFusion::ALL.with_cascade(true),
             ] {
                 let mut node = GlowNode::new(g).unwrap();
                 node.set_fusion(fuse);
@@ -1274,7 +1266,6 @@ fn alternating_targets_keep_two_plans() {
 fn bloom_workgroup_storage_fits_webgpu_default() {
     let mut c = ShaderComposer::new().unwrap();
     let src = include_str!("../wgsl/glow/bloom.wgsl");
-    let cascade = include_str!("../wgsl/glow/cascade.wgsl");
     let limit = wgpu::Limits::default().max_compute_workgroup_storage_size;
     assert_eq!(limit, 16384);
     for (pass, extra) in [
@@ -1350,33 +1341,12 @@ fn bloom_workgroup_storage_fits_webgpu_default() {
             "PASS_DOWN_FIRST",
             &["MIP_OUT", "MEANS_13", "SANITIZE_BITS", "THRESHOLD", "KARIS"][..],
         ),
-        ("PASS_UP", &["MIP_OUT", "D_BUF", "TENT_2X"][..]),
-        ("PASS_UP_CHAIN", &["MIP_OUT", "UP_CHAIN3", "D_BUF"][..]),
-        ("PASS_UP_CHAIN", &["MIP_OUT", "UP_CHAIN4", "D_BUF"][..]),
-        (
-            "PASS_UP_CHAIN",
-            &["MIP_OUT", "UP_CHAIN4", "D_BUF", "UP_CASCADE", "TENT_2X"][..],
-        ),
-        (
-            "PASS_UP_CHAIN",
-            &["MIP_OUT", "UP_CHAIN3", "D_BUF", "UP_CASCADE"][..],
-        ),
-        ("PASS_CASCADE", &["KARIS", "THRESHOLD", "IN_PLACE"][..]),
-        (
-            "PASS_CASCADE",
-            &["SEPARATE_SOURCE", "MANUAL_BILINEAR", "COPY_RGBA32F"][..],
-        ),
     ] {
         let mut defs = ShaderDefs::new();
         for d in std::iter::once(&pass).chain(extra) {
             defs.insert(*d, ShaderDef::Bool(true));
         }
-        let m = if pass == "PASS_CASCADE" {
-            c.compose("wgsl/glow/cascade.wgsl", cascade, &defs)
-        } else {
-            c.compose("wgsl/glow/bloom.wgsl", src, &defs)
-        }
-        .unwrap();
+        let m = c.compose("wgsl/glow/bloom.wgsl", src, &defs).unwrap();
         let mut layouter = wgpu::naga::proc::Layouter::default();
         layouter.update(m.to_ctx()).unwrap();
         let bytes: u32 = m
@@ -1426,100 +1396,4 @@ fn pass_timing_scope_is_one_bloom_pass() {
     let keys: Vec<&str> = stats.keys().map(String::as_str).collect();
     println!("{keys:?}");
     assert_eq!(keys, ["glow", "glow/bloom"], "{keys:?}");
-}
-
-/// The cascade (`down1`, the down steps and the tail in one dispatch, each tile run by the
-/// workgroup that completes its inputs) against the unfused chain: every level count and the
-/// sizes whose tiles split unevenly (several tiles a stage, thin, odd), in place and with the
-/// copy and a threshold, over three frames each (its counters must return to 0 after each
-/// frame, or the next frame's tiles would run early or never); with the up cascade too.
-#[test]
-fn cascade_matches_the_unfused_chain() {
-    let ctx = ctx();
-    let mut composer = ShaderComposer::new().unwrap();
-    let mut worst = 0.0f64;
-    let (mut cascades, mut up_cascades) = (0, 0);
-    for (w, h) in [
-        (37, 21),
-        (131, 7),
-        (9, 140),
-        (96, 64),
-        (257, 131),
-        (515, 301),
-    ] {
-        let scene = bench_scene(w, h);
-        for (rw, threshold) in [(true, 0.0), (false, 0.8)] {
-            let mut t = Offscreen::new(&ctx.device, w, h, F16, false);
-            t.read_write = rw && ctx.color_read_write(F16);
-            for mips in [3, 4, 5, 6, 7, 8, 11] {
-                let g = Glow {
-                    mips,
-                    intensity: 1.0,
-                    threshold,
-                    ..Glow::NATURAL
-                };
-                let mut node = GlowNode::new(g).unwrap();
-                node.set_fusion(BloomFusion::NONE);
-                let unfused = node_frame(&ctx, &mut composer, &mut node, &t, &scene);
-                let peak = unfused
-                    .iter()
-                    .flat_map(|p| p[..3].iter().map(|&v| f64::from(v).abs()))
-                    .fold(1e-6, f64::max);
-                let cascade = DEFAULT_FUSION.with_cascade(true);
-                let mut node = GlowNode::new(g).unwrap();
-                node.set_fusion(cascade);
-                let mut up_node = GlowNode::new(g).unwrap();
-                up_node.set_fusion(cascade.with_up_cascade(true));
-                for frame in 0..6 {
-                    let node = if frame % 2 == 0 {
-                        &mut node
-                    } else {
-                        &mut up_node
-                    };
-                    let out = node_frame(&ctx, &mut composer, node, &t, &scene);
-                    let diff = out
-                        .iter()
-                        .zip(&unfused)
-                        .flat_map(|(a, b)| (0..3).map(move |c| f64::from(a[c] - b[c]).abs()))
-                        .fold(0.0, f64::max);
-                    assert!(out.iter().all(|p| p.iter().all(|v| v.is_finite())));
-                    let rel = diff / peak;
-                    worst = worst.max(rel);
-                    assert!(
-                        rel < 4e-3,
-                        "{w}x{h} mips {mips} rw {rw} frame {frame}: max diff {diff} of peak {peak}"
-                    );
-                }
-                // the default plan's dispatches after its tail, after one cascade dispatch
-                let d = node.planned_dispatches();
-                let mut fused = GlowNode::new(g).unwrap();
-                node_frame(&ctx, &mut composer, &mut fused, &t, &scene);
-                let f = fused.planned_dispatches();
-                if node.levels(w, h).len() >= 4 {
-                    cascades += 1;
-                    let tail = f.iter().position(|l| l.starts_with("tail")).unwrap();
-                    assert_eq!(d[0], format!("down1-{}", f[tail]), "{w}x{h} mips {mips}");
-                    assert_eq!(d[1..], f[tail + 1..], "{w}x{h} mips {mips}");
-                    // the up cascade: an up chain writing U_2 and up1 become one dispatch
-                    let u = up_node.planned_dispatches();
-                    let mut want = d.clone();
-                    if let Some(i) = want.iter().position(|l| l == "up1") {
-                        if want[i - 1].starts_with("up") && want[i - 1].ends_with("-2") {
-                            let top = want[i - 1].trim_end_matches("-2").to_string();
-                            want.splice(i - 1..=i, [format!("{top}-1")]);
-                            up_cascades += 1;
-                        }
-                    }
-                    assert_eq!(u, want, "{w}x{h} mips {mips}");
-                } else {
-                    assert_eq!(d, f, "{w}x{h} mips {mips}");
-                }
-            }
-        }
-    }
-    assert!(
-        cascades > 20 && up_cascades > 10,
-        "{cascades} {up_cascades}"
-    );
-    println!("cascade against unfused: worst max diff / peak {worst:.2e}");
 }

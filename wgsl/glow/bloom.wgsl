@@ -58,8 +58,7 @@
 // Params (sfumato::bloom) must stay in sync with `BloomParams` in src/effects/glow/node.rs.
 #import sfumato::math::F16_MAX
 #import sfumato::bloom::{
-    sanitize_glow, sanitize_base, luma, tent_weights, clamp_to, region_texel, next_origin,
-    pack_rgb, unpack_rgb, Params,
+    sanitize_glow, sanitize_base, luma, tent_weights, clamp_to, region_texel, next_origin, Params,
 }
 
 @group(0) @binding(0) var<uniform> params: Params;
@@ -746,12 +745,7 @@ fn fine_from_grid(f0: vec2<i32>, li: u32, size: vec2<u32>) {
 const REG_LEN: u32 = 144u;
 #endif
 #ifdef PASS_UP_CHAIN
-#ifdef UP_CASCADE
-// (the U_0 tiles' 20x20 texels of U_1 after the chain's regions)
-const REG_LEN: u32 = 400u;
-#else
 const REG_LEN: u32 = 308u;
-#endif
 #endif
 #ifdef PASS_TAIL_CHAIN
 const REG_LEN: u32 = 372u;
@@ -1082,28 +1076,12 @@ fn main(
 #ifndef PASS_COMPOSITE
 @group(0) @binding(2) var src: texture_2d<f32>;
 @group(0) @binding(5) var samp: sampler;
-#ifdef D_BUF
-// D_BUF (after the cascade): the D levels from its level buffer (pack_rgb's words in two
-// planes: rg from each level's texel offset in params.d_off, b from d_plane after it).
-@group(0) @binding(11) var<storage, read> dbuf: array<u32>;
-
-fn dbuf_at(off: u32, w: u32, x: vec2<u32>) -> vec3<f32> {
-    let i = off + x.y * w + x.x;
-    return unpack_rgb(vec2<u32>(dbuf[i], dbuf[params.d_plane + i]));
-}
-
-/// D_k (the level written) at `x`.
-fn d_at0(x: vec2<u32>) -> vec3<f32> {
-    return dbuf_at(params.d_off.x, params.dst_size.x, x);
-}
-#else
 @group(0) @binding(6) var add: texture_2d<f32>;
 
 /// D_k (the level written) at `x`.
 fn d_at0(x: vec2<u32>) -> vec3<f32> {
     return textureLoad(add, vec2<i32>(x), 0).rgb;
 }
-#endif
 
 /// tent3x3 of `src` (the coarser level) at texel `x` of the finer level: the tent of 9
 /// bilinear samples at p + {-1, 0, 1}^2 as 4 bilinear samples (tent_pairs).
@@ -1143,20 +1121,6 @@ fn px_out(x: vec2<u32>) {
 // src: U_{k+m}; add: D_k, add2: D_{k+1}, add3: D_{k+2}, add4: D_{k+3}; dst_size: level k,
 // aux_size, aux2_size, aux3_size: levels k+1, k+2, k+3. Regions in reg_*: U_{k+1} 12x12 from
 // index 0, U_{k+2} 10x10 from 144, U_{k+3} 8x8 from 244.
-#ifdef D_BUF
-/// D_{k+1}, D_{k+2}, D_{k+3} at `x`.
-fn d_at1(x: vec2<u32>) -> vec3<f32> {
-    return dbuf_at(params.d_off.y, params.aux_size.x, x);
-}
-
-fn d_at2(x: vec2<u32>) -> vec3<f32> {
-    return dbuf_at(params.d_off.z, params.aux2_size.x, x);
-}
-
-fn d_at3(x: vec2<u32>) -> vec3<f32> {
-    return dbuf_at(params.d_off.w, params.aux3_size.x, x);
-}
-#else
 @group(0) @binding(8) var add2: texture_2d<f32>;
 
 /// D_{k+1}, D_{k+2}, D_{k+3} at `x`.
@@ -1180,107 +1144,6 @@ fn d_at2(x: vec2<u32>) -> vec3<f32> {
 
 fn d_at3(x: vec2<u32>) -> vec3<f32> {
     return textureLoad(add4, vec2<i32>(x), 0).rgb;
-}
-#endif
-#endif
-
-#ifdef UP_CASCADE
-// UP_CASCADE (with D_BUF, k = 1, after the cascade): the chain's U_1 tiles (16x16) go to a
-// device-coherent buffer (two word planes as the cascade's levels: pack_rgb's rg, then b from
-// U_1's texel count) instead of a texture, and U_0 = D_0 + tent3x3(U_1) runs in the same
-// dispatch, 32x32 outputs a tile, in the workgroup whose U_1 tile completes the tile's inputs
-// (U_1 texels 16 c - 2 .. 16 c + 17 a side: the tiles c - 1 .. c + 1), as the cascade runs
-// its stages (cascade.wgsl): one atomic add a dependent tile, the counters reset by the
-// workgroup that completes them, storage barriers at device scope around them.
-@group(0) @binding(14) var u0_out: texture_storage_2d<rgba16float, write>;
-@group(0) @binding(15) var<storage, read_write> ub: array<atomic<u32>>;
-@group(0) @binding(16) var<storage, read_write> ucnt: array<atomic<u32>>;
-
-fn ub_store(x: vec2<u32>, v: vec3<f32>) {
-    let p = pack_rgb(clamp(v, vec3<f32>(0.0), vec3<f32>(F16_MAX)));
-    let i = x.y * params.dst_size.x + x.x;
-    atomicStore(&ub[i], p.x);
-    atomicStore(&ub[params.dst_size.x * params.dst_size.y + i], p.y);
-}
-
-fn ub_load(x: vec2<u32>) -> vec3<f32> {
-    let i = x.y * params.dst_size.x + x.x;
-    let n = params.dst_size.x * params.dst_size.y;
-    return unpack_rgb(vec2<u32>(atomicLoad(&ub[i]), atomicLoad(&ub[n + i])));
-}
-
-/// How many U_1 tiles (16 texels a side) U_0 tile `c`'s footprint 16 c - 2 .. 16 c + 17 meets
-/// along one axis of `len` texels.
-fn up_parents(c: u32, len: u32) -> u32 {
-    let lo = max(16 * i32(c) - 2, 0);
-    let hi = min(16 * i32(c) + 17, i32(len) - 1);
-    return u32(hi) / 16u - u32(lo) / 16u + 1u;
-}
-
-/// U_0 tile `c` (32x32 outputs, four rows of 8 per invocation) from the U_1 buffer.
-fn run_u0(c: vec2<u32>, li: u32) {
-    let o = vec2<i32>(c * 16u) - vec2<i32>(2);
-    for (var i = li; i < 400u; i += 256u) {
-        reg_st(i, ub_load(region_texel(i, 20u, o, params.dst_size)));
-    }
-    workgroupBarrier();
-    for (var j = 0u; j < 4u; j++) {
-        let x = c * 32u + vec2<u32>(li % 32u, li / 32u + 8u * j);
-        if (all(x < params.up0_size)) {
-            // (D_0 at word 0 of the level buffer: cascade_layout puts it first)
-            let d = dbuf_at(0u, params.up0_size.x, x);
-            let u = clamp(d + tent_region(x, o, 20u, 0u), vec3<f32>(0.0), vec3<f32>(F16_MAX));
-            textureStore(u0_out, vec2<i32>(x), vec4<f32>(u, 1.0));
-        }
-    }
-}
-
-var<workgroup> uq: array<u32, 16>;
-var<workgroup> uq_len: u32;
-var<workgroup> uq_cur: u32;
-
-/// After U_1 tile `p`: one count in each U_0 tile it feeds, then the U_0 tiles this
-/// completes, for the whole workgroup.
-fn up_cascade(p: vec2<u32>, li: u32) {
-    workgroupBarrier();
-    storageBarrier();
-    let tx = (params.up0_size.x + 31u) / 32u;
-    let ty = (params.up0_size.y + 31u) / 32u;
-    if (li == 0u) {
-        var n = 0u;
-        // the U_0 tiles whose footprint meets parent p: c = p - 1 .. p + 1 (footprint
-        // 16 c - 2 .. 16 c + 17 against the parent's 16 p .. 16 p + 15), those that exist
-        let lo = vec2<u32>(max(vec2<i32>(p) - vec2<i32>(1), vec2<i32>(0)));
-        let hi = min(p + vec2<u32>(1u), vec2<u32>(tx, ty) - vec2<u32>(1u));
-        for (var cy = lo.y; cy <= hi.y; cy++) {
-            for (var cx = lo.x; cx <= hi.x; cx++) {
-                let need = up_parents(cx, params.dst_size.x) * up_parents(cy, params.dst_size.y);
-                let idx = cy * tx + cx;
-                let old = atomicAdd(&ucnt[idx], 1u);
-                if (old + 1u == need) {
-                    atomicStore(&ucnt[idx], 0u);
-                    uq[n] = idx;
-                    n += 1u;
-                }
-            }
-        }
-        uq_len = n;
-    }
-    loop {
-        let n = workgroupUniformLoad(&uq_len);
-        if (n == 0u) {
-            break;
-        }
-        if (li == 0u) {
-            uq_cur = uq[n - 1u];
-            uq_len = n - 1u;
-        }
-        let c = workgroupUniformLoad(&uq_cur);
-        // acquire: the counted U_1 tiles' stores before this tile's loads
-        storageBarrier();
-        run_u0(vec2<u32>(c % tx, c / tx), li);
-        workgroupBarrier();
-    }
 }
 #endif
 
@@ -1330,18 +1193,11 @@ fn main(
 #endif
     workgroupBarrier();
     let x = a + lid.xy;
-#ifdef UP_CASCADE
-    if (all(x < params.dst_size)) {
-        ub_store(x, d_at0(x) + tent_region(x, o1, 12u, 0u));
-    }
-    up_cascade(wg.xy, li);
-#else
     if (any(x >= params.dst_size)) {
         return;
     }
     let base = d_at0(x);
     write_mip(x, base + tent_region(x, o1, 12u, 0u));
-#endif
 }
 #endif
 

@@ -1,9 +1,9 @@
-// Pure helpers of the bloom shaders (bloom.wgsl, cascade.wgsl): sanitizing, luma, the tent's
+// Pure helpers of the bloom shaders (bloom.wgsl): sanitizing, luma, the tent's
 // texel weights, clamped level coordinates and the regions of coarser levels.
 #define_import_path sfumato::bloom
 #import sfumato::math::{is_finite_f32, F16_MAX}
 
-/// The uniform of every bloom pass (bloom.wgsl, cascade.wgsl). Must be kept in sync with
+/// The uniform of every bloom pass (bloom.wgsl). Must be kept in sync with
 /// `BloomParams` in src/effects/glow/node.rs (checked by the uniform-layout test).
 struct Params {
     src_size: vec2<u32>,
@@ -19,10 +19,6 @@ struct Params {
     aux2_size: vec2<u32>,
     aux3_size: vec2<u32>,
     aux4_size: vec2<u32>,
-    d_off: vec4<u32>,
-    d_plane: u32,
-    up_pad: u32,
-    up0_size: vec2<u32>,
 }
 
 fn finite0(x: f32) -> f32 {
@@ -67,35 +63,4 @@ fn region_texel(n: u32, w: u32, o: vec2<i32>, size: vec2<u32>) -> vec2<u32> {
 /// The origin of the region of the next coarser level under a region from `o`.
 fn next_origin(o: vec2<i32>) -> vec2<i32> {
     return ((2 * o - vec2<i32>(1)) >> vec2<u32>(2u)) - vec2<i32>(1);
-}
-
-/// The binary16 bits of `v` in [0, F16_MAX] (finite, non-negative), rounded to nearest even
-/// (what an Rgba16Float store keeps; no f16 capability needed).
-fn f16_bits(v: f32) -> u32 {
-    let b = bitcast<u32>(v);
-    let e = i32(b >> 23u) - 112;
-    let m = b & 0x7fffffu;
-    let r = (u32(max(e, 0)) << 10u) | (m >> 13u);
-    let rem = m & 0x1fffu;
-    let up = u32(rem > 0x1000u || (rem == 0x1000u && (r & 1u) == 1u));
-    // below 2^-14 the f16 is subnormal: v * 2^24 rounded (half to even; 2^-14 itself gives
-    // the smallest normal's bits)
-    return select(r + up, u32(round(v * 16777216.0)), e <= 0);
-}
-
-/// The value of non-negative binary16 bits `h` (f16_bits' inverse on its range).
-fn f16_value(h: u32) -> f32 {
-    let e = (h >> 10u) & 0x1fu;
-    let m = h & 0x3ffu;
-    return select(bitcast<f32>(((e + 112u) << 23u) | (m << 13u)), f32(m) * (1.0 / 16777216.0), e == 0u);
-}
-
-/// An rgb texel as two words (f16 bits of r | g << 16, of b), values in [0, F16_MAX].
-fn pack_rgb(c: vec3<f32>) -> vec2<u32> {
-    return vec2<u32>(f16_bits(c.x) | (f16_bits(c.y) << 16u), f16_bits(c.z));
-}
-
-/// pack_rgb's inverse.
-fn unpack_rgb(w: vec2<u32>) -> vec3<f32> {
-    return vec3<f32>(f16_value(w.x & 0xffffu), f16_value(w.x >> 16u), f16_value(w.y));
 }

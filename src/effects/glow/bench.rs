@@ -218,7 +218,11 @@ pub fn bench_glow(
     let (taps, radii, mips): (&[u32], &[f32], &[u32]) = if cfg.quick {
         (&[13], &[], &[6])
     } else {
-        (&[7, 13, 25, 49], &[4.0, 16.0, 32.0], &[3, 4, 5, 6, 7, 8])
+        (
+            &[7, 13, 25, 49],
+            &[4.0, 16.0, 32.0],
+            &[1, 2, 3, 4, 5, 6, 7, 8],
+        )
     };
     for &t in taps {
         settings.push((
@@ -329,29 +333,6 @@ pub fn bench_glow(
             (
                 "default_tall_tail4",
                 DEFAULT_FUSION.with_first_tall(true).with_tail_tile4(true),
-            ),
-            ("default_cascade", DEFAULT_FUSION.with_cascade(true)),
-            (
-                "default_cascade_up",
-                DEFAULT_FUSION.with_cascade(true).with_up_cascade(true),
-            ),
-            (
-                "default_cascade_up_tent2x",
-                DEFAULT_FUSION
-                    .with_cascade(true)
-                    .with_up_cascade(true)
-                    .with_tent_2x(true),
-            ),
-            (
-                "default_cascade_tent2x",
-                DEFAULT_FUSION.with_cascade(true).with_tent_2x(true),
-            ),
-            (
-                "default_cascade_tent2x_sanbits",
-                DEFAULT_FUSION
-                    .with_cascade(true)
-                    .with_tent_2x(true)
-                    .with_sanitize_bits(true),
             ),
         ] {
             settings.push(("bloom_fusion".into(), name.into(), Glow::NATURAL, fusion));

@@ -14,8 +14,6 @@ use super::settings::{
 
 const BLOOM_PATH: &str = "wgsl/glow/bloom.wgsl";
 const BLOOM_SRC: &str = include_str!("../../../wgsl/glow/bloom.wgsl");
-const CASCADE_PATH: &str = "wgsl/glow/cascade.wgsl";
-const CASCADE_SRC: &str = include_str!("../../../wgsl/glow/cascade.wgsl");
 const CLASSIC_PATH: &str = "wgsl/glow/classic.wgsl";
 const CLASSIC_SRC: &str = include_str!("../../../wgsl/glow/classic.wgsl");
 
@@ -52,16 +50,6 @@ pub struct BloomParams {
     pub aux3_size: [u32; 2],
     /// The last level in the tail chain (texels); 0 elsewhere.
     pub aux4_size: [u32; 2],
-    /// After a cascade (def `D_BUF`): the texel offsets of `D_k .. D_{k+3}` in its level
-    /// buffer for the up steps writing `U_k`; 0 elsewhere.
-    pub d_off: [u32; 4],
-    /// In a plan with a cascade (every pass; the `D_BUF` ones read it): the first word of its
-    /// level buffer's b plane (its texel count); 0 without one.
-    pub d_plane: u32,
-    /// Padding (0).
-    pub up_pad: u32,
-    /// The up cascade (`UP_CASCADE`): the size of level 1 (`U_0`, texels); 0 elsewhere.
-    pub up0_size: [u32; 2],
 }
 
 /// Uniform of the classic passes. Must be kept in sync with `Params` in
@@ -163,8 +151,6 @@ struct Resources {
     down: Vec<Option<wgpu::Texture>>,
     up: Vec<Option<wgpu::Texture>>,
     staging: Option<wgpu::Buffer>,
-    /// The cascade's buffers (a plan with [`Step::Cascade`]).
-    cascade: Option<CascadeRes>,
     uniform: wgpu::Buffer,
     bytes: u64,
 }
@@ -205,12 +191,6 @@ enum Step {
     UpChain(usize, usize),
     /// The color plus `tent(U_0)` (`D_0` with one level).
     Composite,
-    /// `Down1`, every down step and `Tail(k)` in one dispatch ([`BloomFusion::cascade`]):
-    /// writes `U_k`, the `D` levels before `k` into its level buffer.
-    Cascade(usize),
-    /// `UpChain(1, m)` (`.0` = m) and `Up(0)` in one dispatch after a cascade
-    /// ([`BloomFusion::up_cascade`]): writes `U_0`, `U_1` into its buffer.
-    UpCascade(usize),
 }
 
 impl Step {
@@ -226,8 +206,6 @@ impl Step {
             Step::Up(k) => format!("up{}", k + 1),
             Step::UpChain(k, m) => format!("up{}-{}", k + m, k + 1),
             Step::Composite => "composite".into(),
-            Step::Cascade(k) => format!("down1-tail{}-{}", k + 1, k + 2),
-            Step::UpCascade(m) => format!("up{}-1", m + 1),
         }
     }
 
@@ -246,12 +224,10 @@ impl Step {
     fn writes_up(self) -> Option<usize> {
         match self {
             Step::Tail(k)
-            | Step::Cascade(k)
             | Step::DeepTail(k)
             | Step::TailChain(k)
             | Step::Up(k)
             | Step::UpChain(k, _) => Some(k),
-            Step::UpCascade(_) => Some(0),
             _ => None,
         }
     }
@@ -316,23 +292,6 @@ pub struct BloomFusion {
     /// F16_MAX's) instead of a finiteness test and a clamp, and the in-place composite's
     /// Rgba16Float color by its finiteness test alone: the same values, fewer instructions.
     pub sanitize_bits: bool,
-    /// Where the plan has a tail: `down1`, the down steps and the tail in one dispatch
-    /// (`wgsl/glow/cascade.wgsl`): each tile of a level runs as soon as the tiles it reads are
-    /// written, in the workgroup that wrote the last of them (atomic counters, no waiting), so
-    /// the small levels overlap `down1` and three dependent dispatches go (6 levels at
-    /// 1920×1080: `down1-tail5-6`, `up4-2`, `up1`, `composite`). The pairs, single levels and
-    /// the tail take 8×8 tiles from the means grid whatever `small_tiles` and `means_grid`
-    /// say; the up steps read the `D` levels from the cascade's buffer. Not with
-    /// `max_mip_dimension` reducing level 1 further, `deep_tail` or `tail_chain`. Measured
-    /// slower: on an H200 at 1920×1080, 0.1805 ms against 0.0672 for [`DEFAULT_FUSION`] in
-    /// the same run (BENCHMARKS.md).
-    pub cascade: bool,
-    /// With `cascade`, where its plan has an up chain writing `U_1` then `up1`: both in one
-    /// dispatch (`UP_CASCADE` in `wgsl/glow/bloom.wgsl`), each 32×32 tile of `U_0` run by the
-    /// workgroup whose `U_1` tile completes its inputs, as the cascade does (6 levels at
-    /// 1920×1080: `down1-tail5-6`, `up4-1`, `composite`). Measured slower: on an H200,
-    /// `up4-1` takes 0.0466 ms against 0.0105 + 0.0105 for `up4-2` and `up1`.
-    pub up_cascade: bool,
 }
 
 /// The largest tail level (texels) [`BloomFusion::deep_tail`] takes: its 4×4 tiles, each
@@ -369,8 +328,6 @@ impl BloomFusion {
             deep_tail: false,
             tent_2x: false,
             sanitize_bits: false,
-            cascade: false,
-            up_cascade: false,
         }
     }
 
@@ -409,16 +366,6 @@ impl BloomFusion {
             sanitize_bits,
             ..self
         }
-    }
-
-    /// `self` with `up_cascade` set.
-    pub const fn with_up_cascade(self, up_cascade: bool) -> Self {
-        Self { up_cascade, ..self }
-    }
-
-    /// `self` with `cascade` set.
-    pub const fn with_cascade(self, cascade: bool) -> Self {
-        Self { cascade, ..self }
     }
 
     /// `self` with `tent_2x` set.
@@ -476,8 +423,8 @@ impl BloomFusion {
 /// serial phases over every level-1 tile, and the other per-pass variants (`gather_once`,
 /// `px2`, `tail_grid`, `tail_chain`, `deep_tail`, `first_tall`) measured slower;
 /// `tail_tile4`, `tent_2x`, `sanitize_bits` and the tail without `tail_unroll` within the
-/// run-to-run spread (~1.5 µs); `cascade` and `up_cascade` (3 dispatches) 2.7× to 3.2×
-/// slower on an H200.
+/// run-to-run spread (~1.5 µs). (A cascade of `down1` through the tail in one dispatch, tiles
+/// handed on by atomic counters, measured 2.7× to 3.2× slower on an H200 and was removed.)
 #[doc(hidden)]
 pub const DEFAULT_FUSION: BloomFusion = BloomFusion::new(true, true, true, 3, false)
     .with_passes(false, true, false)
@@ -547,25 +494,6 @@ fn bloom_steps(levels: &[[u32; 2]], f: BloomFusion) -> Vec<Step> {
         }
     }
     v.push(Step::Composite);
-    if f.cascade && !deep && !(f.tail_chain && f.small_tiles) {
-        // down1, the down steps and the tail in one dispatch
-        if let Some(i) = v.iter().position(|s| matches!(s, Step::Tail(_))) {
-            if let Step::Tail(t) = v[i] {
-                v.splice(0..=i, [Step::Cascade(t)]);
-                if f.up_cascade {
-                    // the up chain writing U_1 and up1 after it
-                    if let Some(j) = v
-                        .windows(2)
-                        .position(|w| matches!(w, [Step::UpChain(1, _), Step::Up(0)]))
-                    {
-                        if let Step::UpChain(_, m) = v[j] {
-                            v.splice(j..j + 2, [Step::UpCascade(m)]);
-                        }
-                    }
-                }
-            }
-        }
-    }
     if f.tail_chain && f.small_tiles {
         // the tail and an up chain of 3 right after it share a dispatch
         if let Some(i) = v
@@ -578,86 +506,6 @@ fn bloom_steps(levels: &[[u32; 2]], f: BloomFusion) -> Vec<Step> {
         }
     }
     v
-}
-
-/// Most stages of a [`Step::Cascade`] (its stage table holds 4 `vec4<u32>` a stage).
-const CASCADE_MAX_STAGES: usize = 16;
-
-/// The stage table, counters and level buffer layout of a [`Step::Cascade`]. Must stay in
-/// sync with `stages` in `wgsl/glow/cascade.wgsl`.
-#[derive(Clone, Debug, PartialEq, Eq)]
-struct CascadeLayout {
-    /// 16 words a stage: (kind, tiles x, tiles y, first counter), (read level w, h, texel
-    /// offset, 0), (level w, h, offset, 0), (second level w, h, offset, 0); kinds 0 down1, 1
-    /// pair, 2 single level, 3 tail. Word 7 (stage 0 reads no level): `texels`.
-    table: Vec<u32>,
-    /// Counters (one per tile of every stage after the first).
-    counters: u32,
-    /// Texel offset of each `D` level the buffer holds (levels before the tail's).
-    offsets: Vec<u32>,
-    /// Texels the buffer holds.
-    texels: u32,
-}
-
-/// The cascade of an `n`-level chain whose tail writes `U_t`: the steps it replaces
-/// ([`bloom_steps`] without `cascade`) as stages.
-fn cascade_layout(levels: &[[u32; 2]], f: BloomFusion, t: usize) -> CascadeLayout {
-    let mut offsets = Vec::with_capacity(t);
-    let mut texels = 0u32;
-    for l in &levels[..t] {
-        offsets.push(texels);
-        texels += l[0] * l[1];
-    }
-    let off = |k: usize| offsets.get(k).copied().unwrap_or(0);
-    let lvl = |k: usize| -> [u32; 4] {
-        let [w, h] = levels.get(k).copied().unwrap_or([0, 0]);
-        [w, h, off(k), 0]
-    };
-    let mut table = Vec::with_capacity(16 * CASCADE_MAX_STAGES);
-    let mut counters = 0u32;
-    let [w0, h0] = levels[0];
-    table.extend([0, w0.div_ceil(32), h0.div_ceil(8), 0]);
-    // (stage 0 reads no level: its word 7 holds the b plane's start)
-    table.extend([0, 0, 0, texels]);
-    table.extend(lvl(0));
-    table.extend([0; 4]);
-    for s in bloom_steps(levels, f.with_cascade(false)) {
-        let (kind, tiled, k) = match s {
-            Step::DownPair(k) => (1, levels[k + 1], k),
-            Step::Down(k) => (2, levels[k], k),
-            Step::Tail(k) => (3, levels[k], k),
-            _ => continue,
-        };
-        let tile = if kind == 2 { 16 } else { 8 };
-        let (tx, ty) = (tiled[0].div_ceil(tile), tiled[1].div_ceil(tile));
-        table.extend([kind, tx, ty, counters]);
-        table.extend(lvl(k - 1));
-        table.extend(lvl(k));
-        table.extend(lvl(k + 1));
-        counters += tx * ty;
-        if kind == 3 {
-            break;
-        }
-    }
-    debug_assert!(table.len() <= 16 * CASCADE_MAX_STAGES);
-    table.resize(16 * CASCADE_MAX_STAGES, 0);
-    CascadeLayout {
-        table,
-        counters,
-        offsets,
-        texels,
-    }
-}
-
-/// A cascade's GPU resources (see [`CascadeLayout`]).
-struct CascadeRes {
-    layout: CascadeLayout,
-    /// With [`Step::UpCascade`]: `U_1` (two word planes) and the `U_0` tiles' counters.
-    up: Option<(wgpu::Buffer, wgpu::Buffer)>,
-    /// The `D` levels, two words a texel in two planes (rg, then b from word `texels`).
-    levels: wgpu::Buffer,
-    counters: wgpu::Buffer,
-    table: wgpu::Buffer,
 }
 
 /// One dispatch of a planned pass.
@@ -937,7 +785,6 @@ impl GlowNode {
             view
         });
         let (mut down, mut up, mut staging) = (Vec::new(), Vec::new(), None);
-        let mut cascade = None;
         let (mut down_views, mut up_views) = (Vec::new(), Vec::new());
         let mut steps = Vec::new();
         let slots;
@@ -994,54 +841,6 @@ impl GlowNode {
                 }));
                 bytes += size;
             }
-            if let Some(&Step::Cascade(t)) = steps.first() {
-                let layout = cascade_layout(&key.levels, key.fusion, t);
-                let storage = |label: &'static str, size: u64| {
-                    device.create_buffer(&wgpu::BufferDescriptor {
-                        label: Some(label),
-                        size: size.max(4),
-                        usage: wgpu::BufferUsages::STORAGE,
-                        mapped_at_creation: false,
-                    })
-                };
-                // (wgpu zero-fills new buffers: every counter starts at 0 and the cascade
-                // leaves it at 0)
-                let levels = storage("sfumato glow cascade levels", u64::from(layout.texels) * 8);
-                let counters = storage(
-                    "sfumato glow cascade counters",
-                    u64::from(layout.counters) * 4,
-                );
-                let table = wgpu::util::DeviceExt::create_buffer_init(
-                    device,
-                    &wgpu::util::BufferInitDescriptor {
-                        label: Some("sfumato glow cascade stages"),
-                        contents: bytemuck::cast_slice(&layout.table),
-                        usage: wgpu::BufferUsages::UNIFORM,
-                    },
-                );
-                bytes += levels.size() + counters.size() + table.size();
-                let up = steps
-                    .iter()
-                    .any(|s| matches!(s, Step::UpCascade(_)))
-                    .then(|| {
-                        let [w1, h1] = key.levels[1];
-                        let [w0, h0] = key.levels[0];
-                        let u = storage("sfumato glow up cascade U_1", u64::from(w1 * h1) * 8);
-                        let c = storage(
-                            "sfumato glow up cascade counters",
-                            u64::from(w0.div_ceil(32) * h0.div_ceil(32)) * 4,
-                        );
-                        bytes += u.size() + c.size();
-                        (u, c)
-                    });
-                cascade = Some(CascadeRes {
-                    layout,
-                    up,
-                    levels,
-                    counters,
-                    table,
-                });
-            }
             slots = steps.len() as u64;
         } else {
             slots = (std::mem::size_of::<ClassicParams>() as u64).div_ceil(SLOT);
@@ -1062,7 +861,6 @@ impl GlowNode {
             down,
             up,
             staging,
-            cascade,
             uniform,
             bytes,
         });
@@ -1088,19 +886,13 @@ impl GlowNode {
                 ShaderDef::Bool(true),
             );
             (CLASSIC_PATH, CLASSIC_SRC)
-        } else if pass == "PASS_CASCADE" {
-            // (its def kept: the key of a pipeline of its own)
-            defs.remove("MIP_RG11B10");
-            defs.remove("FIRST_BOX");
-            (CASCADE_PATH, CASCADE_SRC)
         } else {
             if pass != "PASS_COMPOSITE" {
                 defs.insert("MIP_OUT", ShaderDef::Bool(true));
             }
             (BLOOM_PATH, BLOOM_SRC)
         };
-        // the cascade starts with down1 (its defs)
-        let first = pass == "PASS_DOWN_FIRST" || pass == "PASS_CASCADE";
+        let first = pass == "PASS_DOWN_FIRST";
         // Keep only the defs a pass reads, so equal passes share one pipeline.
         if !first {
             defs.remove("KARIS");
@@ -1258,17 +1050,8 @@ impl GlowNode {
                 first.insert("UNROLL", ShaderDef::Bool(true));
             }
             let mut composite = base.clone();
-            // after a cascade the up steps read the D levels from its buffer
-            let d_buf = matches!(steps.first(), Some(Step::Cascade(_)));
-            if d_buf {
-                direct.insert("D_BUF", ShaderDef::Bool(true));
-            }
-            let mut up_base = base.clone();
-            if d_buf {
-                up_base.insert("D_BUF", ShaderDef::Bool(true));
-            }
             // the single up steps (U_0 stored directly)
-            let (mut up0, mut up) = (direct.clone(), up_base.clone());
+            let (mut up0, mut up) = (direct.clone(), base.clone());
             if fusion.px2 {
                 for d in [&mut composite, &mut up0, &mut up] {
                     d.insert("PX2", ShaderDef::Bool(true));
@@ -1300,14 +1083,8 @@ impl GlowNode {
                         let defs = if k == 0 { &up0 } else { &up };
                         self.pipeline(cx, format, defs, "PASS_UP")
                     }
-                    Step::UpChain(_, m) | Step::UpCascade(m) => {
-                        let mut defs = match s {
-                            Step::UpChain(0, _) => direct.clone(),
-                            _ => up_base.clone(),
-                        };
-                        if matches!(s, Step::UpCascade(_)) {
-                            defs.insert("UP_CASCADE", ShaderDef::Bool(true));
-                        }
+                    Step::UpChain(k, m) => {
+                        let mut defs = if k == 0 { direct.clone() } else { base.clone() };
                         if fusion.tent_2x {
                             defs.insert("TENT_2X", ShaderDef::Bool(true));
                         }
@@ -1319,11 +1096,6 @@ impl GlowNode {
                         self.pipeline(cx, format, &defs, "PASS_UP_CHAIN")
                     }
                     Step::Composite => self.pipeline(cx, format, &composite, "PASS_COMPOSITE"),
-                    Step::Cascade(_) => {
-                        let mut defs = base.clone();
-                        defs.remove("D_BUF");
-                        self.pipeline(cx, format, &defs, "PASS_CASCADE")
-                    }
                 })
                 .collect::<Result<_>>()?
         };
@@ -1411,14 +1183,6 @@ impl GlowNode {
                 }
             };
             let sampler_entry = || entry(5, wgpu::BindingResource::Sampler(&sampler));
-            let cascade = res.cascade.as_ref();
-            // D_k for an up step: its texture, or the cascade's level buffer (binding 11)
-            let d_entry = |binding: u32, k: usize| -> Result<wgpu::BindGroupEntry<'_>> {
-                match cascade {
-                    Some(c) => Ok(entry(11, c.levels.as_entire_binding())),
-                    None => Ok(entry(binding, tv(d_view(k)?))),
-                }
-            };
             for (i, (&step, pipe)) in steps.iter().zip(&pipes).enumerate() {
                 let u = entry(0, slot(i as u64, psize));
                 let (e, groups, copy_to) = match step {
@@ -1519,7 +1283,7 @@ impl GlowNode {
                                 entry(1, out),
                                 entry(2, tv(u_view(k + 1)?)),
                                 sampler_entry(),
-                                d_entry(6, k)?,
+                                entry(6, tv(d_view(k)?)),
                             ],
                             px_groups(levels[k]),
                             (rg && k > 0).then_some((Chain::Up, k as u32, levels[k])),
@@ -1531,14 +1295,11 @@ impl GlowNode {
                             entry(1, tv(u_view(k)?)),
                             entry(2, tv(u_view(k + m)?)),
                             sampler_entry(),
-                            d_entry(6, k)?,
+                            entry(6, tv(d_view(k)?)),
                         ];
-                        // D_{k+1}..D_{k+m−1} at bindings 8, 9, 10 (all in binding 11 after a
-                        // cascade)
-                        if cascade.is_none() {
-                            for j in 1..m {
-                                e.push(entry(7 + j as u32, tv(d_view(k + j)?)));
-                            }
+                        // D_{k+1}..D_{k+m−1} at bindings 8, 9, 10
+                        for j in 1..m {
+                            e.push(entry(7 + j as u32, tv(d_view(k + j)?)));
                         }
                         (e, workgroups_2d(levels[k][0], levels[k][1]), None)
                     }
@@ -1555,43 +1316,6 @@ impl GlowNode {
                             e.push(entry(3, tv(c)));
                         }
                         (e, px_groups([w, h]), None)
-                    }
-                    Step::UpCascade(m) => {
-                        let c = cascade.ok_or_else(not_prepared)?;
-                        let (ub, ucnt) = c.up.as_ref().ok_or_else(not_prepared)?;
-                        let e = vec![
-                            u,
-                            entry(2, tv(u_view(1 + m)?)),
-                            sampler_entry(),
-                            entry(11, c.levels.as_entire_binding()),
-                            entry(14, tv(u_view(0)?)),
-                            entry(15, ub.as_entire_binding()),
-                            entry(16, ucnt.as_entire_binding()),
-                        ];
-                        (e, workgroups_2d(levels[1][0], levels[1][1]), None)
-                    }
-                    Step::Cascade(t) => {
-                        let c = cascade.ok_or_else(not_prepared)?;
-                        let mut e = vec![
-                            u,
-                            entry(1, tv(u_view(t)?)),
-                            entry(2, tv(source_view)),
-                            entry(11, c.levels.as_entire_binding()),
-                            entry(12, c.counters.as_entire_binding()),
-                            entry(13, c.table.as_entire_binding()),
-                        ];
-                        if let Some(cv) = copy_view {
-                            e.push(entry(4, tv(cv)));
-                            if key.source.is_some() {
-                                e.push(entry(3, tv(&key.color)));
-                            }
-                        }
-                        if !base.contains_key("MANUAL_BILINEAR") {
-                            e.push(sampler_entry());
-                        }
-                        // 32x8 outputs of D_0 per workgroup
-                        let groups = [levels[0][0].div_ceil(32), levels[0][1].div_ceil(8), 1];
-                        (e, groups, None)
                     }
                 };
                 passes.push(single(dispatch(step.label(), pipe, &e, groups), copy_to));
@@ -1641,46 +1365,32 @@ impl GlowNode {
             let levels = &res.key.levels;
             let n = levels.len();
             let first_factor = first_mip_factor(size[0], size[1], p.max_mip_dimension);
-            // the cascade's D level offsets from level k (the up steps after it)
-            let offsets = res.cascade.as_ref().map(|c| &c.layout.offsets);
-            let plane = res.cascade.as_ref().map_or(0, |c| c.layout.texels);
-            let d_off = |k: usize| -> [u32; 4] {
-                std::array::from_fn(|j| offsets.and_then(|o| o.get(k + j)).copied().unwrap_or(0))
-            };
-            let mut push = |src: [u32; 2],
-                            dst: [u32; 2],
-                            aux: [[u32; 2]; 4],
-                            glow: f32,
-                            base: f32,
-                            d: ([u32; 4], [u32; 2])| {
-                let row = if res.key.mip_format == MipFormat::Rg11b10Ufloat {
-                    padded_row(dst[0]) / 4
-                } else {
-                    0
+            let mut push =
+                |src: [u32; 2], dst: [u32; 2], aux: [[u32; 2]; 4], glow: f32, base: f32| {
+                    let row = if res.key.mip_format == MipFormat::Rg11b10Ufloat {
+                        padded_row(dst[0]) / 4
+                    } else {
+                        0
+                    };
+                    let u = BloomParams {
+                        src_size: src,
+                        dst_size: dst,
+                        inv_src: [1.0 / src[0] as f32, 1.0 / src[1] as f32],
+                        glow_scale: glow,
+                        base_scale: base,
+                        threshold: p.threshold,
+                        knee: p.threshold * p.softness,
+                        row_words: row,
+                        first_factor,
+                        aux_size: aux[0],
+                        aux2_size: aux[1],
+                        aux3_size: aux[2],
+                        aux4_size: aux[3],
+                    };
+                    let start = buf.len();
+                    buf.extend_from_slice(bytemuck::bytes_of(&u));
+                    buf.resize(start + SLOT as usize, 0);
                 };
-                let u = BloomParams {
-                    src_size: src,
-                    dst_size: dst,
-                    inv_src: [1.0 / src[0] as f32, 1.0 / src[1] as f32],
-                    glow_scale: glow,
-                    base_scale: base,
-                    threshold: p.threshold,
-                    knee: p.threshold * p.softness,
-                    row_words: row,
-                    first_factor,
-                    aux_size: aux[0],
-                    aux2_size: aux[1],
-                    aux3_size: aux[2],
-                    aux4_size: aux[3],
-                    d_off: d.0,
-                    d_plane: plane,
-                    up_pad: 0,
-                    up0_size: d.1,
-                };
-                let start = buf.len();
-                buf.extend_from_slice(bytemuck::bytes_of(&u));
-                buf.resize(start + SLOT as usize, 0);
-            };
             // the level after k for the fused steps' aux sizes, [0, 0] past `limit`
             let aux = |k: usize, limit: usize| -> [[u32; 2]; 4] {
                 std::array::from_fn(|j| {
@@ -1693,47 +1403,24 @@ impl GlowNode {
             };
             for &step in &res.steps {
                 let none = [[0; 2]; 4];
-                // no level buffer offsets, no U_0 size
-                const NO_D: ([u32; 4], [u32; 2]) = ([0; 4], [0; 2]);
                 match step {
-                    Step::Down1 => push(size, levels[0], none, 0.0, 1.0, NO_D),
-                    Step::Down(k) => push(levels[k - 1], levels[k], none, 0.0, 1.0, NO_D),
-                    Step::TailChain(k) => {
-                        push(levels[k + 2], levels[k], aux(k, k + 5), 0.0, 1.0, NO_D)
-                    }
+                    Step::Down1 => push(size, levels[0], none, 0.0, 1.0),
+                    Step::Down(k) => push(levels[k - 1], levels[k], none, 0.0, 1.0),
+                    Step::TailChain(k) => push(levels[k + 2], levels[k], aux(k, k + 5), 0.0, 1.0),
                     Step::DeepTail(k) => push(
                         levels[k - 2],
                         levels[k],
                         [levels[k + 1], levels[k - 1], [0; 2], [0; 2]],
                         0.0,
                         1.0,
-                        NO_D,
                     ),
                     Step::DownPair(k) | Step::Tail(k) => {
-                        push(levels[k - 1], levels[k], aux(k, k + 2), 0.0, 1.0, NO_D);
+                        push(levels[k - 1], levels[k], aux(k, k + 2), 0.0, 1.0);
                     }
-                    Step::Up(k) => {
-                        push(levels[k + 1], levels[k], none, 0.0, 1.0, (d_off(k), [0; 2]))
-                    }
+                    Step::Up(k) => push(levels[k + 1], levels[k], none, 0.0, 1.0),
                     Step::UpChain(k, m) => {
-                        push(
-                            levels[k + m],
-                            levels[k],
-                            aux(k, k + m),
-                            0.0,
-                            1.0,
-                            (d_off(k), [0; 2]),
-                        );
+                        push(levels[k + m], levels[k], aux(k, k + m), 0.0, 1.0);
                     }
-                    Step::UpCascade(m) => push(
-                        levels[1 + m],
-                        levels[1],
-                        aux(1, 1 + m),
-                        0.0,
-                        1.0,
-                        (d_off(1), levels[0]),
-                    ),
-                    Step::Cascade(_) => push(size, levels[0], none, 0.0, 1.0, NO_D),
                     Step::Composite => {
                         push(
                             levels[0],
@@ -1741,7 +1428,6 @@ impl GlowNode {
                             none,
                             p.intensity / n as f32,
                             p.base_scale(),
-                            NO_D,
                         );
                     }
                 }
@@ -1837,10 +1523,6 @@ impl EffectNode for GlowNode {
         } else {
             self.fusion.unfused()
         };
-        if first_mip_factor(size[0], size[1], p.max_mip_dimension) > 2 {
-            // the cascade's down1 is the 2x one
-            k.fusion.cascade = false;
-        }
         if !matches!(&self.res, Some(r) if r.key == self.res_scratch) {
             self.ensure_resources(cx.device, self.res_scratch.clone());
         }
