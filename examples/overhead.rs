@@ -320,22 +320,34 @@ fn main() -> sfumato::Result<()> {
 
     // 1b. what bounds a full-screen pass: the same rgba16f copy with other workgroup shapes and
     // pixels per invocation (8x8, 1 px is what the nodes use), and a transfer copy
+    // `rw` rows: one read_write texture loaded and stored in place (the in-place composite's
+    // traffic), where the device has read_write Rgba16Float storage
     let copy_dst = Offscreen::new(&ctx.device, w, h, wgpu::TextureFormat::Rgba16Float, false);
-    for (wx, wy, px) in [
-        (8u32, 8u32, 1u32),
-        (16, 16, 1),
-        (32, 8, 1),
-        (8, 8, 2),
-        (16, 16, 2),
-        (8, 8, 4),
+    for (wx, wy, px, rw) in [
+        (8u32, 8u32, 1u32, false),
+        (16, 16, 1, false),
+        (32, 8, 1, false),
+        (8, 8, 2, false),
+        (16, 16, 2, false),
+        (8, 8, 4, false),
+        (16, 16, 1, true),
+        (16, 16, 2, true),
+        (8, 8, 4, true),
     ] {
-        let defs: ShaderDefs = [
+        if rw && !copy_dst.read_write {
+            eprintln!("overhead: no read_write Rgba16Float storage, rw copy rows skipped");
+            continue;
+        }
+        let mut defs: ShaderDefs = [
             ("WG_X", ShaderDef::UInt(wx)),
             ("WG_Y", ShaderDef::UInt(wy)),
             ("PX", ShaderDef::UInt(px)),
         ]
         .into_iter()
         .collect();
+        if rw {
+            defs.insert("RW", ShaderDef::Bool(true));
+        }
         let pipe = composer.compute_pipeline(
             &ctx.device,
             "wgsl/harness/copy_variants.wgsl",
@@ -344,19 +356,20 @@ fn main() -> sfumato::Result<()> {
             "copy variant",
         )?;
         let copy_bind = |src: &wgpu::TextureView, dst: &wgpu::TextureView| {
+            let entries = [
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::TextureView(dst),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::TextureView(src),
+                },
+            ];
             ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: None,
                 layout: &pipe.get_bind_group_layout(0),
-                entries: &[
-                    wgpu::BindGroupEntry {
-                        binding: 0,
-                        resource: wgpu::BindingResource::TextureView(src),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 1,
-                        resource: wgpu::BindingResource::TextureView(dst),
-                    },
-                ],
+                entries: if rw { &entries[..1] } else { &entries },
             })
         };
         let bg = copy_bind(&target.color_view, &copy_dst.color_view);
@@ -364,7 +377,7 @@ fn main() -> sfumato::Result<()> {
         // the one before wrote)
         let bg_back = copy_bind(&copy_dst.color_view, &target.color_view);
         let groups = [w.div_ceil(wx * px).max(1), h.div_ceil(wy * px).max(1)];
-        let reps: &[u32] = if (wx, wy, px) == (8, 8, 4) {
+        let reps: &[u32] = if (wx, wy, px, rw) == (8, 8, 4, false) {
             &[1, 20]
         } else {
             &[1]
@@ -397,8 +410,9 @@ fn main() -> sfumato::Result<()> {
                 timer.end_frame_pipelined(&ctx.device, &ctx.queue, Some(index))?;
             }
             timer.flush(&ctx.device, &ctx.queue)?;
+            let rw_tag = if rw { "rw_" } else { "" };
             if k == 1 {
-                print(&format!("copy_wg{wx}x{wy}_px{px}"), &timer.stats());
+                print(&format!("copy_{rw_tag}wg{wx}x{wy}_px{px}"), &timer.stats());
             } else {
                 print(
                     &format!("copy_wg{wx}x{wy}_px{px}_x{k}_per_node"),
