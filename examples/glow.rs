@@ -86,9 +86,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut composer = ShaderComposer::new()?;
     let mut encoder = ctx.device.create_command_encoder(&Default::default());
     // In place where the device allows it (the host's device needs
-    // TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES; the headless context requests it).
+    // TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES; the headless context requests it), and
+    // Rg11b10 chains (`Glow::NATURAL_RG11B10`) stored directly where the device can.
     let targets = FrameTargets::new(&view, format, width, height)?
-        .with_color_read_write(ctx.color_read_write(format));
+        .with_color_read_write(ctx.color_read_write(format))
+        .with_rg11b10_storage(ctx.rg11b10_storage());
     let mut cx = PrepareContext {
         device: &ctx.device,
         queue: &ctx.queue,

@@ -117,6 +117,17 @@ impl HeadlessContext {
         crate::node::color_read_write_supported(&self.adapter, &self.device, format)
     }
 
+    /// Whether `Rg11b10Ufloat` textures can be storage-written on this device
+    /// ([`crate::node::storage_write_supported`]; pass it to
+    /// [`crate::node::FrameTargets::with_rg11b10_storage`]).
+    pub fn rg11b10_storage(&self) -> bool {
+        crate::node::storage_write_supported(
+            &self.adapter,
+            &self.device,
+            wgpu::TextureFormat::Rg11b10Ufloat,
+        )
+    }
+
     /// Whether GPU timestamps are available on this device.
     pub fn has_timestamps(&self) -> bool {
         self.device

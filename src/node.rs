@@ -44,6 +44,7 @@ pub struct FrameTargets<'a> {
     pass_timing: bool,
     dispatch_timing: bool,
     color_read_write: bool,
+    rg11b10_storage: bool,
 }
 
 impl std::fmt::Debug for FrameTargets<'_> {
@@ -55,6 +56,7 @@ impl std::fmt::Debug for FrameTargets<'_> {
             .field("height", &self.height)
             .field("profiler", &self.profiler.is_some())
             .field("color_read_write", &self.color_read_write)
+            .field("rg11b10_storage", &self.rg11b10_storage)
             .finish()
     }
 }
@@ -84,6 +86,7 @@ impl<'a> FrameTargets<'a> {
             pass_timing: true,
             dispatch_timing: false,
             color_read_write: false,
+            rg11b10_storage: false,
         })
     }
 
@@ -101,6 +104,23 @@ impl<'a> FrameTargets<'a> {
     /// Whether the color may be bound `read_write` (see [`FrameTargets::with_color_read_write`]).
     pub fn color_read_write(&self) -> bool {
         self.color_read_write
+    }
+
+    /// Declares that `Rg11b10Ufloat` textures can be written as storage textures on this device
+    /// (check with [`storage_write_supported`]). Default false. When true, glow's
+    /// `MipFormat::Rg11b10Ufloat` chains store their levels directly
+    /// and fuse levels as Rgba16Float chains do; when false each level is packed into a
+    /// staging buffer and copied into its texture (one pass and one copy per level). Setting it
+    /// on a device that cannot write the format is a validation error at `prepare`.
+    pub fn with_rg11b10_storage(mut self, on: bool) -> Self {
+        self.rg11b10_storage = on;
+        self
+    }
+
+    /// Whether `Rg11b10Ufloat` storage writes are declared (see
+    /// [`FrameTargets::with_rg11b10_storage`]).
+    pub fn rg11b10_storage(&self) -> bool {
+        self.rg11b10_storage
     }
 
     /// Adds the host's depth view (sampled as `texture_depth_2d`). Default: none.
@@ -198,6 +218,26 @@ pub fn color_read_write_supported(
             .get_texture_format_features(format)
             .flags
             .contains(wgpu::TextureFormatFeatureFlags::STORAGE_READ_WRITE)
+}
+
+/// Whether `format` can be bound as a write-only storage texture on `device` (created from
+/// `adapter`): the device must have [`wgpu::Features::TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES`]
+/// and the adapter must report [`wgpu::TextureFormatFeatureFlags::STORAGE_WRITE_ONLY`] and
+/// [`wgpu::TextureUsages::STORAGE_BINDING`] for the format. For `Rg11b10Ufloat`, pass the result
+/// to [`FrameTargets::with_rg11b10_storage`].
+pub fn storage_write_supported(
+    adapter: &wgpu::Adapter,
+    device: &wgpu::Device,
+    format: wgpu::TextureFormat,
+) -> bool {
+    let f = adapter.get_texture_format_features(format);
+    device
+        .features()
+        .contains(wgpu::Features::TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES)
+        && f.flags
+            .contains(wgpu::TextureFormatFeatureFlags::STORAGE_WRITE_ONLY)
+        && f.allowed_usages
+            .contains(wgpu::TextureUsages::STORAGE_BINDING)
 }
 
 /// What a pipeline depends on: target format, sample count and shader defs. Pipelines are cached

@@ -7,8 +7,8 @@ use sfumato::context::HeadlessContext;
 use sfumato::effects::glow::reference::{bloom_sigmas_for, composite, glow_reference, glow_term};
 use sfumato::effects::glow::{
     bench_scene, first_mip_factor, mip_sizes, mip_sizes_max, render_glow, render_glow_in_place,
-    BloomFusion, BloomParams, ClassicParams, Glow, GlowComposite, GlowNode, GlowTier, MipFormat,
-    DEFAULT_FUSION, F16_MAX,
+    render_glow_with, BloomFusion, BloomParams, ClassicParams, Glow, GlowComposite, GlowNode,
+    GlowTier, MipFormat, RenderOptions, DEFAULT_FUSION, F16_MAX,
 };
 use sfumato::harness::{compare, Offscreen};
 use sfumato::node::{run_nodes, EffectNode, PrepareContext};
@@ -181,6 +181,118 @@ fn bloom_matches_its_explicit_sum_of_gaussians() {
         println!("bloom {name}: {m:?}");
         assert_eq!(m.nan_count + m.inf_count, 0, "{name}");
         assert!(m.rel_rmse < bound, "{name}: {m:?}");
+    }
+}
+
+/// Rg11b10 chains on a device that storage-writes the format (lavapipe does) store their levels
+/// directly and fuse as Rgba16Float chains do (one pass); forced onto the staging buffer they
+/// take one pass per dispatch. Both agree with the f64 kernel and with each other, and stay
+/// finite on f16-max input.
+#[test]
+fn rg11b10_direct_and_staged_chains_agree() {
+    let ctx = ctx();
+    assert!(
+        ctx.rg11b10_storage(),
+        "this test needs Rg11b10Ufloat storage writes (lavapipe has them)"
+    );
+    let linear = Glow {
+        firefly_guard: false,
+        mip_format: MipFormat::Rg11b10Ufloat,
+        ..Glow::NATURAL
+    };
+    let f16_max: Vec<[f32; 4]> = (0..64 * 48)
+        .map(|i| {
+            if i % 5 == 0 {
+                [F16_MAX; 4]
+            } else {
+                [0.5, 0.25, 0.0, 1.0]
+            }
+        })
+        .collect();
+    // (name, glow, w, h, image, bound against the kernel, bound between the paths); lavapipe
+    // values in the comments (direct / staged against the kernel; between the paths). The
+    // f16-max frame is judged by finiteness, bounds and the paths' agreement: its levels clamp
+    // at the format's maximum, which the kernel does not model (12.5 % on both paths).
+    let cases = [
+        // 2.62 % / 2.62 %; 0.10 %
+        (
+            "smooth",
+            linear,
+            256,
+            144,
+            smooth(256, 144),
+            Some(0.035),
+            0.005,
+        ),
+        // 3.47 % / 3.47 %; 0.086 %
+        (
+            "bench scene, Karis",
+            Glow::NATURAL_RG11B10,
+            256,
+            144,
+            bench_scene(256, 144),
+            Some(0.045),
+            0.005,
+        ),
+        // 2.61 % / 2.63 %; 0.11 %
+        (
+            "odd 255x143",
+            linear,
+            255,
+            143,
+            smooth(255, 143),
+            Some(0.035),
+            0.005,
+        ),
+        // 4.7e-5
+        (
+            "f16 max",
+            Glow::NATURAL_RG11B10,
+            64,
+            48,
+            f16_max,
+            None,
+            5e-4,
+        ),
+    ];
+    for (name, g, w, h, img, bound, between) in cases {
+        let b = black(img.len());
+        let r = composite(&b, &glow_term(&img, w, h, &g), &g);
+        let run = |store: bool| {
+            let opts = RenderOptions {
+                rg11b10_storage: Some(store),
+                ..RenderOptions::default()
+            };
+            render_glow_with(&ctx, g, &b, Some(&img), [w, h], F16, opts).unwrap()
+        };
+        let ((direct, sd), (staged, ss)) = (run(true), run(false));
+        let levels = mip_sizes(w, h, g.mips);
+        assert_eq!(
+            sd.passes_per_frame,
+            bloom_passes(levels.len(), false),
+            "{name}"
+        );
+        assert_eq!(
+            ss.passes_per_frame,
+            bloom_passes(levels.len(), true),
+            "{name}"
+        );
+        // the fused chain keeps its last two levels in shared memory and needs no staging
+        // buffer: fewer bytes than the staged chain
+        assert!(sd.gpu_bytes < ss.gpu_bytes, "{name}: {sd:?} {ss:?}");
+        let md = compare(&direct, &r, w, 3);
+        let ms = compare(&staged, &r, w, 3);
+        let r_staged: Vec<[f64; 4]> = staged.iter().map(|p| p.map(f64::from)).collect();
+        let mb = compare(&direct, &r_staged, w, 3);
+        println!("rg11b10 {name}: direct {md:?}\n  staged {ms:?}\n  between {mb:?}");
+        for m in [&md, &ms] {
+            assert_eq!(m.nan_count + m.inf_count, 0, "{name}");
+            assert!(m.max_value <= f64::from(F16_MAX), "{name}: {m:?}");
+            if let Some(bound) = bound {
+                assert!(m.rel_rmse < bound, "{name}: {m:?}");
+            }
+        }
+        assert!(mb.rel_rmse < between, "{name}: {mb:?}");
     }
 }
 
@@ -1326,6 +1438,19 @@ fn bloom_workgroup_storage_fits_webgpu_default() {
         ("PASS_UP_CHAIN", &["MIP_OUT", "UP_CHAIN3"][..]),
         ("PASS_UP_CHAIN", &["MIP_OUT", "UP_CHAIN4"][..]),
         ("PASS_UP", &["MIP_OUT", "MIP_RG11B10"][..]),
+        ("PASS_UP", &["MIP_OUT", "MIP_STORE_RG11B10"][..]),
+        (
+            "PASS_DOWN_PAIR",
+            &[
+                "MIP_OUT",
+                "SMALL_TILE",
+                "MEANS_GRID",
+                "MEANS_13",
+                "UNROLL",
+                "MIP_STORE_RG11B10",
+            ][..],
+        ),
+        ("PASS_TAIL_DEEP", &["MIP_OUT", "MIP_STORE_RG11B10"][..]),
         ("PASS_COMPOSITE", &["FIRST_BOX"][..]),
         ("PASS_COMPOSITE", &["IN_PLACE", "OUT_RGBA32F"][..]),
         ("PASS_COMPOSITE", &[][..]),

@@ -430,6 +430,12 @@ fn encode_effect<E: SfumatoEffect>(
         }
     };
     targets = targets.with_color_read_write(rw);
+    let rg11b10_storage = *state.rg11b10_storage.get_or_insert_with(|| {
+        let adapter: &wgpu::Adapter = &adapter;
+        let device = ctx.render_device().wgpu_device();
+        crate::node::storage_write_supported(adapter, device, wgpu::TextureFormat::Rg11b10Ufloat)
+    });
+    targets = targets.with_rg11b10_storage(rg11b10_storage);
 
     let world_from_view = extracted.world_from_view.to_matrix();
     let view = View {

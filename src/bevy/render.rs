@@ -142,6 +142,9 @@ pub(crate) struct ViewState<E: SfumatoEffect> {
     /// Whether the main texture's format can be bound `read_write`, asked of the adapter once
     /// per format.
     pub(crate) read_write: Option<(wgpu::TextureFormat, bool)>,
+    /// Whether the device can storage-write `Rg11b10Ufloat` (glow's Rg11b10 chains store their
+    /// levels directly), asked of the adapter once.
+    pub(crate) rg11b10_storage: Option<bool>,
     /// The standing error, logged once when it first appears.
     pub(crate) error: Option<String>,
 }
@@ -154,6 +157,7 @@ impl<E: SfumatoEffect> Default for ViewState<E> {
             noise_generation: None,
             depth: None,
             read_write: None,
+            rg11b10_storage: None,
             error: None,
         }
     }

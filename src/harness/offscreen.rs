@@ -24,6 +24,10 @@ pub struct Offscreen {
     /// `Rgba32Float` (storage images Vulkan requires; check other backends with
     /// [`crate::node::color_read_write_supported`] and set this field).
     pub read_write: bool,
+    /// Whether [`Offscreen::targets`] declares `Rg11b10Ufloat` storage writes
+    /// ([`FrameTargets::with_rg11b10_storage`]). Default false (the device alone cannot tell;
+    /// set it from [`HeadlessContext::rg11b10_storage`]).
+    pub rg11b10_storage: bool,
 }
 
 impl Offscreen {
@@ -98,6 +102,7 @@ impl Offscreen {
             width,
             height,
             read_write,
+            rg11b10_storage: false,
         }
     }
 
@@ -112,7 +117,8 @@ impl Offscreen {
             self.width,
             self.height,
         )?
-        .with_color_read_write(self.read_write);
+        .with_color_read_write(self.read_write)
+        .with_rg11b10_storage(self.rg11b10_storage);
         Ok(match &self.depth {
             Some((_, v)) => t.with_depth(v),
             None => t,

@@ -53,7 +53,8 @@
 // with every step scaled by f/2, so level-1 texel X covers target texels fX..fX+f-1.
 // PASS_COMPOSITE maps pixel x to level-1 coordinate (x + 0.5) / f (exact: ldexp).
 // Mip outputs: MIP_RG11B10 packs texels into a storage buffer (copied into the Rg11b10Ufloat
-// mip afterwards), otherwise rgba16float storage. Copy/color formats: COPY_RGBA32F, OUT_RGBA32F.
+// mip afterwards), MIP_STORE_RG11B10 stores rg11b10ufloat directly (devices that can), otherwise
+// rgba16float storage. Copy/color formats: COPY_RGBA32F, OUT_RGBA32F.
 // Workgroup storage stays within WebGPU's default 16 KiB (one array per channel).
 // Params (sfumato::bloom) must stay in sync with `BloomParams` in src/effects/glow/node.rs.
 #import sfumato::math::F16_MAX
@@ -114,6 +115,29 @@ fn prefilter(c: vec3<f32>) -> vec3<f32> {
 #endif
 
 // ---------------------------------------------------------------- mip output
+#ifdef MIP_STORE_RG11B10
+/// Non-negative finite `x` rounded to `mbits` mantissa bits (half up), so the store's own
+/// conversion (round-to-nearest or toward zero: implementation-defined) has nothing to round.
+fn round_mantissa(x: f32, mbits: u32) -> f32 {
+    let drop = 23u - mbits;
+    let b = bitcast<u32>(x) + (1u << (drop - 1u));
+    return bitcast<f32>(b & ~((1u << drop) - 1u));
+}
+#endif
+
+/// A level texel as stored: clamped to [0, the format's largest finite value] (MIP_STORE_RG11B10:
+/// 65024 for red and green, 64512 for blue, so no store rounds up to +Inf, and rounded to the
+/// format's 6/6/5 mantissa bits; below 2^-14 the format's denormals take the store's rounding).
+fn mip_texel(v: vec3<f32>) -> vec4<f32> {
+#ifdef MIP_STORE_RG11B10
+    let c = clamp(v, vec3<f32>(0.0), vec3<f32>(65024.0, 65024.0, 64512.0));
+    let r = vec3<f32>(round_mantissa(c.x, 6u), round_mantissa(c.y, 6u), round_mantissa(c.z, 5u));
+    return vec4<f32>(r, 1.0);
+#else
+    return vec4<f32>(clamp(v, vec3<f32>(0.0), vec3<f32>(F16_MAX)), 1.0);
+#endif
+}
+
 #ifdef MIP_OUT
 #ifdef MIP_RG11B10
 @group(0) @binding(1) var<storage, read_write> packed: array<u32>;
@@ -141,10 +165,14 @@ fn write_mip(p: vec2<u32>, v: vec3<f32>) {
     packed[p.y * params.row_words + p.x] = r | (g << 11u) | (b << 22u);
 }
 #else
+#ifdef MIP_STORE_RG11B10
+@group(0) @binding(1) var mip_out: texture_storage_2d<rg11b10ufloat, write>;
+#else
 @group(0) @binding(1) var mip_out: texture_storage_2d<rgba16float, write>;
+#endif
 
 fn write_mip(p: vec2<u32>, v: vec3<f32>) {
-    textureStore(mip_out, vec2<i32>(p), vec4<f32>(clamp(v, vec3<f32>(0.0), vec3<f32>(F16_MAX)), 1.0));
+    textureStore(mip_out, vec2<i32>(p), mip_texel(v));
 }
 #endif
 #endif
@@ -825,7 +853,11 @@ fn tile_pos(n: u32) -> vec2<u32> {
 // dst_size: level k (written from the region), aux_size: level k+1 (mip_out2). The region of
 // level k under the tile: 2 OUT_TILE + 4 texels a side from 2 OUT_TILE w - 2 (36: 15.2 KiB; 20).
 const FINE_W: u32 = 2u * OUT_TILE + 4u;
+#ifdef MIP_STORE_RG11B10
+@group(0) @binding(7) var mip_out2: texture_storage_2d<rg11b10ufloat, write>;
+#else
 @group(0) @binding(7) var mip_out2: texture_storage_2d<rgba16float, write>;
+#endif
 
 @compute @workgroup_size(16, 16, 1)
 fn main(
@@ -862,7 +894,7 @@ fn main(
         return;
     }
     let v = down6x6(2u * t.y * FINE_W + 2u * t.x);
-    textureStore(mip_out2, vec2<i32>(x), vec4<f32>(clamp(v, vec3<f32>(0.0), vec3<f32>(F16_MAX)), 1.0));
+    textureStore(mip_out2, vec2<i32>(x), mip_texel(v));
 }
 #endif
 
@@ -990,7 +1022,11 @@ fn main(
 // U_t = D_t + tent3x3(D_{t+1}) for 4x4 outputs. dst_size: level t (U_t), aux_size: level
 // t+1 = n, aux2_size: level t-1. 15.6 KiB of workgroup storage.
 const FINE_W: u32 = 36u;
+#ifdef MIP_STORE_RG11B10
+@group(0) @binding(7) var mip_out2: texture_storage_2d<rg11b10ufloat, write>;
+#else
 @group(0) @binding(7) var mip_out2: texture_storage_2d<rgba16float, write>;
+#endif
 
 /// Texel `i` of the D_{t-1} region from `g0` (its coordinate clamped to the level).
 fn deep_texel(g0: vec2<i32>, i: u32) -> vec3<f32> {
@@ -1006,7 +1042,7 @@ fn deep_store(g0: vec2<i32>, i: u32, v: vec3<f32>) {
     let c = g0 + r;
     let own = all(r >= vec2<i32>(14)) && all(r < vec2<i32>(22));
     if (own && all(c < vec2<i32>(params.aux2_size))) {
-        textureStore(mip_out2, c, vec4<f32>(clamp(v, vec3<f32>(0.0), vec3<f32>(F16_MAX)), 1.0));
+        textureStore(mip_out2, c, mip_texel(v));
     }
 }
 

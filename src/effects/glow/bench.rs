@@ -103,13 +103,17 @@ fn write_color(ctx: &HeadlessContext, target: &Offscreen, bytes: &[u8]) {
     );
 }
 
+/// Bench knob of the Rg11b10 rows that take the staging-buffer path on a device with Rg11b10
+/// storage writes.
+const STAGED_KNOB: &str = "bloom_mips_rg11b10_staged";
+
 /// Times `glow` on the default path (the color is its own glow source): the scene is copied
 /// from `scene` on the GPU before every frame (outside the timing scopes, no CPU upload that
 /// would leave the GPU idle), then the node's passes are timed.
 fn time_glow(
     ctx: &HeadlessContext,
     composer: &mut ShaderComposer,
-    (glow, fusion): (Glow, BloomFusion),
+    (glow, fusion, rg_store): (Glow, BloomFusion, bool),
     target: &Offscreen,
     scene: &Offscreen,
     cfg: &BenchConfig,
@@ -129,7 +133,7 @@ fn time_glow(
         );
         timer.keep_warm(ctx, &mut enc, target)?;
         {
-            let targets = timer.attach(i, target.targets()?);
+            let targets = timer.attach(i, target.targets()?.with_rg11b10_storage(rg_store));
             let mut cx = PrepareContext {
                 device: &ctx.device,
                 queue: &ctx.queue,
@@ -151,7 +155,7 @@ fn time_glow(
 fn glow_only(
     ctx: &HeadlessContext,
     composer: &mut ShaderComposer,
-    (glow, fusion): (Glow, BloomFusion),
+    (glow, fusion, rg_store): (Glow, BloomFusion, bool),
     black: &Offscreen,
     black_bytes: &[u8],
     source: &Offscreen,
@@ -169,7 +173,8 @@ fn glow_only(
         composer,
         view: &view,
     };
-    run_nodes(&mut nodes, &mut cx, &mut enc, &black.targets()?)?;
+    let targets = black.targets()?.with_rg11b10_storage(rg_store);
+    run_nodes(&mut nodes, &mut cx, &mut enc, &targets)?;
     ctx.queue.submit([enc.finish()]);
     let out = black.read(ctx)?;
     ctx.check_errors()?;
@@ -178,7 +183,9 @@ fn glow_only(
 
 /// Error-against-time sweep of the glow effect on [`bench_scene`] at `cfg.width × cfg.height`,
 /// Rgba16Float target. Knobs: `classic_taps` (radius 8), `classic_radius` (13 taps),
-/// `bloom_mips_rgba16f`, `bloom_mips_rg11b10` (the rest as [`Glow::NATURAL`]),
+/// `bloom_mips_rgba16f`, `bloom_mips_rg11b10` (the rest as [`Glow::NATURAL`]; Rg11b10 stored
+/// directly where [`HeadlessContext::rg11b10_storage`]), `bloom_mips_rg11b10_staged` = 3, 6
+/// (quick: 6; the staging-buffer path, only on devices that have the direct one),
 /// `bloom_firefly_guard` = `off` and `bloom_max_mip_dim` = 256, 512 ([`Glow::NATURAL`] with
 /// `max_mip_dimension: Some(v)`; full sweep only), `bloom_fusion` (which levels share a
 /// dispatch, [`BloomFusion`]; [`Glow::NATURAL`]; full sweep only; the other bloom rows use
@@ -338,6 +345,19 @@ pub fn bench_glow(
             settings.push(("bloom_fusion".into(), name.into(), Glow::NATURAL, fusion));
         }
     }
+    // the Rg11b10 chain through its staging buffer (what devices without Rg11b10 storage
+    // writes run; the `bloom_mips_rg11b10` rows store directly where the device can)
+    if ctx.rg11b10_storage() {
+        let staged: &[u32] = if cfg.quick { &[6] } else { &[3, 6] };
+        for &m in staged {
+            settings.push((
+                STAGED_KNOB.into(),
+                m.to_string(),
+                bloom(m, MipFormat::Rg11b10Ufloat),
+                DEFAULT_FUSION,
+            ));
+        }
+    }
 
     // Bloom references share the per-level blurs (threshold 0 in every bloom row) of the default
     // first level (f = 2); rows whose `max_mip_dimension` reduces level 1 further get their own.
@@ -395,7 +415,8 @@ pub fn bench_glow(
                 Arc::new(composite(&black_px, &term, &glow))
             })
             .clone();
-        let config = (glow, fusion);
+        // Rg11b10 storage writes where the device has them, but not in the staged rows
+        let config = (glow, fusion, ctx.rg11b10_storage() && knob != STAGED_KNOB);
         let is_default = glow == Glow::default() && knob != "bloom_fusion";
         let timing = time_glow(ctx, &mut composer, config, &target, &source, cfg)?;
         let output = glow_only(ctx, &mut composer, config, &black, &black_bytes, &source)?;

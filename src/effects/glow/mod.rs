@@ -137,7 +137,9 @@ pub use settings::{
     first_mip_factor, mip_sizes, mip_sizes_max, Glow, GlowComposite, GlowTier, MipFormat, F16_MAX,
     MAX_MIPS, MAX_MIP_DIMENSION, MAX_TAPS,
 };
-pub use stability::{render_glow, render_glow_in_place, stability_cases};
+pub use stability::{
+    render_glow, render_glow_in_place, render_glow_with, stability_cases, RenderOptions,
+};
 
 use crate::error::Result;
 use crate::node::EffectNode;

@@ -135,7 +135,10 @@ struct ResKey {
     /// Whether the node keeps a full-resolution copy of the color: Classic always, Bloom only
     /// when the color cannot be bound `read_write` ([`FrameTargets::color_read_write`]).
     copy: bool,
-    /// How the chain fuses levels (Rgba16Float mips; [`BloomFusion::NONE`] otherwise).
+    /// Whether an Rg11b10 chain packs its levels into the staging buffer (the device cannot
+    /// storage-write the format: [`FrameTargets::rg11b10_storage`] false).
+    rg_staging: bool,
+    /// How the chain fuses levels ([`BloomFusion::NONE`] for staged Rg11b10 chains).
     fusion: BloomFusion,
 }
 
@@ -234,7 +237,7 @@ impl Step {
 }
 
 /// Which levels of an Rgba16Float bloom chain share a dispatch (measurement knob,
-/// [`GlowNode::set_fusion`]; Rg11b10 chains never fuse). Each workgroup of a fused dispatch
+/// [`GlowNode::set_fusion`]; staged Rg11b10 chains never fuse). Each workgroup of a fused dispatch
 /// computes the halo it needs of the intermediate levels itself, so fusing trades a dependent
 /// dispatch (≈ 2.7 µs on an H100) for redundant work and serial phases inside a workgroup.
 #[doc(hidden)]
@@ -399,7 +402,7 @@ impl BloomFusion {
     }
 
     /// Only the variants that do not fuse levels (`gather_once`, `px2`, `unroll`,
-    /// `first_tall`, `tent_2x`, `sanitize_bits`) of `self`: what Rg11b10 chains use.
+    /// `first_tall`, `tent_2x`, `sanitize_bits`) of `self`: what staged Rg11b10 chains use.
     const fn unfused(self) -> Self {
         Self::NONE
             .with_passes(self.gather_once, false, self.px2)
@@ -532,11 +535,11 @@ struct PlanKey {
     color: wgpu::TextureView,
     source: Option<wgpu::TextureView>,
     /// Bit `i` set: def [`DEF_NAMES`]`[i]`.
-    defs: u8,
+    defs: u16,
 }
 
 /// The node-wide shader defs, by bit of [`PlanKey::defs`].
-const DEF_NAMES: [&str; 8] = [
+const DEF_NAMES: [&str; 9] = [
     "OUT_RGBA32F",
     "SEPARATE_SOURCE",
     "MANUAL_BILINEAR",
@@ -545,12 +548,13 @@ const DEF_NAMES: [&str; 8] = [
     "MIP_RG11B10",
     "FIRST_BOX",
     "IN_PLACE",
+    "MIP_STORE_RG11B10",
 ];
 
 /// Bit of `IN_PLACE` in [`PlanKey::defs`].
 const IN_PLACE_BIT: u32 = 7;
 
-fn defs_of(bits: u8) -> ShaderDefs {
+fn defs_of(bits: u16) -> ShaderDefs {
     DEF_NAMES
         .iter()
         .enumerate()
@@ -621,6 +625,7 @@ impl GlowNode {
                 levels: Vec::with_capacity(MAX_MIPS as usize),
                 mip_format: MipFormat::Rgba16Float,
                 copy: true,
+                rg_staging: false,
                 fusion: BloomFusion::NONE,
             },
             fusion: DEFAULT_FUSION,
@@ -704,7 +709,7 @@ impl GlowNode {
 
     /// Measurement only: which levels of an Rgba16Float chain share a dispatch (default
     /// [`DEFAULT_FUSION`]; [`BloomFusion::NONE`]: one dispatch per level and direction, as
-    /// Rg11b10 chains do).
+    /// staged Rg11b10 chains do).
     #[doc(hidden)]
     pub fn set_fusion(&mut self, fusion: BloomFusion) {
         self.fusion = fusion;
@@ -740,10 +745,17 @@ impl GlowNode {
     }
 
     /// The node-wide shader defs as [`PlanKey::defs`] bits (see [`DEF_NAMES`]).
-    fn plan_defs(&self, color_format: wgpu::TextureFormat, size: [u32; 2], rw: bool) -> u8 {
+    fn plan_defs(
+        &self,
+        color_format: wgpu::TextureFormat,
+        size: [u32; 2],
+        rw: bool,
+        rg_store: bool,
+    ) -> u16 {
         let p = &self.params;
         let f32_color = color_format == wgpu::TextureFormat::Rgba32Float;
         let bloom = p.tier == GlowTier::Bloom;
+        let rg = bloom && p.mip_format == MipFormat::Rg11b10Ufloat;
         let manual = self.probe_manual
             || match &self.source {
                 Some(s) => s.format == wgpu::TextureFormat::Rgba32Float,
@@ -755,13 +767,14 @@ impl GlowNode {
             manual,
             bloom && p.threshold > 0.0,
             bloom && p.firefly_guard,
-            bloom && p.mip_format == MipFormat::Rg11b10Ufloat,
+            rg && !rg_store,
             bloom && first_mip_factor(size[0], size[1], p.max_mip_dimension) > 2,
             bloom && rw,
+            rg && rg_store,
         ]
         .iter()
         .enumerate()
-        .fold(0, |bits, (i, &on)| bits | (u8::from(on) << i))
+        .fold(0, |bits, (i, &on)| bits | (u16::from(on) << i))
     }
 
     fn ensure_resources(&mut self, device: &wgpu::Device, key: ResKey) {
@@ -790,11 +803,10 @@ impl GlowNode {
         let slots;
         if key.tier == GlowTier::Bloom {
             steps = bloom_steps(&key.levels, key.fusion);
-            let mip_usage = match key.mip_format {
-                MipFormat::Rgba16Float => usage,
-                MipFormat::Rg11b10Ufloat => {
-                    wgpu::TextureUsages::COPY_DST | wgpu::TextureUsages::TEXTURE_BINDING
-                }
+            let mip_usage = if key.rg_staging {
+                wgpu::TextureUsages::COPY_DST | wgpu::TextureUsages::TEXTURE_BINDING
+            } else {
+                usage
             };
             // One texture per level a step writes: the levels halve with ceil (every level
             // ≥ 1×1), which a mip chain (floor) cannot hold.
@@ -830,7 +842,7 @@ impl GlowNode {
                 up.push(t);
                 up_views.push(v);
             }
-            if key.mip_format == MipFormat::Rg11b10Ufloat {
+            if key.rg_staging {
                 let [lw, lh] = key.levels[0];
                 let size = u64::from(padded_row(lw)) * u64::from(lh);
                 staging = Some(device.create_buffer(&wgpu::BufferDescriptor {
@@ -901,6 +913,7 @@ impl GlowNode {
         }
         if pass == "PASS_COMPOSITE" {
             defs.remove("MIP_RG11B10");
+            defs.remove("MIP_STORE_RG11B10");
         }
         if !first && pass != "PASS_COMPOSITE" {
             defs.remove("FIRST_BOX");
@@ -1004,7 +1017,8 @@ impl GlowNode {
             // U_0 is Rgba16Float in every chain: the steps writing it store it directly
             let mut direct = base.clone();
             direct.remove("MIP_RG11B10");
-            // the down pairs and the tail (never level 0, never Rg11b10)
+            direct.remove("MIP_STORE_RG11B10");
+            // the down pairs and the tail (never level 0, never a staged Rg11b10 chain)
             let mut tiled = base.clone();
             if small_tiles {
                 tiled.insert("SMALL_TILE", ShaderDef::Bool(true));
@@ -1160,7 +1174,7 @@ impl GlowNode {
             ));
         } else {
             let psize = std::mem::size_of::<BloomParams>() as u64;
-            let rg = res.key.mip_format == MipFormat::Rg11b10Ufloat;
+            let rg = res.key.rg_staging;
             let staging = res.staging.as_ref();
             let out_entry = |view| out_binding(rg, staging, view);
             let copy_view = if in_place {
@@ -1323,7 +1337,7 @@ impl GlowNode {
             if !rg {
                 // Rgba16Float mips: every dispatch in one compute pass (a dependent dispatch
                 // costs ~2.7 µs on an H100, a pass boundary ~7.5 µs; see BENCHMARKS.md).
-                // Rg11b10: one pass per dispatch (a staging copy follows each level).
+                // Staged Rg11b10: one pass per dispatch (a staging copy follows each level).
                 let dispatches = passes.drain(..).flat_map(|p| p.dispatches).collect();
                 passes.push(PlannedPass {
                     label: "bloom".into(),
@@ -1367,7 +1381,7 @@ impl GlowNode {
             let first_factor = first_mip_factor(size[0], size[1], p.max_mip_dimension);
             let mut push =
                 |src: [u32; 2], dst: [u32; 2], aux: [[u32; 2]; 4], glow: f32, base: f32| {
-                    let row = if res.key.mip_format == MipFormat::Rg11b10Ufloat {
+                    let row = if res.key.rg_staging {
                         padded_row(dst[0]) / 4
                     } else {
                         0
@@ -1518,15 +1532,23 @@ impl EffectNode for GlowNode {
         if p.tier == GlowTier::Bloom {
             mip_sizes_into(&mut k.levels, size[0], size[1], p.mips, p.max_mip_dimension);
         }
-        k.fusion = if p.mip_format == MipFormat::Rgba16Float {
-            self.fusion
-        } else {
+        k.rg_staging = p.tier == GlowTier::Bloom
+            && p.mip_format == MipFormat::Rg11b10Ufloat
+            && !targets.rg11b10_storage();
+        k.fusion = if k.rg_staging {
             self.fusion.unfused()
+        } else {
+            self.fusion
         };
         if !matches!(&self.res, Some(r) if r.key == self.res_scratch) {
             self.ensure_resources(cx.device, self.res_scratch.clone());
         }
-        let defs = self.plan_defs(format, size, targets.color_read_write());
+        let defs = self.plan_defs(
+            format,
+            size,
+            targets.color_read_write(),
+            targets.rg11b10_storage(),
+        );
         let source = self.source.as_ref().map(|s| &s.view);
         let hit = self.plans.iter().position(|plan| {
             plan.key.color == *targets.color()

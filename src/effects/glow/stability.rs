@@ -32,7 +32,19 @@ pub fn render_glow(
     height: u32,
     format: wgpu::TextureFormat,
 ) -> Result<(Vec<[f32; 4]>, NodeStats)> {
-    render_glow_on(ctx, glow, color, source, [width, height], format, None)
+    let opts = RenderOptions::default();
+    render_glow_with(ctx, glow, color, source, [width, height], format, opts)
+}
+
+/// How [`render_glow_with`] declares the frame's targets; `None` takes the default.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct RenderOptions {
+    /// [`crate::node::FrameTargets::with_color_read_write`]. Default (`None`): as
+    /// [`Offscreen::targets`] does (true on lavapipe and most Vulkan devices).
+    pub in_place: Option<bool>,
+    /// [`crate::node::FrameTargets::with_rg11b10_storage`]. Default (`None`):
+    /// [`HeadlessContext::rg11b10_storage`]. `Some(false)` forces the staged Rg11b10 chain.
+    pub rg11b10_storage: Option<bool>,
 }
 
 /// [`render_glow`] with the color's `read_write` flag
@@ -54,31 +66,34 @@ pub fn render_glow_in_place(
     format: wgpu::TextureFormat,
     in_place: bool,
 ) -> Result<(Vec<[f32; 4]>, NodeStats)> {
-    render_glow_on(
-        ctx,
-        glow,
-        color,
-        source,
-        [width, height],
-        format,
-        Some(in_place),
-    )
+    let opts = RenderOptions {
+        in_place: Some(in_place),
+        ..RenderOptions::default()
+    };
+    render_glow_with(ctx, glow, color, source, [width, height], format, opts)
 }
 
-fn render_glow_on(
+/// [`render_glow`] with the targets declared as `opts` says.
+///
+/// # Errors
+/// As [`render_glow`].
+pub fn render_glow_with(
     ctx: &HeadlessContext,
     glow: Glow,
     color: &[[f32; 4]],
     source: Option<&[[f32; 4]]>,
     [width, height]: [u32; 2],
     format: wgpu::TextureFormat,
-    in_place: Option<bool>,
+    opts: RenderOptions,
 ) -> Result<(Vec<[f32; 4]>, NodeStats)> {
     let mut node = GlowNode::new(glow)?;
     let mut target = Offscreen::new(&ctx.device, width, height, format, false);
-    if let Some(on) = in_place {
+    if let Some(on) = opts.in_place {
         target.read_write = on;
     }
+    target.rg11b10_storage = opts
+        .rg11b10_storage
+        .unwrap_or_else(|| ctx.rg11b10_storage());
     target.upload(&ctx.queue, color);
     let src = source.map(|s| {
         let t = Offscreen::new(&ctx.device, width, height, format, false);
