@@ -19,6 +19,7 @@
 //! writes, so it always runs a copy pass first (one read + one write).
 //!
 //! [`FrameTargets::with_color_read_write`]: crate::node::FrameTargets::with_color_read_write
+//! [`FrameTargets::with_rg11b10_storage`]: crate::node::FrameTargets::with_rg11b10_storage
 //!
 //! # Classic (the seed's glow): 2 passes
 //! `copy` (read + write, the floor), then `blur`: `out = base · copy + intensity · Σ_i w_i ·
@@ -79,10 +80,17 @@
 //! Full-resolution traffic is therefore ≈ 2 reads + 1 write in place (2 + 2 through the copy;
 //! the floor is 1 + 1); the levels add writes of ≈ 0.58 of a full-res image at the mip format
 //! (`D_1..D_n` ≈ ⅓, `U_1..U_{n−1}` ≈ ¼) and about as much in reads. `Rg11b10Ufloat` chains
-//! halve the memory of `D_1..D_n` and `U_2..U_{n−1}`; core wgpu cannot storage-write that
-//! format, so each of those levels is packed into a staging buffer and copied into the mip
-//! (one extra copy per level), so every dispatch runs as its own pass (`down1..n`,
-//! `up(n−1)..up1`, `composite`: `2n` passes in all, 2 for one level).
+//! halve the memory and traffic of `D_1..D_n` and `U_2..U_{n−1}`. Where the host declares
+//! that the device can storage-write the format ([`FrameTargets::with_rg11b10_storage`];
+//! [`crate::node::storage_write_supported`] asks the adapter; the Bevy plugin sets it by
+//! itself) they store their levels directly and run the same fused single pass as
+//! Rgba16Float chains (each stored texel clamped to the format's largest finite value and
+//! rounded to its 6/6/5 mantissa bits in the shader, so the store's own rounding mode does not
+//! matter). Otherwise (core wgpu has no storage writes for the format) each level is packed
+//! into a staging buffer and copied into the mip (one extra copy per level), so every dispatch
+//! runs as its own pass (`down1..n`, `up(n−1)..up1`, `composite`: `2n` passes in all, 2 for
+//! one level). Both give the same pixels up to the fused chain's f32 intermediates (a test
+//! pins ≤ 0.5 % rel RMSE between them).
 //!
 //! ## `max_mip_dimension`
 //! [`Glow::max_mip_dimension`] (default `None` in every preset; `Some` in `[1, 16384]`, else
