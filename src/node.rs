@@ -412,6 +412,7 @@ pub fn run_nodes(
 }
 
 /// A single-sample 2D texture of one mip level and its default view (node-owned resources).
+#[cfg_attr(not(any(feature = "fog", feature = "glow")), allow(dead_code))]
 pub(crate) fn texture_2d(
     device: &wgpu::Device,
     label: &str,
