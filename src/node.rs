@@ -204,20 +204,36 @@ impl<'a> FrameTargets<'a> {
 /// Whether `format` can be bound as a `read_write` storage texture on `device` (created from
 /// `adapter`): the device must have [`wgpu::Features::TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES`]
 /// (Bevy requests it by default; [`crate::context::HeadlessContext`] does where the adapter has
-/// it) and the adapter must report [`wgpu::TextureFormatFeatureFlags::STORAGE_READ_WRITE`] for
-/// the format. Pass the result to [`FrameTargets::with_color_read_write`].
+/// it) and the adapter must report [`wgpu::TextureFormatFeatureFlags::STORAGE_READ_WRITE`] and
+/// [`wgpu::TextureUsages::STORAGE_BINDING`] for the format. Pass the result to [`FrameTargets::with_color_read_write`].
 pub fn color_read_write_supported(
     adapter: &wgpu::Adapter,
     device: &wgpu::Device,
     format: wgpu::TextureFormat,
 ) -> bool {
+    storage_flag(
+        adapter,
+        device,
+        format,
+        wgpu::TextureFormatFeatureFlags::STORAGE_READ_WRITE,
+    )
+}
+
+/// Whether the device has adapter-specific format features and the adapter reports `flag` and
+/// `STORAGE_BINDING` usage for `format`.
+fn storage_flag(
+    adapter: &wgpu::Adapter,
+    device: &wgpu::Device,
+    format: wgpu::TextureFormat,
+    flag: wgpu::TextureFormatFeatureFlags,
+) -> bool {
+    let f = adapter.get_texture_format_features(format);
     device
         .features()
         .contains(wgpu::Features::TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES)
-        && adapter
-            .get_texture_format_features(format)
-            .flags
-            .contains(wgpu::TextureFormatFeatureFlags::STORAGE_READ_WRITE)
+        && f.flags.contains(flag)
+        && f.allowed_usages
+            .contains(wgpu::TextureUsages::STORAGE_BINDING)
 }
 
 /// Whether `format` can be bound as a write-only storage texture on `device` (created from
@@ -230,14 +246,12 @@ pub fn storage_write_supported(
     device: &wgpu::Device,
     format: wgpu::TextureFormat,
 ) -> bool {
-    let f = adapter.get_texture_format_features(format);
-    device
-        .features()
-        .contains(wgpu::Features::TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES)
-        && f.flags
-            .contains(wgpu::TextureFormatFeatureFlags::STORAGE_WRITE_ONLY)
-        && f.allowed_usages
-            .contains(wgpu::TextureUsages::STORAGE_BINDING)
+    storage_flag(
+        adapter,
+        device,
+        format,
+        wgpu::TextureFormatFeatureFlags::STORAGE_WRITE_ONLY,
+    )
 }
 
 /// What a pipeline depends on: target format, sample count and shader defs. Pipelines are cached

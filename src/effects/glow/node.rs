@@ -750,7 +750,7 @@ impl GlowNode {
         color_format: wgpu::TextureFormat,
         size: [u32; 2],
         rw: bool,
-        rg_store: bool,
+        rg_staging: bool,
     ) -> u16 {
         let p = &self.params;
         let f32_color = color_format == wgpu::TextureFormat::Rgba32Float;
@@ -767,10 +767,10 @@ impl GlowNode {
             manual,
             bloom && p.threshold > 0.0,
             bloom && p.firefly_guard,
-            rg && !rg_store,
+            rg_staging,
             bloom && first_mip_factor(size[0], size[1], p.max_mip_dimension) > 2,
             bloom && rw,
-            rg && rg_store,
+            rg && !rg_staging,
         ]
         .iter()
         .enumerate()
@@ -1543,12 +1543,8 @@ impl EffectNode for GlowNode {
         if !matches!(&self.res, Some(r) if r.key == self.res_scratch) {
             self.ensure_resources(cx.device, self.res_scratch.clone());
         }
-        let defs = self.plan_defs(
-            format,
-            size,
-            targets.color_read_write(),
-            targets.rg11b10_storage(),
-        );
+        let rg_staging = self.res_scratch.rg_staging;
+        let defs = self.plan_defs(format, size, targets.color_read_write(), rg_staging);
         let source = self.source.as_ref().map(|s| &s.view);
         let hit = self.plans.iter().position(|plan| {
             plan.key.color == *targets.color()
