@@ -714,6 +714,29 @@ fn main() -> sfumato::Result<()> {
                 .with_sanitize_bits(true),
             false,
         ),
+        (
+            "bilinear",
+            Glow::NATURAL,
+            DEFAULT_FUSION.with_bilinear_means(true),
+            false,
+        ),
+        (
+            "bilinear_tall",
+            Glow::NATURAL,
+            DEFAULT_FUSION
+                .with_bilinear_means(true)
+                .with_first_tall(true),
+            false,
+        ),
+        (
+            "bilinear_tent2x_sanbits",
+            Glow::NATURAL,
+            DEFAULT_FUSION
+                .with_bilinear_means(true)
+                .with_tent_2x(true)
+                .with_sanitize_bits(true),
+            false,
+        ),
         ("mips1", one, DEFAULT_FUSION, false),
         ("mips2", two, DEFAULT_FUSION, false),
         ("mips3", three, DEFAULT_FUSION, false),
@@ -746,6 +769,19 @@ fn main() -> sfumato::Result<()> {
     for (kind, g, fusion) in [
         ("natural", Glow::NATURAL, DEFAULT_FUSION),
         ("natural_unfused", Glow::NATURAL, BloomFusion::NONE),
+        (
+            "bilinear",
+            Glow::NATURAL,
+            DEFAULT_FUSION.with_bilinear_means(true),
+        ),
+        (
+            "bilinear_tent2x_sanbits",
+            Glow::NATURAL,
+            DEFAULT_FUSION
+                .with_bilinear_means(true)
+                .with_tent_2x(true)
+                .with_sanitize_bits(true),
+        ),
         (
             "deep_tall",
             Glow::NATURAL,

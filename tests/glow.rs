@@ -1261,6 +1261,11 @@ fn fused_chain_matches_the_unfused_chain() {
                     .with_first_tall(true)
                     .with_tent_2x(true)
                     .with_sanitize_bits(true),
+                BloomFusion::NONE.with_bilinear_means(true),
+                DEFAULT_FUSION.with_bilinear_means(true),
+                DEFAULT_FUSION
+                    .with_bilinear_means(true)
+                    .with_first_tall(true),
             ] {
                 let mut node = GlowNode::new(g).unwrap();
                 node.set_fusion(fuse);
@@ -1281,8 +1286,9 @@ fn fused_chain_matches_the_unfused_chain() {
                 assert!(fused.iter().all(|p| p.iter().all(|v| v.is_finite())));
                 let rel = diff / peak;
                 // gather_once, px2, first_tall and sanitize_bits reorder no arithmetic (bit-exact on
-                // lavapipe): only rounding may differ
-                if v == 6 || v == 12 || v == 14 || v == 20 {
+                // lavapipe), bilinear_means takes the same means through the sampler: only
+                // rounding may differ
+                if v == 6 || v == 12 || v == 14 || v == 20 || v == 22 {
                     assert!(
                         rel < 1e-3,
                         "{w}x{h} mips {mips} per-pass variant {v}: {diff}"
@@ -1297,6 +1303,55 @@ fn fused_chain_matches_the_unfused_chain() {
         }
     }
     println!("fused against unfused: worst max diff / peak {worst:.2e}");
+}
+
+/// `bilinear_means` (down1's 2×2 means as one bilinear sample each) falls back to the
+/// texel-by-texel means wherever a NaN, ±Inf or a negative texel spoils a mean: on a frame with
+/// all of them (and an f16-max texel) it gives the gathered chain's pixels, finite everywhere.
+#[test]
+fn bilinear_means_fall_back_where_a_texel_spoils_the_mean() {
+    let ctx = ctx();
+    let mut composer = ShaderComposer::new().unwrap();
+    let (w, h) = (67, 35);
+    let mut scene = bench_scene(w, h);
+    let at = |x: u32, y: u32| (y * w + x) as usize;
+    scene[at(10, 10)] = [f32::NAN, f32::NAN, f32::NAN, 1.0];
+    scene[at(20, 5)] = [f32::INFINITY, 1.0, 1.0, 1.0];
+    scene[at(30, 20)] = [1.0, f32::NEG_INFINITY, f32::NAN, 1.0];
+    scene[at(40, 12)] = [-1.0e4, -1.0e4, -1.0e4, 1.0];
+    scene[at(50, 30)] = [65504.0, 65504.0, 65504.0, 1.0];
+    let mut t = Offscreen::new(&ctx.device, w, h, F16, false);
+    t.read_write = ctx.color_read_write(F16);
+    let g = Glow {
+        intensity: 1.0,
+        ..Glow::NATURAL
+    };
+    let frame = |fusion: BloomFusion, composer: &mut ShaderComposer| {
+        let mut node = GlowNode::new(g).unwrap();
+        node.set_fusion(fusion);
+        node_frame(&ctx, composer, &mut node, &t, &scene)
+    };
+    let gathered = frame(DEFAULT_FUSION, &mut composer);
+    let sampled = frame(DEFAULT_FUSION.with_bilinear_means(true), &mut composer);
+    let peak = gathered
+        .iter()
+        .flat_map(|p| p[..3].iter().map(|&v| f64::from(v).abs()))
+        .fold(0.0, f64::max);
+    assert!(peak > 1.0, "peak {peak}");
+    let mut worst = 0.0f64;
+    for (i, (a, b)) in sampled.iter().zip(&gathered).enumerate() {
+        for c in 0..3 {
+            assert!(
+                a[c].is_finite() && b[c].is_finite(),
+                "pixel {i}: {a:?} {b:?}"
+            );
+            worst = worst.max(f64::from(a[c] - b[c]).abs() / peak);
+        }
+    }
+    println!("bilinear against gathered means: max diff / peak {worst:.2e}");
+    assert!(worst < 1e-3, "max diff / peak {worst}");
+    // without the fallback the −1e4 texel would lower its neighbourhood by ~1e4 / 4 · 1/13:
+    // far beyond that bound
 }
 
 /// Hosts that alternate two color textures (Bevy's main textures) keep both plans: after the
@@ -1522,3 +1577,4 @@ fn pass_timing_scope_is_one_bloom_pass() {
     println!("{keys:?}");
     assert_eq!(keys, ["glow", "glow/bloom"], "{keys:?}");
 }
+

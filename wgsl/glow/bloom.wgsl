@@ -12,6 +12,9 @@
 //                    the 13-tap filter (CoD: 5 groups of 4 corner taps; KARIS: each group
 //                    weighted by 1 / (1 + luma)) reads those. Without IN_PLACE the workgroup
 //                    also writes its target texels to the node's copy of the color.
+//                    BILINEAR_MEANS (no THRESHOLD, not GATHER_ONCE): each mean is one
+//                    bilinear sample at the block's shared corner, kept where every channel
+//                    lies in [0, F16_MAX] and otherwise recomputed from the gathers.
 //                    GATHER_ONCE: the tile texels are gathered once (3 textureGathers per
 //                    aligned 2x2 block) into shared memory and every mean is taken from there
 //                    (else each mean gathers its own 4 texels, so every texel is read twice).
@@ -387,6 +390,31 @@ fn block_mean(t: vec2<i32>) -> vec3<f32> {
 #endif
 }
 
+#ifdef BILINEAR_MEANS
+/// The bilinear sample at the corner shared by the 2x2 tile texels from `t` (global tile
+/// coordinates, clamp-to-edge as block_mean): their exact mean, one texture instruction where
+/// block_mean takes three gathers.
+fn corner_sample(t: vec2<i32>) -> vec3<f32> {
+    let uv = vec2<f32>(t + vec2<i32>(1)) * params.inv_src;
+    return textureSampleLevel(src, samp, uv, 0.0).rgb;
+}
+
+/// `m` (corner_sample(t)) where each channel lies in [0, F16_MAX] (a NaN fails both tests),
+/// else the mean of the block's sanitized texels (block_mean): a negative, NaN or infinite
+/// texel never reaches the chain through a mean it spoils.
+fn checked_mean(m: vec3<f32>, t: vec2<i32>) -> vec3<f32> {
+    if (all(m >= vec3<f32>(0.0)) && all(m <= vec3<f32>(F16_MAX))) {
+        return m;
+    }
+    return block_mean(t);
+}
+
+/// block_mean through the bilinear sample (checked_mean).
+fn fast_mean(t: vec2<i32>) -> vec3<f32> {
+    return checked_mean(corner_sample(t), t);
+}
+#endif
+
 #ifdef GATHER_ONCE
 /// Aligned block `n` (n < NA): its 4 texels gathered into the tile (sanitized, prefiltered),
 /// their mean returned (summed as block_mean sums a gather).
@@ -473,11 +501,30 @@ fn main(
     // all five means' gathers issued before any store (the fifth clamped to the last mean:
     // MEANS = 1173 < 5 * 256)
     let n4 = li + 1024u;
+#ifdef BILINEAR_MEANS
+    // the five samples issued before any check (a failed check gathers that block)
+    let c0 = origin + mean_corner(li);
+    let c1 = origin + mean_corner(li + 256u);
+    let c2 = origin + mean_corner(li + 512u);
+    let c3 = origin + mean_corner(li + 768u);
+    let c4 = origin + mean_corner(min(n4, MEANS - 1u));
+    let s0 = corner_sample(c0);
+    let s1 = corner_sample(c1);
+    let s2 = corner_sample(c2);
+    let s3 = corner_sample(c3);
+    let s4 = corner_sample(c4);
+    let m0 = checked_mean(s0, c0);
+    let m1 = checked_mean(s1, c1);
+    let m2 = checked_mean(s2, c2);
+    let m3 = checked_mean(s3, c3);
+    let m4 = checked_mean(s4, c4);
+#else
     let m0 = block_mean(origin + mean_corner(li));
     let m1 = block_mean(origin + mean_corner(li + 256u));
     let m2 = block_mean(origin + mean_corner(li + 512u));
     let m3 = block_mean(origin + mean_corner(li + 768u));
     let m4 = block_mean(origin + mean_corner(min(n4, MEANS - 1u)));
+#endif
     tile_st(li, m0);
     tile_st(li + 256u, m1);
     tile_st(li + 512u, m2);
@@ -489,9 +536,22 @@ fn main(
     // all three means' gathers issued before any store (the third clamped to the last mean:
     // MEANS = 637 < 3 * 256)
     let n2 = li + 512u;
+#ifdef BILINEAR_MEANS
+    // the three samples issued before any check (a failed check gathers that block)
+    let c0 = origin + mean_corner(li);
+    let c1 = origin + mean_corner(li + 256u);
+    let c2 = origin + mean_corner(min(n2, MEANS - 1u));
+    let s0 = corner_sample(c0);
+    let s1 = corner_sample(c1);
+    let s2 = corner_sample(c2);
+    let m0 = checked_mean(s0, c0);
+    let m1 = checked_mean(s1, c1);
+    let m2 = checked_mean(s2, c2);
+#else
     let m0 = block_mean(origin + mean_corner(li));
     let m1 = block_mean(origin + mean_corner(li + 256u));
     let m2 = block_mean(origin + mean_corner(min(n2, MEANS - 1u)));
+#endif
     tile_st(li, m0);
     tile_st(li + 256u, m1);
     if (n2 < MEANS) {
@@ -500,7 +560,11 @@ fn main(
 #endif
 #else
     for (var n = li; n < MEANS; n += 256u) {
+#ifdef BILINEAR_MEANS
+        tile_st(n, fast_mean(origin + mean_corner(n)));
+#else
         tile_st(n, block_mean(origin + mean_corner(n)));
+#endif
     }
 #endif
 #endif

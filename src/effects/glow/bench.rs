@@ -341,6 +341,20 @@ pub fn bench_glow(
                 "default_tall_tail4",
                 DEFAULT_FUSION.with_first_tall(true).with_tail_tile4(true),
             ),
+            ("default_bilinear", DEFAULT_FUSION.with_bilinear_means(true)),
+            (
+                "default_bilinear_tall",
+                DEFAULT_FUSION
+                    .with_bilinear_means(true)
+                    .with_first_tall(true),
+            ),
+            (
+                "default_bilinear_tent2x_sanbits",
+                DEFAULT_FUSION
+                    .with_bilinear_means(true)
+                    .with_tent_2x(true)
+                    .with_sanitize_bits(true),
+            ),
         ] {
             settings.push(("bloom_fusion".into(), name.into(), Glow::NATURAL, fusion));
         }

@@ -295,6 +295,13 @@ pub struct BloomFusion {
     /// F16_MAX's) instead of a finiteness test and a clamp, and the in-place composite's
     /// Rgba16Float color by its finiteness test alone: the same values, fewer instructions.
     pub sanitize_bits: bool,
+    /// `down1`'s 2×2 means as one bilinear sample at each block's shared corner (one texture
+    /// instruction where the gathers take three), kept where every channel lies in
+    /// `[0, F16_MAX]` and otherwise recomputed from the gathers: a NaN, infinite or negative
+    /// texel that spoils its mean still counts as 0. A finite negative texel under a mean that
+    /// stays non-negative lowers that mean (the gathers would count it as 0). Gather sources
+    /// without a threshold only (the soft knee acts per texel), not with `gather_once`.
+    pub bilinear_means: bool,
 }
 
 /// The largest tail level (texels) [`BloomFusion::deep_tail`] takes: its 4×4 tiles, each
@@ -305,7 +312,8 @@ pub const DEEP_TAIL_MAX_TEXELS: u32 = 64 * 64;
 impl BloomFusion {
     /// The fusion with these fields, in their order, and the per-pass variants
     /// (`gather_once`, `means_grid`, `tail_grid`, `px2`, `tail_chain`, `unroll`,
-    /// `tail_unroll`, `first_tall`, `tail_tile4`, `deep_tail`, `tent_2x`, `sanitize_bits`) off.
+    /// `tail_unroll`, `first_tall`, `tail_tile4`, `deep_tail`, `tent_2x`, `sanitize_bits`,
+    /// `bilinear_means`) off.
     pub const fn new(
         down_pairs: bool,
         tail: bool,
@@ -331,6 +339,7 @@ impl BloomFusion {
             deep_tail: false,
             tent_2x: false,
             sanitize_bits: false,
+            bilinear_means: false,
         }
     }
 
@@ -371,6 +380,14 @@ impl BloomFusion {
         }
     }
 
+    /// `self` with `bilinear_means` set.
+    pub const fn with_bilinear_means(self, bilinear_means: bool) -> Self {
+        Self {
+            bilinear_means,
+            ..self
+        }
+    }
+
     /// `self` with `tent_2x` set.
     pub const fn with_tent_2x(self, tent_2x: bool) -> Self {
         Self { tent_2x, ..self }
@@ -402,7 +419,8 @@ impl BloomFusion {
     }
 
     /// Only the variants that do not fuse levels (`gather_once`, `px2`, `unroll`,
-    /// `first_tall`, `tent_2x`, `sanitize_bits`) of `self`: what staged Rg11b10 chains use.
+    /// `first_tall`, `tent_2x`, `sanitize_bits`, `bilinear_means`) of `self`: what staged
+    /// Rg11b10 chains use.
     const fn unfused(self) -> Self {
         Self::NONE
             .with_passes(self.gather_once, false, self.px2)
@@ -410,6 +428,7 @@ impl BloomFusion {
             .with_first_tall(self.first_tall)
             .with_tent_2x(self.tent_2x)
             .with_sanitize_bits(self.sanitize_bits)
+            .with_bilinear_means(self.bilinear_means)
     }
 
     /// One dispatch per level and direction, no per-pass variant.
@@ -1062,6 +1081,10 @@ impl GlowNode {
             }
             if fusion.unroll {
                 first.insert("UNROLL", ShaderDef::Bool(true));
+            }
+            // (the soft knee acts per texel: a threshold keeps the gathers)
+            if fusion.bilinear_means && gathers && !gather_once && !base.contains_key("THRESHOLD") {
+                first.insert("BILINEAR_MEANS", ShaderDef::Bool(true));
             }
             let mut composite = base.clone();
             // the single up steps (U_0 stored directly)
