@@ -1577,4 +1577,3 @@ fn pass_timing_scope_is_one_bloom_pass() {
     println!("{keys:?}");
     assert_eq!(keys, ["glow", "glow/bloom"], "{keys:?}");
 }
-
