@@ -650,6 +650,11 @@ fn main() -> sfumato::Result<()> {
     };
     // (the other fusions' and per-pass variants' rows: docs/bench/overhead_efece87.csv)
     let p = BloomFusion::new(true, true, true, 3, false);
+    // (the variants timed in both the dispatch rows and the steady-state rows)
+    let deep_tall = DEFAULT_FUSION.with_deep_tail(true).with_first_tall(true);
+    let deep_tall_tsb = deep_tall.with_tent_2x(true).with_sanitize_bits(true);
+    let bilinear = DEFAULT_FUSION.with_bilinear_means(true);
+    let bilinear_tsb = bilinear.with_tent_2x(true).with_sanitize_bits(true);
     let variants = [
         ("natural", Glow::NATURAL, DEFAULT_FUSION, false),
         ("natural_unfused", Glow::NATURAL, BloomFusion::NONE, false),
@@ -689,52 +694,30 @@ fn main() -> sfumato::Result<()> {
             DEFAULT_FUSION.with_deep_tail(true),
             false,
         ),
-        (
-            "deep_tall",
-            Glow::NATURAL,
-            DEFAULT_FUSION.with_deep_tail(true).with_first_tall(true),
-            false,
-        ),
+        ("deep_tall", Glow::NATURAL, deep_tall, false),
         (
             "deep_tall_tent2x",
             Glow::NATURAL,
-            DEFAULT_FUSION
-                .with_deep_tail(true)
-                .with_first_tall(true)
-                .with_tent_2x(true),
+            deep_tall.with_tent_2x(true),
             false,
         ),
         (
             "deep_tall_tent2x_sanbits",
             Glow::NATURAL,
-            DEFAULT_FUSION
-                .with_deep_tail(true)
-                .with_first_tall(true)
-                .with_tent_2x(true)
-                .with_sanitize_bits(true),
+            deep_tall_tsb,
             false,
         ),
-        (
-            "bilinear",
-            Glow::NATURAL,
-            DEFAULT_FUSION.with_bilinear_means(true),
-            false,
-        ),
+        ("bilinear", Glow::NATURAL, bilinear, false),
         (
             "bilinear_tall",
             Glow::NATURAL,
-            DEFAULT_FUSION
-                .with_bilinear_means(true)
-                .with_first_tall(true),
+            bilinear.with_first_tall(true),
             false,
         ),
         (
             "bilinear_tent2x_sanbits",
             Glow::NATURAL,
-            DEFAULT_FUSION
-                .with_bilinear_means(true)
-                .with_tent_2x(true)
-                .with_sanitize_bits(true),
+            bilinear_tsb,
             false,
         ),
         ("mips1", one, DEFAULT_FUSION, false),
@@ -769,33 +752,10 @@ fn main() -> sfumato::Result<()> {
     for (kind, g, fusion) in [
         ("natural", Glow::NATURAL, DEFAULT_FUSION),
         ("natural_unfused", Glow::NATURAL, BloomFusion::NONE),
-        (
-            "bilinear",
-            Glow::NATURAL,
-            DEFAULT_FUSION.with_bilinear_means(true),
-        ),
-        (
-            "bilinear_tent2x_sanbits",
-            Glow::NATURAL,
-            DEFAULT_FUSION
-                .with_bilinear_means(true)
-                .with_tent_2x(true)
-                .with_sanitize_bits(true),
-        ),
-        (
-            "deep_tall",
-            Glow::NATURAL,
-            DEFAULT_FUSION.with_deep_tail(true).with_first_tall(true),
-        ),
-        (
-            "deep_tall_tent2x_sanbits",
-            Glow::NATURAL,
-            DEFAULT_FUSION
-                .with_deep_tail(true)
-                .with_first_tall(true)
-                .with_tent_2x(true)
-                .with_sanitize_bits(true),
-        ),
+        ("bilinear", Glow::NATURAL, bilinear),
+        ("bilinear_tent2x_sanbits", Glow::NATURAL, bilinear_tsb),
+        ("deep_tall", Glow::NATURAL, deep_tall),
+        ("deep_tall_tent2x_sanbits", Glow::NATURAL, deep_tall_tsb),
     ]
     .into_iter()
     .filter(|_| want("glow"))

@@ -205,7 +205,8 @@ impl<'a> FrameTargets<'a> {
 /// `adapter`): the device must have [`wgpu::Features::TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES`]
 /// (Bevy requests it by default; [`crate::context::HeadlessContext`] does where the adapter has
 /// it) and the adapter must report [`wgpu::TextureFormatFeatureFlags::STORAGE_READ_WRITE`] and
-/// [`wgpu::TextureUsages::STORAGE_BINDING`] for the format. Pass the result to [`FrameTargets::with_color_read_write`].
+/// [`wgpu::TextureUsages::STORAGE_BINDING`] for the format. Pass the result to
+/// [`FrameTargets::with_color_read_write`].
 pub fn color_read_write_supported(
     adapter: &wgpu::Adapter,
     device: &wgpu::Device,
