@@ -655,7 +655,19 @@ fn main() -> sfumato::Result<()> {
     let deep_tall_tsb = deep_tall.with_tent_2x(true).with_sanitize_bits(true);
     let bilinear = DEFAULT_FUSION.with_bilinear_means(true);
     let bilinear_tsb = bilinear.with_tent_2x(true).with_sanitize_bits(true);
+    // max_mip_dimension 512 (f = 4 at 1920×1080): 6 or 5 levels, FIRST_BOX's loads or its
+    // bilinear samples
+    let m512 = |mips: u32| Glow {
+        max_mip_dimension: Some(512),
+        mips,
+        ..Glow::NATURAL
+    };
     let variants = [
+        ("mm512", m512(6), DEFAULT_FUSION, false),
+        ("mm512_bilinear", m512(6), bilinear, false),
+        ("mm512_m5", m512(5), DEFAULT_FUSION, false),
+        ("mm512_m5_bilinear", m512(5), bilinear, false),
+        ("mm512_m4_bilinear", m512(4), bilinear, false),
         ("natural", Glow::NATURAL, DEFAULT_FUSION, false),
         ("natural_unfused", Glow::NATURAL, BloomFusion::NONE, false),
         (
@@ -754,6 +766,8 @@ fn main() -> sfumato::Result<()> {
         ("natural_unfused", Glow::NATURAL, BloomFusion::NONE),
         ("bilinear", Glow::NATURAL, bilinear),
         ("bilinear_tent2x_sanbits", Glow::NATURAL, bilinear_tsb),
+        ("mm512_m5_bilinear", m512(5), bilinear),
+        ("mm512_m4_bilinear", m512(4), bilinear),
         ("deep_tall", Glow::NATURAL, deep_tall),
         ("deep_tall_tent2x_sanbits", Glow::NATURAL, deep_tall_tsb),
     ]

@@ -1320,36 +1320,52 @@ fn bilinear_means_fall_back_where_a_texel_spoils_the_mean() {
     scene[at(30, 20)] = [1.0, f32::NEG_INFINITY, f32::NAN, 1.0];
     scene[at(40, 12)] = [-1.0e4, -1.0e4, -1.0e4, 1.0];
     scene[at(50, 30)] = [65504.0, 65504.0, 65504.0, 1.0];
-    let mut t = Offscreen::new(&ctx.device, w, h, F16, false);
-    t.read_write = ctx.color_read_write(F16);
-    let g = Glow {
-        intensity: 1.0,
-        ..Glow::NATURAL
-    };
-    let frame = |fusion: BloomFusion, composer: &mut ShaderComposer| {
-        let mut node = GlowNode::new(g).unwrap();
-        node.set_fusion(fusion);
-        node_frame(&ctx, composer, &mut node, &t, &scene)
-    };
-    let gathered = frame(DEFAULT_FUSION, &mut composer);
-    let sampled = frame(DEFAULT_FUSION.with_bilinear_means(true), &mut composer);
-    let peak = gathered
-        .iter()
-        .flat_map(|p| p[..3].iter().map(|&v| f64::from(v).abs()))
-        .fold(0.0, f64::max);
-    assert!(peak > 1.0, "peak {peak}");
-    let mut worst = 0.0f64;
-    for (i, (a, b)) in sampled.iter().zip(&gathered).enumerate() {
-        for c in 0..3 {
-            assert!(
-                a[c].is_finite() && b[c].is_finite(),
-                "pixel {i}: {a:?} {b:?}"
+    // level 1 at f = 2 (the gathers), and with max_mip_dimension at f = 4 (one sample a tile
+    // texel, the unrolled path) and f = 8 (four, the loop) against FIRST_BOX's loads; in place
+    // and through the copy
+    assert_eq!(first_mip_factor(w, h, Some(17)), 4);
+    assert_eq!(first_mip_factor(w, h, Some(9)), 8);
+    for max in [None, Some(17), Some(9)] {
+        for in_place in [true, false] {
+            if in_place && !ctx.color_read_write(F16) {
+                continue;
+            }
+            let mut t = Offscreen::new(&ctx.device, w, h, F16, false);
+            t.read_write = in_place;
+            let g = Glow {
+                intensity: 1.0,
+                max_mip_dimension: max,
+                ..Glow::NATURAL
+            };
+            let mut frame = |fusion: BloomFusion| {
+                let mut node = GlowNode::new(g).unwrap();
+                node.set_fusion(fusion);
+                node_frame(&ctx, &mut composer, &mut node, &t, &scene)
+            };
+            let gathered = frame(DEFAULT_FUSION);
+            let sampled = frame(DEFAULT_FUSION.with_bilinear_means(true));
+            let peak = gathered
+                .iter()
+                .flat_map(|p| p[..3].iter().map(|&v| f64::from(v).abs()))
+                .fold(0.0, f64::max);
+            assert!(peak > 1.0, "peak {peak}");
+            let mut worst = 0.0f64;
+            for (i, (a, b)) in sampled.iter().zip(&gathered).enumerate() {
+                for c in 0..3 {
+                    assert!(
+                        a[c].is_finite() && b[c].is_finite(),
+                        "pixel {i}: {a:?} {b:?}"
+                    );
+                    worst = worst.max(f64::from(a[c] - b[c]).abs() / peak);
+                }
+            }
+            println!(
+                "bilinear against gathered/loaded means (max {max:?}, in place {in_place}): \
+                 max diff / peak {worst:.2e}"
             );
-            worst = worst.max(f64::from(a[c] - b[c]).abs() / peak);
+            assert!(worst < 1e-3, "max {max:?} in place {in_place}: {worst}");
         }
     }
-    println!("bilinear against gathered means: max diff / peak {worst:.2e}");
-    assert!(worst < 1e-3, "max diff / peak {worst}");
     // without the fallback the −1e4 texel would lower its neighbourhood by ~1e4 / 4 · 1/13:
     // far beyond that bound
 }

@@ -228,6 +228,53 @@ fn odd(b: vec2<u32>) -> vec3<f32> {
     return tile_ld(NA * NA + b.y * NO + b.x);
 }
 
+#ifdef BILINEAR_MEANS
+// BILINEAR_MEANS: each 2x2 block of a tile texel's hb x hb target texels is one bilinear
+// sample at the block's shared corner, kept where every channel lies in [0, F16_MAX] and
+// otherwise recomputed from the block's sanitized loads (as PASS_DOWN_FIRST's gathers do).
+@group(0) @binding(5) var samp: sampler;
+
+/// Mean of the sanitized target texels t .. t + (1, 1) (each clamped to the target).
+fn box_block_mean(t: vec2<i32>) -> vec3<f32> {
+    let hi = vec2<i32>(params.src_size) - vec2<i32>(1);
+    let a = sanitize_glow(textureLoad(src, clamp(t, vec2<i32>(0), hi), 0));
+    let b = sanitize_glow(textureLoad(src, clamp(t + vec2<i32>(1, 0), vec2<i32>(0), hi), 0));
+    let c = sanitize_glow(textureLoad(src, clamp(t + vec2<i32>(0, 1), vec2<i32>(0), hi), 0));
+    let d = sanitize_glow(textureLoad(src, clamp(t + vec2<i32>(1, 1), vec2<i32>(0), hi), 0));
+    return 0.25 * (a + b + c + d);
+}
+
+/// The bilinear sample at the corner shared by target texels t .. t + (1, 1) (clamp-to-edge
+/// clamps each texel as box_block_mean does).
+fn box_sample(t: vec2<i32>) -> vec3<f32> {
+    return textureSampleLevel(src, samp, vec2<f32>(t + vec2<i32>(1)) * params.inv_src, 0.0).rgb;
+}
+
+/// `m` (box_sample(t)) where each channel lies in [0, F16_MAX] (a NaN fails both tests), else
+/// box_block_mean(t).
+fn box_checked(m: vec3<f32>, t: vec2<i32>) -> vec3<f32> {
+    if (all(m >= vec3<f32>(0.0)) && all(m <= vec3<f32>(F16_MAX))) {
+        return m;
+    }
+    return box_block_mean(t);
+}
+
+/// Tile texel `i` (tile coordinates from `origin`; hb x hb target texels from (origin + t) hb,
+/// hb = 2^sh >= 2): the mean of its (hb / 2)^2 checked block samples.
+fn box_texel(origin: vec2<i32>, i: u32, sh: i32) -> vec3<f32> {
+    let hb = 1 << u32(sh);
+    let b0 = (origin + vec2<i32>(i32(i % TILE), i32(i / TILE))) * hb;
+    var acc = vec3<f32>(0.0);
+    for (var dy = 0; dy < hb; dy += 2) {
+        for (var dx = 0; dx < hb; dx += 2) {
+            let t = b0 + vec2<i32>(dx, dy);
+            acc += box_checked(box_sample(t), t);
+        }
+    }
+    return ldexp(acc, vec3<i32>(-2 * (sh - 1)));
+}
+#endif
+
 @compute @workgroup_size(16, 16, 1)
 fn main(
     @builtin(workgroup_id) wg: vec3<u32>,
@@ -240,6 +287,49 @@ fn main(
     // `origin + t` of that half-factor grid; interior ones are this workgroup's to copy.
     let sh = i32(countTrailingZeros(params.first_factor)) - 1;
     let hb = 1 << u32(sh);
+#ifdef BILINEAR_MEANS
+    if (sh == 1) {
+        // f = 4: one sample a tile texel, all six (TILE^2 = 1296 < 6 * 256; the sixth
+        // clamped to the last texel) issued before any check
+        let last = TILE * TILE - 1u;
+        let n5 = li + 1280u;
+        var c: array<vec2<i32>, 6>;
+        var s: array<vec3<f32>, 6>;
+        for (var k = 0u; k < 6u; k++) {
+            let i = min(li + 256u * k, last);
+            c[k] = (origin + vec2<i32>(i32(i % TILE), i32(i / TILE))) * 2;
+            s[k] = box_sample(c[k]);
+        }
+        for (var k = 0u; k < 5u; k++) {
+            tile_st(li + 256u * k, box_checked(s[k], c[k]));
+        }
+        if (n5 <= last) {
+            tile_st(n5, box_checked(s[5], c[5]));
+        }
+    } else {
+        for (var i = li; i < TILE * TILE; i += 256u) {
+            tile_st(i, box_texel(origin, i, sh));
+        }
+    }
+#ifndef IN_PLACE
+    // the copy of the target texels under the workgroup's 32x32 interior tile texels
+    {
+        let span = 32 * hb;
+        let q0 = (origin + vec2<i32>(2)) * hb;
+        for (var i = i32(li); i < span * span; i += 256) {
+            let q = q0 + vec2<i32>(i % span, i / span);
+            if (all(q < size)) {
+#ifdef SEPARATE_SOURCE
+                let cq = textureLoad(color, q, 0);
+#else
+                let cq = textureLoad(src, q, 0);
+#endif
+                textureStore(copy_out, q, sanitize_base(cq));
+            }
+        }
+    }
+#endif
+#else
     for (var i = li; i < TILE * TILE; i += 256u) {
         let t = vec2<i32>(i32(i % TILE), i32(i / TILE));
         let b0 = (origin + t) * hb;
@@ -270,6 +360,7 @@ fn main(
         }
         tile_st(i, ldexp(acc, vec3<i32>(-2 * sh)));
     }
+#endif
     workgroupBarrier();
     // The 2x2 means (NA^2 + NO^2 = 613 < 3 * 256 of them), then the tile storage holds them.
     let n2 = li + 512u;

@@ -187,7 +187,8 @@ fn glow_only(
 /// directly where [`HeadlessContext::rg11b10_storage`]), `bloom_mips_rg11b10_staged` = 3, 6
 /// (quick: 6; the staging-buffer path, only on devices that have the direct one),
 /// `bloom_firefly_guard` = `off` and `bloom_max_mip_dim` = 256, 512 ([`Glow::NATURAL`] with
-/// `max_mip_dimension: Some(v)`; full sweep only), `bloom_fusion` (which levels share a
+/// `max_mip_dimension: Some(v)`; `512_bilinear`, `512_m5`, `512_m5_bilinear`,
+/// `512_m4_bilinear`: 512 with 6, 5 or 4 mips, `bilinear_means` or not; full sweep only), `bloom_fusion` (which levels share a
 /// dispatch, [`BloomFusion`]; [`Glow::NATURAL`]; full sweep only; the other bloom rows use
 /// [`DEFAULT_FUSION`]). The row time is the node scope `glow`
 /// (every pass and copy); the error is that of the glow term alone against the f64 kernel (see
@@ -274,6 +275,22 @@ pub fn bench_glow(
                 ..Glow::NATURAL
             };
             settings.push(("bloom_max_mip_dim".into(), m.to_string(), g, DEFAULT_FUSION));
+        }
+        // max 512 (f = 4 at 1920×1080) with FIRST_BOX's block means as bilinear samples
+        // (`bilinear_means`), and 5 or 4 levels (5 ends at the default chain's last level size)
+        let bilinear = DEFAULT_FUSION.with_bilinear_means(true);
+        for (name, mips, fusion) in [
+            ("512_bilinear", 6, bilinear),
+            ("512_m5", 5, DEFAULT_FUSION),
+            ("512_m5_bilinear", 5, bilinear),
+            ("512_m4_bilinear", 4, bilinear),
+        ] {
+            let g = Glow {
+                max_mip_dimension: Some(512),
+                mips,
+                ..Glow::NATURAL
+            };
+            settings.push(("bloom_max_mip_dim".into(), name.into(), g, fusion));
         }
         let f = BloomFusion::new;
         // the per-pass variants on the 8x8 pairs + tail + up chains of 3 (`p8t8u3`)

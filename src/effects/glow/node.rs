@@ -301,6 +301,9 @@ pub struct BloomFusion {
     /// texel that spoils its mean still counts as 0. A finite negative texel under a mean that
     /// stays non-negative lowers that mean (the gathers would count it as 0). Gather sources
     /// without a threshold only (the soft knee acts per texel), not with `gather_once`.
+    /// With `max_mip_dimension` reducing level 1 by `f > 2` (a filterable source, no
+    /// threshold), the same for the target's 2×2 blocks of each tile texel: `(f/4)²` checked
+    /// samples where the loads take `(f/2)²` (at `f = 4` one, all issued before any check).
     pub bilinear_means: bool,
 }
 
@@ -1017,6 +1020,11 @@ impl GlowNode {
         // FIRST_BOX's block means)
         let gathers = !base.contains_key("MANUAL_BILINEAR") && !base.contains_key("FIRST_BOX");
         let gather_once = fusion.gather_once && gathers;
+        // FIRST_BOX's block means as bilinear samples (a filterable source, no threshold)
+        let box_samples = fusion.bilinear_means
+            && base.contains_key("FIRST_BOX")
+            && !base.contains_key("MANUAL_BILINEAR")
+            && !base.contains_key("THRESHOLD");
         let first_tall = fusion.first_tall && !gather_once && !base.contains_key("FIRST_BOX");
         let tail4 = fusion.tail_tile4 && small_tiles && !fusion.tail_grid;
         let tile = if small_tiles { 8 } else { 16 };
@@ -1082,8 +1090,13 @@ impl GlowNode {
             if fusion.unroll {
                 first.insert("UNROLL", ShaderDef::Bool(true));
             }
-            // (the soft knee acts per texel: a threshold keeps the gathers)
-            if fusion.bilinear_means && gathers && !gather_once && !base.contains_key("THRESHOLD") {
+            // (the soft knee acts per texel: a threshold keeps the gathers or loads)
+            if box_samples
+                || (fusion.bilinear_means
+                    && gathers
+                    && !gather_once
+                    && !base.contains_key("THRESHOLD"))
+            {
                 first.insert("BILINEAR_MEANS", ShaderDef::Bool(true));
             }
             let mut composite = base.clone();
@@ -1235,8 +1248,8 @@ impl GlowNode {
                                 e.push(entry(3, tv(&key.color)));
                             }
                         }
-                        if gathers {
-                            // textureGather of the source
+                        if gathers || box_samples {
+                            // textureGather (or FIRST_BOX's bilinear samples) of the source
                             e.push(sampler_entry());
                         }
                         // 32x8 outputs per workgroup (FIRST_TALL: 32x16; FIRST_BOX: 16x16)
