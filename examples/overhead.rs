@@ -662,12 +662,18 @@ fn main() -> sfumato::Result<()> {
         mips,
         ..Glow::NATURAL
     };
+    // (its up chain ending at U_1: one dispatch fewer)
+    let bilinear_u1 = BloomFusion {
+        chain_u1: true,
+        ..bilinear
+    };
     let variants = [
         ("mm512", m512(6), DEFAULT_FUSION, false),
         ("mm512_bilinear", m512(6), bilinear, false),
         ("mm512_m5", m512(5), DEFAULT_FUSION, false),
         ("mm512_m5_bilinear", m512(5), bilinear, false),
         ("mm512_m4_bilinear", m512(4), bilinear, false),
+        ("mm512_m5_bilinear_u1", m512(5), bilinear_u1, false),
         ("natural", Glow::NATURAL, DEFAULT_FUSION, false),
         ("natural_unfused", Glow::NATURAL, BloomFusion::NONE, false),
         (
@@ -768,6 +774,7 @@ fn main() -> sfumato::Result<()> {
         ("bilinear_tent2x_sanbits", Glow::NATURAL, bilinear_tsb),
         ("mm512_m5_bilinear", m512(5), bilinear),
         ("mm512_m4_bilinear", m512(4), bilinear),
+        ("mm512_m5_bilinear_u1", m512(5), bilinear_u1),
         ("deep_tall", Glow::NATURAL, deep_tall),
         ("deep_tall_tent2x_sanbits", Glow::NATURAL, deep_tall_tsb),
     ]

@@ -1364,6 +1364,19 @@ fn bilinear_means_fall_back_where_a_texel_spoils_the_mean() {
                  max diff / peak {worst:.2e}"
             );
             assert!(worst < 1e-3, "max {max:?} in place {in_place}: {worst}");
+            // and with the up chain ending at U_1 (one dispatch fewer): within the fused
+            // chains' bound
+            let u1 = frame(BloomFusion {
+                chain_u1: true,
+                ..DEFAULT_FUSION.with_bilinear_means(true)
+            });
+            let d = u1
+                .iter()
+                .zip(&gathered)
+                .flat_map(|(a, b)| (0..3).map(move |c| f64::from(a[c] - b[c]).abs()))
+                .fold(0.0, f64::max);
+            assert!(u1.iter().all(|p| p.iter().all(|v| v.is_finite())));
+            assert!(d / peak < 4e-3, "u1, max {max:?}: {}", d / peak);
         }
     }
     // without the fallback the −1e4 texel would lower its neighbourhood by ~1e4 / 4 · 1/13:

@@ -188,7 +188,8 @@ fn glow_only(
 /// (quick: 6; the staging-buffer path, only on devices that have the direct one),
 /// `bloom_firefly_guard` = `off` and `bloom_max_mip_dim` = 256, 512 ([`Glow::NATURAL`] with
 /// `max_mip_dimension: Some(v)`; `512_bilinear`, `512_m5`, `512_m5_bilinear`,
-/// `512_m4_bilinear`: 512 with 6, 5 or 4 mips, `bilinear_means` or not; full sweep only), `bloom_fusion` (which levels share a
+/// `512_m4_bilinear`: 512 with 6, 5 or 4 mips, `bilinear_means` or not; `512_m5_bilinear_u1`:
+/// its up chain ending at `U_1`; full sweep only), `bloom_fusion` (which levels share a
 /// dispatch, [`BloomFusion`]; [`Glow::NATURAL`]; full sweep only; the other bloom rows use
 /// [`DEFAULT_FUSION`]). The row time is the node scope `glow`
 /// (every pass and copy); the error is that of the glow term alone against the f64 kernel (see
@@ -284,6 +285,14 @@ pub fn bench_glow(
             ("512_m5", 5, DEFAULT_FUSION),
             ("512_m5_bilinear", 5, bilinear),
             ("512_m4_bilinear", 4, bilinear),
+            (
+                "512_m5_bilinear_u1",
+                5,
+                BloomFusion {
+                    chain_u1: true,
+                    ..bilinear
+                },
+            ),
         ] {
             let g = Glow {
                 max_mip_dimension: Some(512),
