@@ -192,6 +192,23 @@ fn write_mip(p: vec2<u32>, v: vec3<f32>) {
 #else
 @group(0) @binding(4) var copy_out: texture_storage_2d<rgba16float, write>;
 #endif
+
+/// The fused copy: the color texels of the span.x x span.y block from `q0` that lie in the
+/// target, sanitized, into the node's copy (invocation `li` of 256 takes every 256th).
+fn copy_block(q0: vec2<i32>, span: vec2<i32>, li: u32) {
+    let size = vec2<i32>(params.src_size);
+    for (var i = i32(li); i < span.x * span.y; i += 256) {
+        let q = q0 + vec2<i32>(i % span.x, i / span.x);
+        if (all(q < size)) {
+#ifdef SEPARATE_SOURCE
+            let c = textureLoad(color, q, 0);
+#else
+            let c = textureLoad(src, q, 0);
+#endif
+            textureStore(copy_out, q, sanitize_base(c));
+        }
+    }
+}
 #endif
 
 #ifdef FIRST_BOX
@@ -234,29 +251,15 @@ fn odd(b: vec2<u32>) -> vec3<f32> {
 // otherwise recomputed from the block's sanitized loads (as PASS_DOWN_FIRST's gathers do).
 @group(0) @binding(5) var samp: sampler;
 
-/// Mean of the sanitized target texels t .. t + (1, 1) (each clamped to the target).
-fn box_block_mean(t: vec2<i32>) -> vec3<f32> {
+/// Mean of the sanitized target texels t .. t + (1, 1) (each clamped to the target): what
+/// checked_mean falls back to.
+fn block_mean(t: vec2<i32>) -> vec3<f32> {
     let hi = vec2<i32>(params.src_size) - vec2<i32>(1);
     let a = sanitize_glow(textureLoad(src, clamp(t, vec2<i32>(0), hi), 0));
     let b = sanitize_glow(textureLoad(src, clamp(t + vec2<i32>(1, 0), vec2<i32>(0), hi), 0));
     let c = sanitize_glow(textureLoad(src, clamp(t + vec2<i32>(0, 1), vec2<i32>(0), hi), 0));
     let d = sanitize_glow(textureLoad(src, clamp(t + vec2<i32>(1, 1), vec2<i32>(0), hi), 0));
     return 0.25 * (a + b + c + d);
-}
-
-/// The bilinear sample at the corner shared by target texels t .. t + (1, 1) (clamp-to-edge
-/// clamps each texel as box_block_mean does).
-fn box_sample(t: vec2<i32>) -> vec3<f32> {
-    return textureSampleLevel(src, samp, vec2<f32>(t + vec2<i32>(1)) * params.inv_src, 0.0).rgb;
-}
-
-/// `m` (box_sample(t)) where each channel lies in [0, F16_MAX] (a NaN fails both tests), else
-/// box_block_mean(t).
-fn box_checked(m: vec3<f32>, t: vec2<i32>) -> vec3<f32> {
-    if (all(m >= vec3<f32>(0.0)) && all(m <= vec3<f32>(F16_MAX))) {
-        return m;
-    }
-    return box_block_mean(t);
 }
 
 /// Tile texel `i` (tile coordinates from `origin`; hb x hb target texels from (origin + t) hb,
@@ -268,7 +271,7 @@ fn box_texel(origin: vec2<i32>, i: u32, sh: i32) -> vec3<f32> {
     for (var dy = 0; dy < hb; dy += 2) {
         for (var dx = 0; dx < hb; dx += 2) {
             let t = b0 + vec2<i32>(dx, dy);
-            acc += box_checked(box_sample(t), t);
+            acc += checked_mean(corner_sample(t), t);
         }
     }
     return ldexp(acc, vec3<i32>(-2 * (sh - 1)));
@@ -298,13 +301,13 @@ fn main(
         for (var k = 0u; k < 6u; k++) {
             let i = min(li + 256u * k, last);
             c[k] = (origin + vec2<i32>(i32(i % TILE), i32(i / TILE))) * 2;
-            s[k] = box_sample(c[k]);
+            s[k] = corner_sample(c[k]);
         }
         for (var k = 0u; k < 5u; k++) {
-            tile_st(li + 256u * k, box_checked(s[k], c[k]));
+            tile_st(li + 256u * k, checked_mean(s[k], c[k]));
         }
         if (n5 <= last) {
-            tile_st(n5, box_checked(s[5], c[5]));
+            tile_st(n5, checked_mean(s[5], c[5]));
         }
     } else {
         for (var i = li; i < TILE * TILE; i += 256u) {
@@ -313,21 +316,7 @@ fn main(
     }
 #ifndef IN_PLACE
     // the copy of the target texels under the workgroup's 32x32 interior tile texels
-    {
-        let span = 32 * hb;
-        let q0 = (origin + vec2<i32>(2)) * hb;
-        for (var i = i32(li); i < span * span; i += 256) {
-            let q = q0 + vec2<i32>(i % span, i / span);
-            if (all(q < size)) {
-#ifdef SEPARATE_SOURCE
-                let cq = textureLoad(color, q, 0);
-#else
-                let cq = textureLoad(src, q, 0);
-#endif
-                textureStore(copy_out, q, sanitize_base(cq));
-            }
-        }
-    }
+    copy_block((origin + vec2<i32>(2)) * hb, vec2<i32>(32 * hb), li);
 #endif
 #else
     for (var i = li; i < TILE * TILE; i += 256u) {
@@ -482,24 +471,6 @@ fn block_mean(t: vec2<i32>) -> vec3<f32> {
 }
 
 #ifdef BILINEAR_MEANS
-/// The bilinear sample at the corner shared by the 2x2 tile texels from `t` (global tile
-/// coordinates, clamp-to-edge as block_mean): their exact mean, one texture instruction where
-/// block_mean takes three gathers.
-fn corner_sample(t: vec2<i32>) -> vec3<f32> {
-    let uv = vec2<f32>(t + vec2<i32>(1)) * params.inv_src;
-    return textureSampleLevel(src, samp, uv, 0.0).rgb;
-}
-
-/// `m` (corner_sample(t)) where each channel lies in [0, F16_MAX] (a NaN fails both tests),
-/// else the mean of the block's sanitized texels (block_mean): a negative, NaN or infinite
-/// texel never reaches the chain through a mean it spoils.
-fn checked_mean(m: vec3<f32>, t: vec2<i32>) -> vec3<f32> {
-    if (all(m >= vec3<f32>(0.0)) && all(m <= vec3<f32>(F16_MAX))) {
-        return m;
-    }
-    return block_mean(t);
-}
-
 /// block_mean through the bilinear sample (checked_mean).
 fn fast_mean(t: vec2<i32>) -> vec3<f32> {
     return checked_mean(corner_sample(t), t);
@@ -661,22 +632,7 @@ fn main(
 #endif
 #ifndef IN_PLACE
     // Fused copy: the target texels under the workgroup's 64x16 interior tile texels.
-    {
-        let size = vec2<i32>(params.src_size);
-        let span = vec2<i32>(64, 2 * i32(ROWS));
-        let q0 = origin + vec2<i32>(2);
-        for (var i = i32(li); i < span.x * span.y; i += 256) {
-            let q = q0 + vec2<i32>(i % span.x, i / span.x);
-            if (all(q < size)) {
-#ifdef SEPARATE_SOURCE
-                let c = textureLoad(color, q, 0);
-#else
-                let c = textureLoad(src, q, 0);
-#endif
-                textureStore(copy_out, q, sanitize_base(c));
-            }
-        }
-    }
+    copy_block(origin + vec2<i32>(2), vec2<i32>(64, 2 * i32(ROWS)), li);
 #endif
     workgroupBarrier();
     let x = wg.xy * vec2<u32>(32u, ROWS) + lid.xy;
@@ -693,6 +649,28 @@ fn main(
     // offsets are aligned means, odd ones odd means.
     write_mip(x, taps13(lid.xy));
 }
+#endif
+
+#ifdef BILINEAR_MEANS
+// Shared by both variants (each declares samp and its block_mean).
+/// The bilinear sample at the corner shared by the 2x2 tile texels from `t` (global tile
+/// coordinates, clamp-to-edge as block_mean): their exact mean, one texture instruction where
+/// block_mean takes three gathers (FIRST_BOX: four loads).
+fn corner_sample(t: vec2<i32>) -> vec3<f32> {
+    let uv = vec2<f32>(t + vec2<i32>(1)) * params.inv_src;
+    return textureSampleLevel(src, samp, uv, 0.0).rgb;
+}
+
+/// `m` (corner_sample(t)) where each channel lies in [0, F16_MAX] (a NaN fails both tests),
+/// else the mean of the block's sanitized texels (block_mean): a negative, NaN or infinite
+/// texel never reaches the chain through a mean it spoils.
+fn checked_mean(m: vec3<f32>, t: vec2<i32>) -> vec3<f32> {
+    if (all(m >= vec3<f32>(0.0)) && all(m <= vec3<f32>(F16_MAX))) {
+        return m;
+    }
+    return block_mean(t);
+}
+
 #endif
 
 // Shared by both variants (each declares tile_r/g/b, aligned and odd).

@@ -1020,10 +1020,12 @@ impl GlowNode {
         // FIRST_BOX's block means)
         let gathers = !base.contains_key("MANUAL_BILINEAR") && !base.contains_key("FIRST_BOX");
         let gather_once = fusion.gather_once && gathers;
-        // FIRST_BOX's block means as bilinear samples (a filterable source, no threshold)
-        let box_samples = fusion.bilinear_means
-            && base.contains_key("FIRST_BOX")
-            && !base.contains_key("MANUAL_BILINEAR")
+        // down1's 2×2 means as bilinear samples: a filterable source (the gathers' or
+        // FIRST_BOX's), not gather_once; the soft knee acts per texel, so no threshold
+        let filterable = !base.contains_key("MANUAL_BILINEAR");
+        let bilinear_means = fusion.bilinear_means
+            && (gathers || filterable && base.contains_key("FIRST_BOX"))
+            && !gather_once
             && !base.contains_key("THRESHOLD");
         let first_tall = fusion.first_tall && !gather_once && !base.contains_key("FIRST_BOX");
         let tail4 = fusion.tail_tile4 && small_tiles && !fusion.tail_grid;
@@ -1090,13 +1092,7 @@ impl GlowNode {
             if fusion.unroll {
                 first.insert("UNROLL", ShaderDef::Bool(true));
             }
-            // (the soft knee acts per texel: a threshold keeps the gathers or loads)
-            if box_samples
-                || (fusion.bilinear_means
-                    && gathers
-                    && !gather_once
-                    && !base.contains_key("THRESHOLD"))
-            {
+            if bilinear_means {
                 first.insert("BILINEAR_MEANS", ShaderDef::Bool(true));
             }
             let mut composite = base.clone();
@@ -1248,7 +1244,7 @@ impl GlowNode {
                                 e.push(entry(3, tv(&key.color)));
                             }
                         }
-                        if gathers || box_samples {
+                        if gathers || bilinear_means {
                             // textureGather (or FIRST_BOX's bilinear samples) of the source
                             e.push(sampler_entry());
                         }
