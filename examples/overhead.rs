@@ -648,11 +648,9 @@ fn main() -> sfumato::Result<()> {
         mips: 2,
         ..Glow::NATURAL
     };
-    // (the other fusions' and per-pass variants' rows: docs/bench/overhead_efece87.csv)
-    let p = BloomFusion::new(true, true, true, 3, false);
-    // (the variants timed in both the dispatch rows and the steady-state rows)
-    let deep_tall = DEFAULT_FUSION.with_deep_tail(true).with_first_tall(true);
-    let deep_tall_tsb = deep_tall.with_tent_2x(true).with_sanitize_bits(true);
+    // (the other fusions' and per-pass variants' rows: docs/bench/overhead_efece87.csv; the
+    // `p_gridpairs`, `notailunroll`, `tall*`, `tail4` and `deep*` rows:
+    // docs/bench/overhead_b11f584.csv)
     let bilinear = DEFAULT_FUSION.with_bilinear_means(true);
     let bilinear_tsb = bilinear.with_tent_2x(true).with_sanitize_bits(true);
     // max_mip_dimension 512 (f = 4 at 1920×1080): 6 or 5 levels, FIRST_BOX's loads or its
@@ -667,7 +665,16 @@ fn main() -> sfumato::Result<()> {
         chain_u1: true,
         ..bilinear
     };
+    // the composite from point loads of U_1, 4×4 pixels an invocation
+    let cb = DEFAULT_FUSION.with_composite_block(true);
+    let bilinear_cb = bilinear.with_composite_block(true);
+    let bilinear_u1_cb = bilinear_u1.with_composite_block(true);
     let variants = [
+        ("natural_cb", Glow::NATURAL, cb, false),
+        ("bilinear_cb", Glow::NATURAL, bilinear_cb, false),
+        ("mm512_m5_bilinear_cb", m512(5), bilinear_cb, false),
+        ("mm512_m4_bilinear_cb", m512(4), bilinear_cb, false),
+        ("mm512_m5_bilinear_u1_cb", m512(5), bilinear_u1_cb, false),
         ("mm512", m512(6), DEFAULT_FUSION, false),
         ("mm512_bilinear", m512(6), bilinear, false),
         ("mm512_m5", m512(5), DEFAULT_FUSION, false),
@@ -676,55 +683,6 @@ fn main() -> sfumato::Result<()> {
         ("mm512_m5_bilinear_u1", m512(5), bilinear_u1, false),
         ("natural", Glow::NATURAL, DEFAULT_FUSION, false),
         ("natural_unfused", Glow::NATURAL, BloomFusion::NONE, false),
-        (
-            "p_gridpairs",
-            Glow::NATURAL,
-            p.with_passes(false, true, false).with_tail_grid(false),
-            false,
-        ),
-        (
-            "notailunroll",
-            Glow::NATURAL,
-            DEFAULT_FUSION.with_tail_unroll(false),
-            false,
-        ),
-        (
-            "tall",
-            Glow::NATURAL,
-            DEFAULT_FUSION.with_first_tall(true),
-            false,
-        ),
-        (
-            "tall_notailunroll",
-            Glow::NATURAL,
-            DEFAULT_FUSION.with_first_tall(true).with_tail_unroll(false),
-            false,
-        ),
-        (
-            "tail4",
-            Glow::NATURAL,
-            DEFAULT_FUSION.with_tail_tile4(true),
-            false,
-        ),
-        (
-            "deep",
-            Glow::NATURAL,
-            DEFAULT_FUSION.with_deep_tail(true),
-            false,
-        ),
-        ("deep_tall", Glow::NATURAL, deep_tall, false),
-        (
-            "deep_tall_tent2x",
-            Glow::NATURAL,
-            deep_tall.with_tent_2x(true),
-            false,
-        ),
-        (
-            "deep_tall_tent2x_sanbits",
-            Glow::NATURAL,
-            deep_tall_tsb,
-            false,
-        ),
         ("bilinear", Glow::NATURAL, bilinear, false),
         (
             "bilinear_tall",
@@ -775,8 +733,11 @@ fn main() -> sfumato::Result<()> {
         ("mm512_m5_bilinear", m512(5), bilinear),
         ("mm512_m4_bilinear", m512(4), bilinear),
         ("mm512_m5_bilinear_u1", m512(5), bilinear_u1),
-        ("deep_tall", Glow::NATURAL, deep_tall),
-        ("deep_tall_tent2x_sanbits", Glow::NATURAL, deep_tall_tsb),
+        ("natural_cb", Glow::NATURAL, cb),
+        ("bilinear_cb", Glow::NATURAL, bilinear_cb),
+        ("mm512_m5_bilinear_cb", m512(5), bilinear_cb),
+        ("mm512_m4_bilinear_cb", m512(4), bilinear_cb),
+        ("mm512_m5_bilinear_u1_cb", m512(5), bilinear_u1_cb),
     ]
     .into_iter()
     .filter(|_| want("glow"))

@@ -1383,6 +1383,81 @@ fn bilinear_means_fall_back_where_a_texel_spoils_the_mean() {
     // far beyond that bound
 }
 
+/// `composite_block` (4×4 pixels an invocation from point loads of `U_1`) against the
+/// per-pixel composite's 4 bilinear samples: level 1 at f = 2 and (max_mip_dimension) f = 4,
+/// and f = 8 where it falls back to the per-pixel composite; odd sizes (partial blocks, the
+/// clamped edges), one level (the composite reads `D_1`), 1×N and N×1, NaN/Inf/f16-max
+/// input, in place and through the copy, and an Rg11b10 chain.
+#[test]
+fn composite_block_matches_the_per_pixel_composite() {
+    let ctx = ctx();
+    let mut composer = ShaderComposer::new().unwrap();
+    let mut checked = 0;
+    for (w, h) in [(67u32, 35u32), (1, 9), (13, 1), (130, 66)] {
+        let mut scene = bench_scene(w, h);
+        let n = scene.len();
+        scene[n / 3] = [f32::NAN, f32::INFINITY, 1.0, 1.0];
+        scene[n / 2] = [65504.0, 65504.0, 65504.0, 1.0];
+        for (max, mips, fmt) in [
+            (None, 6, MipFormat::Rgba16Float),
+            (None, 1, MipFormat::Rgba16Float),
+            (Some(17), 5, MipFormat::Rgba16Float),
+            (Some(17), 1, MipFormat::Rgba16Float),
+            (Some(9), 4, MipFormat::Rgba16Float),
+            (Some(33), 5, MipFormat::Rgba16Float),
+            (None, 4, MipFormat::Rg11b10Ufloat),
+            (Some(17), 4, MipFormat::Rg11b10Ufloat),
+        ] {
+            for in_place in [true, false] {
+                if in_place && !ctx.color_read_write(F16) {
+                    continue;
+                }
+                let mut t = Offscreen::new(&ctx.device, w, h, F16, false);
+                t.read_write = in_place;
+                let g = Glow {
+                    intensity: 1.0,
+                    max_mip_dimension: max,
+                    mips,
+                    mip_format: fmt,
+                    ..Glow::NATURAL
+                };
+                let mut frame = |fusion: BloomFusion| {
+                    let mut node = GlowNode::new(g).unwrap();
+                    node.set_fusion(fusion);
+                    node_frame(&ctx, &mut composer, &mut node, &t, &scene)
+                };
+                let sampled = frame(DEFAULT_FUSION);
+                let block = frame(DEFAULT_FUSION.with_composite_block(true));
+                let peak = sampled
+                    .iter()
+                    .flat_map(|p| p[..3].iter().map(|&v| f64::from(v).abs()))
+                    .fold(0.0, f64::max);
+                assert!(peak > 1.0, "peak {peak}");
+                let mut worst = 0.0f64;
+                for (i, (a, b)) in block.iter().zip(&sampled).enumerate() {
+                    for c in 0..4 {
+                        assert!(
+                            a[c].is_finite() && b[c].is_finite(),
+                            "{w}x{h} pixel {i}: {a:?} {b:?}"
+                        );
+                        worst = worst.max(f64::from(a[c] - b[c]).abs() / peak);
+                    }
+                }
+                println!(
+                    "composite block against per pixel ({w}x{h}, max {max:?}, {mips} mips, \
+                     {fmt:?}, in place {in_place}): max diff / peak {worst:.2e}"
+                );
+                assert!(
+                    worst < 1e-3,
+                    "{w}x{h} max {max:?} mips {mips} {fmt:?} in place {in_place}: {worst}"
+                );
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked >= 28, "{checked}");
+}
+
 /// Hosts that alternate two color textures (Bevy's main textures) keep both plans: after the
 /// first two frames no plan is rebuilt, and every frame's output is the one-shot output of its
 /// input. A third target evicts the least recently used plan.

@@ -1451,6 +1451,83 @@ fn px_out(x: vec2<u32>) {
     composite_store(x, base, bloom);
 }
 
+#ifdef COMPOSITE_BLOCK
+// COMPOSITE_BLOCK (f = 2, or FIRST_BOX with f = 4): one invocation per 4x4 pixels, from the
+// CB_N x CB_N texels of U_1 under them as point loads (clamped as clamp-to-edge), each pixel's
+// tent as its separable 4x4 texel weights: 36 (f = 2) or 25 (f = 4) loads for 16 pixels where
+// the per-pixel path takes 64 bilinear samples.
+#ifdef FIRST_BOX
+const CB_N: u32 = 5u;
+#else
+const CB_N: u32 = 6u;
+#endif
+
+/// Pixel k (0..3) of a block side: its first texel relative to the block's first (f = 2:
+/// 0, 1, 1, 2; f = 4: 0, 0, 1, 1).
+fn cb_first(k: u32) -> u32 {
+#ifdef FIRST_BOX
+    return k >> 1u;
+#else
+    return (k + 1u) >> 1u;
+#endif
+}
+
+/// Pixel k (0..3) of a block side: its tent_weights (fractions f = 2: 3/4, 1/4, 3/4, 1/4;
+/// f = 4: 5/8, 7/8, 1/8, 3/8).
+fn cb_weights(k: u32) -> vec4<f32> {
+#ifdef FIRST_BOX
+    return tent_weights(fract(f32(k) * 0.25 + 0.625));
+#else
+    return tent_weights(select(0.75, 0.25, (k & 1u) == 1u));
+#endif
+}
+
+fn cb_out(x: vec2<u32>, bloom: vec3<f32>) {
+    if (any(x >= params.dst_size)) {
+        return;
+    }
+    composite_store(x, load_base(vec2<i32>(x)), bloom);
+}
+
+@compute @workgroup_size(8, 8, 1)
+fn main(@builtin(global_invocation_id) id: vec3<u32>) {
+    let x0 = id.xy * 4u;
+    if (any(x0 >= params.dst_size)) {
+        return;
+    }
+    // the block's first texel: floor(q) - 1 of its first pixel
+#ifdef FIRST_BOX
+    let t0 = vec2<i32>(id.xy) - vec2<i32>(2);
+#else
+    let t0 = vec2<i32>(id.xy * 2u) - vec2<i32>(2);
+#endif
+    let last = vec2<i32>(params.src_size) - vec2<i32>(1);
+    // each row of texels filtered horizontally for the 4 pixel columns
+    var h: array<array<vec3<f32>, 4>, CB_N>;
+    for (var r = 0u; r < CB_N; r++) {
+        let ty = clamp(t0.y + i32(r), 0, last.y);
+        var t: array<vec3<f32>, CB_N>;
+        for (var c = 0u; c < CB_N; c++) {
+            t[c] = textureLoad(u1, vec2<i32>(clamp(t0.x + i32(c), 0, last.x), ty), 0).rgb;
+        }
+        for (var k = 0u; k < 4u; k++) {
+            let o = cb_first(k);
+            let w = cb_weights(k);
+            h[r][k] = w.x * t[o] + w.y * t[o + 1u] + w.z * t[o + 2u] + w.w * t[o + 3u];
+        }
+    }
+    for (var ky = 0u; ky < 4u; ky++) {
+        let o = cb_first(ky);
+        let w = cb_weights(ky);
+        for (var kx = 0u; kx < 4u; kx++) {
+            let bloom = w.x * h[o][kx] + w.y * h[o + 1u][kx] + w.z * h[o + 2u][kx]
+                + w.w * h[o + 3u][kx];
+            cb_out(x0 + vec2<u32>(kx, ky), bloom);
+        }
+    }
+}
+#endif
+
 #endif
 
 // PX_MAIN: PASS_UP or PASS_COMPOSITE (the exactly-one pass def excludes the others): the entry
@@ -1463,6 +1540,7 @@ fn px_out(x: vec2<u32>) {
 #ifndef PASS_TAIL_CHAIN
 #ifndef PASS_TAIL_DEEP
 #ifndef PASS_UP_CHAIN
+#ifndef COMPOSITE_BLOCK
 #ifdef PX2
 @compute @workgroup_size(16, 16, 1)
 fn main(
@@ -1480,6 +1558,7 @@ fn main(
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     px_out(id.xy);
 }
+#endif
 #endif
 #endif
 #endif

@@ -189,7 +189,7 @@ fn glow_only(
 /// `bloom_firefly_guard` = `off` and `bloom_max_mip_dim` = 256, 512 ([`Glow::NATURAL`] with
 /// `max_mip_dimension: Some(v)`; `512_bilinear`, `512_m5`, `512_m5_bilinear`,
 /// `512_m4_bilinear`: 512 with 6, 5 or 4 mips, `bilinear_means` or not; `512_m5_bilinear_u1`:
-/// its up chain ending at `U_1`; full sweep only), `bloom_fusion` (which levels share a
+/// its up chain ending at `U_1`; `_cb`: with `composite_block`; full sweep only), `bloom_fusion` (which levels share a
 /// dispatch, [`BloomFusion`]; [`Glow::NATURAL`]; full sweep only; the other bloom rows use
 /// [`DEFAULT_FUSION`]). The row time is the node scope `glow`
 /// (every pass and copy); the error is that of the glow term alone against the f64 kernel (see
@@ -293,6 +293,16 @@ pub fn bench_glow(
                     ..bilinear
                 },
             ),
+            ("512_m5_bilinear_cb", 5, bilinear.with_composite_block(true)),
+            ("512_m4_bilinear_cb", 4, bilinear.with_composite_block(true)),
+            (
+                "512_m5_bilinear_u1_cb",
+                5,
+                BloomFusion {
+                    chain_u1: true,
+                    ..bilinear.with_composite_block(true)
+                },
+            ),
         ] {
             let g = Glow {
                 max_mip_dimension: Some(512),
@@ -380,6 +390,13 @@ pub fn bench_glow(
                     .with_bilinear_means(true)
                     .with_tent_2x(true)
                     .with_sanitize_bits(true),
+            ),
+            ("default_cb", DEFAULT_FUSION.with_composite_block(true)),
+            (
+                "default_bilinear_cb",
+                DEFAULT_FUSION
+                    .with_bilinear_means(true)
+                    .with_composite_block(true),
             ),
         ] {
             settings.push(("bloom_fusion".into(), name.into(), Glow::NATURAL, fusion));

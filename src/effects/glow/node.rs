@@ -305,6 +305,11 @@ pub struct BloomFusion {
     /// threshold), the same for the target's 2×2 blocks of each tile texel: `(f/4)²` checked
     /// samples where the loads take `(f/2)²` (at `f = 4` one, all issued before any check).
     pub bilinear_means: bool,
+    /// The composite takes 4×4 pixels per invocation from the texels of `U_1` under them as
+    /// point loads (36 at `f = 2`, 25 at `f = 4`: each pixel's tent as its separable 4×4
+    /// texel weights) where the per-pixel composite takes 4 bilinear samples a pixel. Level 1
+    /// at `f = 2` or `f = 4` only (else the per-pixel composite).
+    pub composite_block: bool,
 }
 
 /// The largest tail level (texels) [`BloomFusion::deep_tail`] takes: its 4×4 tiles, each
@@ -316,7 +321,7 @@ impl BloomFusion {
     /// The fusion with these fields, in their order, and the per-pass variants
     /// (`gather_once`, `means_grid`, `tail_grid`, `px2`, `tail_chain`, `unroll`,
     /// `tail_unroll`, `first_tall`, `tail_tile4`, `deep_tail`, `tent_2x`, `sanitize_bits`,
-    /// `bilinear_means`) off.
+    /// `bilinear_means`, `composite_block`) off.
     pub const fn new(
         down_pairs: bool,
         tail: bool,
@@ -343,6 +348,7 @@ impl BloomFusion {
             tent_2x: false,
             sanitize_bits: false,
             bilinear_means: false,
+            composite_block: false,
         }
     }
 
@@ -391,6 +397,14 @@ impl BloomFusion {
         }
     }
 
+    /// `self` with `composite_block` set.
+    pub const fn with_composite_block(self, composite_block: bool) -> Self {
+        Self {
+            composite_block,
+            ..self
+        }
+    }
+
     /// `self` with `tent_2x` set.
     pub const fn with_tent_2x(self, tent_2x: bool) -> Self {
         Self { tent_2x, ..self }
@@ -422,7 +436,8 @@ impl BloomFusion {
     }
 
     /// Only the variants that do not fuse levels (`gather_once`, `px2`, `unroll`,
-    /// `first_tall`, `tent_2x`, `sanitize_bits`, `bilinear_means`) of `self`: what staged
+    /// `first_tall`, `tent_2x`, `sanitize_bits`, `bilinear_means`, `composite_block`) of
+    /// `self`: what staged
     /// Rg11b10 chains use.
     const fn unfused(self) -> Self {
         Self::NONE
@@ -432,6 +447,7 @@ impl BloomFusion {
             .with_tent_2x(self.tent_2x)
             .with_sanitize_bits(self.sanitize_bits)
             .with_bilinear_means(self.bilinear_means)
+            .with_composite_block(self.composite_block)
     }
 
     /// One dispatch per level and direction, no per-pass variant.
@@ -1033,6 +1049,16 @@ impl GlowNode {
         // outputs per invocation a side of the composite and the single up steps
         let px = if fusion.px2 { 2 } else { 1 };
         let px_groups = |[lw, lh]: [u32; 2]| [lw.div_ceil(16 * px), lh.div_ceil(16 * px), 1];
+        // the composite's 4×4-pixel blocks (8×8 invocations a workgroup): level 1 at f = 2 or 4
+        let composite_block = fusion.composite_block
+            && matches!(
+                first_mip_factor(
+                    targets.width(),
+                    targets.height(),
+                    self.params.max_mip_dimension
+                ),
+                2 | 4
+            );
         let tiles = |[lw, lh]: [u32; 2]| [lw.div_ceil(tile), lh.div_ceil(tile), 1];
         let n = levels.len();
         let (w, h) = (targets.width(), targets.height());
@@ -1102,6 +1128,9 @@ impl GlowNode {
                 for d in [&mut composite, &mut up0, &mut up] {
                     d.insert("PX2", ShaderDef::Bool(true));
                 }
+            }
+            if composite_block {
+                composite.insert("COMPOSITE_BLOCK", ShaderDef::Bool(true));
             }
             // (the in-place composite's color load: an Rgba16Float color)
             if fusion.sanitize_bits && !base.contains_key("OUT_RGBA32F") {
@@ -1352,16 +1381,16 @@ impl GlowNode {
                     Step::Composite => {
                         // tent(U_0) (D_0 with one level) onto the color
                         let src = if n > 1 { u_view(0)? } else { d_view(0)? };
-                        let mut e = vec![
-                            u,
-                            entry(2, tv(src)),
-                            entry(4, tv(&key.color)),
-                            sampler_entry(),
-                        ];
+                        let mut e = vec![u, entry(2, tv(src)), entry(4, tv(&key.color))];
                         if let Some(c) = copy_view {
                             e.push(entry(3, tv(c)));
                         }
-                        (e, px_groups([w, h]), None)
+                        if composite_block {
+                            (e, [w.div_ceil(32), h.div_ceil(32), 1], None)
+                        } else {
+                            e.push(sampler_entry());
+                            (e, px_groups([w, h]), None)
+                        }
                     }
                 };
                 passes.push(single(dispatch(step.label(), pipe, &e, groups), copy_to));
