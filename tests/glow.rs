@@ -72,6 +72,26 @@ fn uniform_bytes(dispatches: usize) -> u64 {
     dispatches as u64 * 256
 }
 
+/// The largest |rgb| of `reference` and the largest per-channel difference of `out` from it
+/// over that peak; panics on a non-finite channel of either (`what` names the case).
+fn diff_over_peak(out: &[[f32; 4]], reference: &[[f32; 4]], what: &str) -> (f64, f64) {
+    let peak = reference
+        .iter()
+        .flat_map(|p| p[..3].iter().map(|&v| f64::from(v).abs()))
+        .fold(0.0, f64::max);
+    let mut worst = 0.0f64;
+    for (i, (a, b)) in out.iter().zip(reference).enumerate() {
+        for c in 0..4 {
+            assert!(
+                a[c].is_finite() && b[c].is_finite(),
+                "{what} pixel {i}: {a:?} {b:?}"
+            );
+            worst = worst.max(f64::from(a[c] - b[c]).abs() / peak);
+        }
+    }
+    (peak, worst)
+}
+
 /// The glow term alone: black color, `scene` as a separate source; returns (gpu, f64 ref).
 fn glow_only(
     ctx: &HeadlessContext,
@@ -1344,21 +1364,8 @@ fn bilinear_means_fall_back_where_a_texel_spoils_the_mean() {
             };
             let gathered = frame(DEFAULT_FUSION);
             let sampled = frame(DEFAULT_FUSION.with_bilinear_means(true));
-            let peak = gathered
-                .iter()
-                .flat_map(|p| p[..3].iter().map(|&v| f64::from(v).abs()))
-                .fold(0.0, f64::max);
+            let (peak, worst) = diff_over_peak(&sampled, &gathered, "bilinear means");
             assert!(peak > 1.0, "peak {peak}");
-            let mut worst = 0.0f64;
-            for (i, (a, b)) in sampled.iter().zip(&gathered).enumerate() {
-                for c in 0..3 {
-                    assert!(
-                        a[c].is_finite() && b[c].is_finite(),
-                        "pixel {i}: {a:?} {b:?}"
-                    );
-                    worst = worst.max(f64::from(a[c] - b[c]).abs() / peak);
-                }
-            }
             println!(
                 "bilinear against gathered/loaded means (max {max:?}, in place {in_place}): \
                  max diff / peak {worst:.2e}"
@@ -1428,21 +1435,8 @@ fn composite_block_matches_the_per_pixel_composite() {
                 };
                 let sampled = frame(DEFAULT_FUSION);
                 let block = frame(DEFAULT_FUSION.with_composite_block(true));
-                let peak = sampled
-                    .iter()
-                    .flat_map(|p| p[..3].iter().map(|&v| f64::from(v).abs()))
-                    .fold(0.0, f64::max);
+                let (peak, worst) = diff_over_peak(&block, &sampled, &format!("{w}x{h}"));
                 assert!(peak > 1.0, "peak {peak}");
-                let mut worst = 0.0f64;
-                for (i, (a, b)) in block.iter().zip(&sampled).enumerate() {
-                    for c in 0..4 {
-                        assert!(
-                            a[c].is_finite() && b[c].is_finite(),
-                            "{w}x{h} pixel {i}: {a:?} {b:?}"
-                        );
-                        worst = worst.max(f64::from(a[c] - b[c]).abs() / peak);
-                    }
-                }
                 println!(
                     "composite block against per pixel ({w}x{h}, max {max:?}, {mips} mips, \
                      {fmt:?}, in place {in_place}): max diff / peak {worst:.2e}"
