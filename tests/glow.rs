@@ -72,6 +72,20 @@ fn uniform_bytes(dispatches: usize) -> u64 {
     dispatches as u64 * 256
 }
 
+/// One frame of a new node of `g` with `fusion` on `t` (see `node_frame`).
+fn fusion_frame(
+    ctx: &HeadlessContext,
+    composer: &mut ShaderComposer,
+    g: Glow,
+    fusion: BloomFusion,
+    t: &Offscreen,
+    scene: &[[f32; 4]],
+) -> Vec<[f32; 4]> {
+    let mut node = GlowNode::new(g).unwrap();
+    node.set_fusion(fusion);
+    node_frame(ctx, composer, &mut node, t, scene)
+}
+
 /// The largest |rgb| of `reference` and the largest per-channel difference of `out` from it
 /// over that peak; panics on a non-finite channel of either (`what` names the case).
 fn diff_over_peak(out: &[[f32; 4]], reference: &[[f32; 4]], what: &str) -> (f64, f64) {
@@ -1357,11 +1371,7 @@ fn bilinear_means_fall_back_where_a_texel_spoils_the_mean() {
                 max_mip_dimension: max,
                 ..Glow::NATURAL
             };
-            let mut frame = |fusion: BloomFusion| {
-                let mut node = GlowNode::new(g).unwrap();
-                node.set_fusion(fusion);
-                node_frame(&ctx, &mut composer, &mut node, &t, &scene)
-            };
+            let mut frame = |fusion| fusion_frame(&ctx, &mut composer, g, fusion, &t, &scene);
             let gathered = frame(DEFAULT_FUSION);
             let sampled = frame(DEFAULT_FUSION.with_bilinear_means(true));
             let (peak, worst) = diff_over_peak(&sampled, &gathered, "bilinear means");
@@ -1428,11 +1438,7 @@ fn composite_block_matches_the_per_pixel_composite() {
                     mip_format: fmt,
                     ..Glow::NATURAL
                 };
-                let mut frame = |fusion: BloomFusion| {
-                    let mut node = GlowNode::new(g).unwrap();
-                    node.set_fusion(fusion);
-                    node_frame(&ctx, &mut composer, &mut node, &t, &scene)
-                };
+                let mut frame = |fusion| fusion_frame(&ctx, &mut composer, g, fusion, &t, &scene);
                 let sampled = frame(DEFAULT_FUSION);
                 let block = frame(DEFAULT_FUSION.with_composite_block(true));
                 let (peak, worst) = diff_over_peak(&block, &sampled, &format!("{w}x{h}"));
