@@ -437,8 +437,7 @@ impl BloomFusion {
 
     /// Only the variants that do not fuse levels (`gather_once`, `px2`, `unroll`,
     /// `first_tall`, `tent_2x`, `sanitize_bits`, `bilinear_means`, `composite_block`) of
-    /// `self`: what staged
-    /// Rg11b10 chains use.
+    /// `self`: what staged Rg11b10 chains use.
     const fn unfused(self) -> Self {
         Self::NONE
             .with_passes(self.gather_once, false, self.px2)
@@ -1049,19 +1048,12 @@ impl GlowNode {
         // outputs per invocation a side of the composite and the single up steps
         let px = if fusion.px2 { 2 } else { 1 };
         let px_groups = |[lw, lh]: [u32; 2]| [lw.div_ceil(16 * px), lh.div_ceil(16 * px), 1];
-        // the composite's 4×4-pixel blocks (8×8 invocations a workgroup): level 1 at f = 2 or 4
-        let composite_block = fusion.composite_block
-            && matches!(
-                first_mip_factor(
-                    targets.width(),
-                    targets.height(),
-                    self.params.max_mip_dimension
-                ),
-                2 | 4
-            );
         let tiles = |[lw, lh]: [u32; 2]| [lw.div_ceil(tile), lh.div_ceil(tile), 1];
         let n = levels.len();
         let (w, h) = (targets.width(), targets.height());
+        // the composite's 4×4-pixel blocks (8×8 invocations a workgroup): level 1 at f = 2 or 4
+        let composite_block = fusion.composite_block
+            && matches!(first_mip_factor(w, h, self.params.max_mip_dimension), 2 | 4);
         // Pipelines first (they borrow self mutably); only those the plan records.
         let pipes: Vec<wgpu::ComputePipeline> = if tier == GlowTier::Classic {
             vec![
