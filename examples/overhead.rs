@@ -11,7 +11,10 @@
 //! Each case runs with and without the [`ClockWarmer`] load in front of every frame (`warm` /
 //! `cold`): a GPU that idles between frames drops its clock.
 //!
-//! `cargo run --release --example overhead -- [--size WxH]` (default 1920×1080).
+//! `cargo run --release --example overhead -- [--size WxH] [--effects glow,fog] [--quick]`
+//! (default 1920×1080, both effects). `--quick` runs only the bloom rows that choose its
+//! default ([`QUICK_GLOW`]: node time and the steady-state cost per node), for a device
+//! lease with little time left.
 
 mod support;
 
@@ -154,8 +157,21 @@ impl Rig<'_> {
     }
 }
 
+/// The bloom variants `--quick` times: the current default and the candidates for it.
+const QUICK_GLOW: [&str; 6] = [
+    "natural",
+    "natural_cb",
+    "bilinear_cb",
+    "mm512_m5_bilinear_cb",
+    "mm512_m4_bilinear_cb",
+    "mm512_m5_bilinear_u1_cb",
+];
+
 fn main() -> sfumato::Result<()> {
-    let args = support::args::parse("usage: overhead [--size WxH] [--effects glow,fog]");
+    let args = support::args::parse("usage: overhead [--size WxH] [--effects glow,fog] [--quick]");
+    let quick = args.quick;
+    // `--quick`: only the rows of a QUICK_GLOW variant
+    let keep = |kind: &str| !quick || QUICK_GLOW.contains(&kind);
     // `--effects`: the node sections to run (default both)
     let want = |e: &str| {
         args.effects
@@ -262,7 +278,10 @@ fn main() -> sfumato::Result<()> {
         ("chain", 12, false, true),
         ("chain", 12, true, true),
         ("chain1", 12, false, true),
-    ] {
+    ]
+    .into_iter()
+    .filter(|_| !quick)
+    {
         let mut timer = GpuTimer::new(&ctx.device)?;
         for i in 0..WARMUP + FRAMES {
             timer.set_recording(i >= WARMUP);
@@ -333,7 +352,12 @@ fn main() -> sfumato::Result<()> {
         (16, 16, 1, true),
         (16, 16, 2, true),
         (8, 8, 4, true),
-    ] {
+    ]
+    .into_iter()
+    // `--quick`: 8×8 workgroups, 1 px (the nodes' shape) and 4 px (the bandwidth floor the
+    // bloom rows are read against) an invocation
+    .filter(|&(wx, _, px, rw)| !quick || (wx == 8 && px != 2 && !rw))
+    {
         if rw && !copy_dst.read_write {
             eprintln!("overhead: no read_write Rgba16Float storage, rw copy rows skipped");
             continue;
@@ -426,7 +450,10 @@ fn main() -> sfumato::Result<()> {
     // pass at a mid-chain size (240x135) and a level-1 size (960x540), ping-ponging two
     // textures read as sampled textures (a layout transition before each) or as read-only
     // storage textures (none), against 12 independent ones (one source, 12 destinations)
-    for [tw, th] in [[240u32, 135u32], [960, 540]] {
+    for [tw, th] in [[240u32, 135u32], [960, 540]]
+        .into_iter()
+        .filter(|_| !quick)
+    {
         let usage = wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING;
         let views: Vec<wgpu::TextureView> = (0..13)
             .map(|_| {
@@ -532,7 +559,7 @@ fn main() -> sfumato::Result<()> {
         ("nodeonly_cold", false, false),
     ];
     for effect in ["glow", "fog"] {
-        if !want(effect) {
+        if !want(effect) || quick {
             continue;
         }
         for (name, per_pass, hot) in cases {
@@ -613,7 +640,7 @@ fn main() -> sfumato::Result<()> {
             &["PROBE_SKIP_MARCH", "PROBE_ONE_TAP"],
         ),
     ];
-    for (name, fog, lights, defs) in probes.into_iter().filter(|_| want("fog")) {
+    for (name, fog, lights, defs) in probes.into_iter().filter(|_| want("fog") && !quick) {
         let volume = match fog.volume_request() {
             Some(desc) => Some(std::sync::Arc::new(NoiseVolume::new(
                 &ctx.device,
@@ -701,7 +728,10 @@ fn main() -> sfumato::Result<()> {
         ("mips3", three, DEFAULT_FUSION, false),
         ("mips3_unfused", three, BloomFusion::NONE, false),
     ];
-    for (kind, g, fusion, manual) in variants.into_iter().filter(|_| want("glow")) {
+    for (kind, g, fusion, manual) in variants
+        .into_iter()
+        .filter(|(kind, ..)| want("glow") && keep(kind))
+    {
         for dispatch_timing in [false, true] {
             let mut node = GlowNode::new(g)?;
             node.set_fusion(fusion);
@@ -740,7 +770,7 @@ fn main() -> sfumato::Result<()> {
         ("mm512_m5_bilinear_u1_cb", m512(5), bilinear_u1_cb),
     ]
     .into_iter()
-    .filter(|_| want("glow"))
+    .filter(|(kind, ..)| want("glow") && keep(kind))
     {
         for k in [1u32, 20] {
             let mut node = GlowNode::new(g)?;
