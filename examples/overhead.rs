@@ -13,8 +13,8 @@
 //!
 //! `cargo run --release --example overhead -- [--size WxH] [--effects glow,fog] [--quick]`
 //! (default 1920×1080, both effects). `--quick` runs only the bloom rows that choose its
-//! default ([`QUICK_GLOW`]: node time and the steady-state cost per node), for a device
-//! lease with little time left.
+//! default ([`QUICK_GLOW`]: node time, each dispatch, the steady-state cost per node) and
+//! the two copy rows of the bandwidth floor, for a device lease with little time left.
 
 mod support;
 
