@@ -160,11 +160,11 @@ impl Rig<'_> {
 /// The bloom variants `--quick` times: the current default and the candidates for it.
 const QUICK_GLOW: [&str; 6] = [
     "natural",
-    "natural_cb",
-    "bilinear_cb",
-    "mm512_m5_bilinear_cb",
-    "mm512_m4_bilinear_cb",
-    "mm512_m5_bilinear_u1_cb",
+    "mm512_m5_bilinear_u1",
+    "mm512_m5_bilinear_fbs",
+    "mm512_m5_bilinear_u1_fbs",
+    "mm512_m4_bilinear_u1_fbs",
+    "mm512_m5_bilinear_u1_tc_fbs",
 ];
 
 fn main() -> sfumato::Result<()> {
@@ -696,7 +696,16 @@ fn main() -> sfumato::Result<()> {
     let cb = DEFAULT_FUSION.with_composite_block(true);
     let bilinear_cb = bilinear.with_composite_block(true);
     let bilinear_u1_cb = bilinear_u1.with_composite_block(true);
+    // down1 on 8×8 outputs a workgroup (first_box_small); with the tail chain (tail4-5 and
+    // up3-1 in one dispatch)
+    let fbs = bilinear.with_first_box_small(true);
+    let u1_fbs = bilinear_u1.with_first_box_small(true);
+    let tc_fbs = u1_fbs.with_tail_chain(true);
     let variants = [
+        ("mm512_m5_bilinear_fbs", m512(5), fbs, false),
+        ("mm512_m5_bilinear_u1_fbs", m512(5), u1_fbs, false),
+        ("mm512_m4_bilinear_u1_fbs", m512(4), u1_fbs, false),
+        ("mm512_m5_bilinear_u1_tc_fbs", m512(5), tc_fbs, false),
         ("natural_cb", Glow::NATURAL, cb, false),
         ("bilinear_cb", Glow::NATURAL, bilinear_cb, false),
         ("mm512_m5_bilinear_cb", m512(5), bilinear_cb, false),
@@ -768,6 +777,10 @@ fn main() -> sfumato::Result<()> {
         ("mm512_m5_bilinear_cb", m512(5), bilinear_cb),
         ("mm512_m4_bilinear_cb", m512(4), bilinear_cb),
         ("mm512_m5_bilinear_u1_cb", m512(5), bilinear_u1_cb),
+        ("mm512_m5_bilinear_fbs", m512(5), fbs),
+        ("mm512_m5_bilinear_u1_fbs", m512(5), u1_fbs),
+        ("mm512_m4_bilinear_u1_fbs", m512(4), u1_fbs),
+        ("mm512_m5_bilinear_u1_tc_fbs", m512(5), tc_fbs),
     ]
     .into_iter()
     .filter(|(kind, ..)| want("glow") && keep(kind))

@@ -1681,3 +1681,83 @@ fn pass_timing_scope_is_one_bloom_pass() {
     println!("{keys:?}");
     assert_eq!(keys, ["glow", "glow/bloom"], "{keys:?}");
 }
+
+/// `first_box_small` (down1 on 8×8 outputs a workgroup, a 20×20 tile) computes what the 16×16
+/// first box does: the same block means and 13 taps, bit for bit where nothing else changes.
+/// Level 1 at f = 4 (one bilinear sample a tile texel, or its loads) and f = 8 (the loop),
+/// with and without a threshold (the per-texel loads and prefilter), odd sizes (partial tiles
+/// at the edges), 1×N and N×1, NaN/Inf/f16-max input, in place and through the copy; and with
+/// the up chain ending at `U_1` and the tail chain (`tail4-5` and `up3-1` in one dispatch)
+/// within the fused chains' bound.
+#[test]
+fn first_box_small_matches_the_16x16_first_box() {
+    let ctx = ctx();
+    let mut composer = ShaderComposer::new().unwrap();
+    let mut checked = 0;
+    let mut boxed = 0;
+    for (w, h) in [(67u32, 35u32), (1, 37), (41, 1), (130, 66)] {
+        let mut scene = bench_scene(w, h);
+        let n = scene.len();
+        scene[n / 3] = [f32::NAN, f32::INFINITY, 1.0, 1.0];
+        scene[n / 2] = [65504.0, 65504.0, 65504.0, 1.0];
+        scene[n / 5] = [-1.0e4, 2.0, 2.0, 1.0];
+        for (max, mips, threshold) in [
+            (Some(17), 5, false),
+            (Some(9), 4, false),
+            (Some(17), 5, true),
+            (Some(33), 5, false),
+            (Some(9), 3, true),
+        ] {
+            let f = first_mip_factor(w, h, max);
+            for in_place in [true, false] {
+                if in_place && !ctx.color_read_write(F16) {
+                    continue;
+                }
+                let mut t = Offscreen::new(&ctx.device, w, h, F16, false);
+                t.read_write = in_place;
+                let base = if threshold {
+                    Glow::THRESHOLDED
+                } else {
+                    Glow::NATURAL
+                };
+                let g = Glow {
+                    intensity: 1.0,
+                    max_mip_dimension: max,
+                    mips,
+                    ..base
+                };
+                let mut frame = |fusion| fusion_frame(&ctx, &mut composer, g, fusion, &t, &scene);
+                for bilinear in [false, true] {
+                    let fusion = DEFAULT_FUSION.with_bilinear_means(bilinear);
+                    let wide = frame(fusion);
+                    let small = frame(fusion.with_first_box_small(true));
+                    let what = format!("{w}x{h} f {f} mips {mips} threshold {threshold}");
+                    let (peak, worst) = diff_over_peak(&small, &wide, &what);
+                    assert!(peak > 0.5, "{what}: peak {peak}");
+                    assert!(
+                        worst < 1e-6,
+                        "{what} bilinear {bilinear} in place {in_place}: {worst}"
+                    );
+                    // the tail chain after an up chain ending at U_1, against the default
+                    let tc = frame(BloomFusion {
+                        chain_u1: true,
+                        ..fusion.with_first_box_small(true).with_tail_chain(true)
+                    });
+                    let (_, tc_worst) = diff_over_peak(&tc, &wide, &what);
+                    println!(
+                        "first box small against 16x16 ({what}, bilinear {bilinear}, in place \
+                         {in_place}): max diff / peak {worst:.2e}; u1 tail chain {tc_worst:.2e}"
+                    );
+                    assert!(
+                        tc_worst < 4e-3,
+                        "{what} bilinear {bilinear} in place {in_place}: tail chain {tc_worst}"
+                    );
+                    checked += 1;
+                    boxed += usize::from(f > 2);
+                }
+            }
+        }
+    }
+    assert!(checked >= 80, "{checked}");
+    assert!(boxed >= 48, "{boxed} cases with level 1 reduced by f > 2");
+}

@@ -217,12 +217,26 @@ fn copy_block(q0: vec2<i32>, span: vec2<i32>, li: u32) {
 // (15.2 KiB, within WebGPU's 16 KiB of workgroup storage). After the tile is loaded, the same
 // storage holds the 2x2 means the 13 taps read: NA x NA "aligned" means (corners at odd tile
 // coordinates) from index 0, then NO x NO "odd" means (even coordinates) from index NA * NA.
+// FIRST_BOX_SMALL: 8x8 outputs per workgroup of the same 256 invocations, a 20x20 tile
+// (4.7 KiB): four times the workgroups, 1.6 tile texels an invocation where 16x16 take 5.1 (more
+// halo: 400 tile texels for 64 outputs where 1296 serve 256), the 13 taps on 64 invocations.
+#ifdef FIRST_BOX_SMALL
+const OUT_SIDE: u32 = 8u;
+const TILE: u32 = 20u;
+const NA: u32 = 10u;
+const NO: u32 = 9u;
+const TILE_LEN: u32 = 400u;
+#else
+const OUT_SIDE: u32 = 16u;
 const TILE: u32 = 36u;
 const NA: u32 = 18u;
 const NO: u32 = 17u;
-var<workgroup> tile_r: array<f32, 1296>;
-var<workgroup> tile_g: array<f32, 1296>;
-var<workgroup> tile_b: array<f32, 1296>;
+const TILE_LEN: u32 = 1296u;
+#endif
+const MEANS_N: u32 = NA * NA + NO * NO;
+var<workgroup> tile_r: array<f32, TILE_LEN>;
+var<workgroup> tile_g: array<f32, TILE_LEN>;
+var<workgroup> tile_b: array<f32, TILE_LEN>;
 
 /// Mean `n` of the grids above (n < NA * NA + NO * NO): the 2x2 tile texels at coordinates
 /// corner - 1 and corner, for corner (2A + 1) (aligned) or (2B + 2) (odd).
@@ -285,45 +299,52 @@ fn main(
     @builtin(local_invocation_index) li: u32,
 ) {
     let size = vec2<i32>(params.src_size);
-    let origin = vec2<i32>(wg.xy) * 32 - vec2<i32>(2);
+    // the workgroup's interior tile texels (2 * OUT_SIDE a side) and the tile's 2-texel halo
+    let inner = i32(2u * OUT_SIDE);
+    let origin = vec2<i32>(wg.xy) * inner - vec2<i32>(2);
     // Tile texels are means of hb x hb target blocks (hb = f / 2 = 2^sh), in tile coordinates
     // `origin + t` of that half-factor grid; interior ones are this workgroup's to copy.
     let sh = i32(countTrailingZeros(params.first_factor)) - 1;
     let hb = 1 << u32(sh);
 #ifdef BILINEAR_MEANS
     if (sh == 1) {
-        // f = 4: one sample a tile texel, all six (TILE^2 = 1296 < 6 * 256; the sixth
-        // clamped to the last texel) issued before any check
-        let last = TILE * TILE - 1u;
-        let n5 = li + 1280u;
+        // f = 4: one sample a tile texel, all of the invocation's (the last round's beyond
+        // the tile clamped to its last texel) issued before any check
+        let last = TILE_LEN - 1u;
+#ifdef FIRST_BOX_SMALL
+        let rounds = 2u;
+        var c: array<vec2<i32>, 2>;
+        var s: array<vec3<f32>, 2>;
+#else
+        let rounds = 6u;
         var c: array<vec2<i32>, 6>;
         var s: array<vec3<f32>, 6>;
-        for (var k = 0u; k < 6u; k++) {
+#endif
+        for (var k = 0u; k < rounds; k++) {
             let i = min(li + 256u * k, last);
             c[k] = (origin + vec2<i32>(i32(i % TILE), i32(i / TILE))) * 2;
             s[k] = corner_sample(c[k]);
         }
-        for (var k = 0u; k < 5u; k++) {
-            tile_st(li + 256u * k, checked_mean(s[k], c[k]));
-        }
-        if (n5 <= last) {
-            tile_st(n5, checked_mean(s[5], c[5]));
+        for (var k = 0u; k < rounds; k++) {
+            if (li + 256u * k <= last) {
+                tile_st(li + 256u * k, checked_mean(s[k], c[k]));
+            }
         }
     } else {
-        for (var i = li; i < TILE * TILE; i += 256u) {
+        for (var i = li; i < TILE_LEN; i += 256u) {
             tile_st(i, box_texel(origin, i, sh));
         }
     }
 #ifndef IN_PLACE
-    // the copy of the target texels under the workgroup's 32x32 interior tile texels
-    copy_block((origin + vec2<i32>(2)) * hb, vec2<i32>(32 * hb), li);
+    // the copy of the target texels under the workgroup's interior tile texels
+    copy_block((origin + vec2<i32>(2)) * hb, vec2<i32>(inner * hb), li);
 #endif
 #else
-    for (var i = li; i < TILE * TILE; i += 256u) {
+    for (var i = li; i < TILE_LEN; i += 256u) {
         let t = vec2<i32>(i32(i % TILE), i32(i / TILE));
         let b0 = (origin + t) * hb;
 #ifndef IN_PLACE
-        let inside = all(t >= vec2<i32>(2)) && all(t < vec2<i32>(34));
+        let inside = all(t >= vec2<i32>(2)) && all(t < vec2<i32>(inner + 2));
 #endif
         var acc = vec3<f32>(0.0);
         for (var dy = 0; dy < hb; dy++) {
@@ -351,28 +372,48 @@ fn main(
     }
 #endif
     workgroupBarrier();
-    // The 2x2 means (NA^2 + NO^2 = 613 < 3 * 256 of them), then the tile storage holds them.
+    // The 2x2 means (MEANS_N: 613 < 3 * 256 of them; FIRST_BOX_SMALL: 181 < 256), then the
+    // tile storage holds them.
+#ifdef FIRST_BOX_SMALL
+    var m0 = vec3<f32>(0.0);
+    if (li < MEANS_N) {
+        m0 = grid_mean(li);
+    }
+    workgroupBarrier();
+    if (li < MEANS_N) {
+        tile_st(li, m0);
+    }
+    workgroupBarrier();
+    // the 8x8 outputs on the first 64 invocations
+    let lp = vec2<u32>(li % OUT_SIDE, li / OUT_SIDE);
+    let x = wg.xy * OUT_SIDE + lp;
+    if (li >= OUT_SIDE * OUT_SIDE || any(x >= params.dst_size)) {
+        return;
+    }
+#else
     let n2 = li + 512u;
     let m0 = grid_mean(li);
     let m1 = grid_mean(li + 256u);
     var m2 = vec3<f32>(0.0);
-    if (n2 < NA * NA + NO * NO) {
+    if (n2 < MEANS_N) {
         m2 = grid_mean(n2);
     }
     workgroupBarrier();
     tile_st(li, m0);
     tile_st(li + 256u, m1);
-    if (n2 < NA * NA + NO * NO) {
+    if (n2 < MEANS_N) {
         tile_st(n2, m2);
     }
     workgroupBarrier();
-    let x = wg.xy * 16u + lid.xy;
+    let lp = lid.xy;
+    let x = wg.xy * OUT_SIDE + lp;
     if (any(x >= params.dst_size)) {
         return;
     }
+#endif
     // The 13 taps at corner offsets in [-2, 2] around corner 2x+1 of the level below: even
     // offsets are aligned means, odd ones odd means.
-    write_mip(x, taps13(lid.xy));
+    write_mip(x, taps13(lp));
 }
 #else
 // 32x8 outputs per workgroup (a warp reads one row of means: no bank conflicts; FIRST_TALL:

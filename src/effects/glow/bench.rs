@@ -189,7 +189,8 @@ fn glow_only(
 /// `bloom_firefly_guard` = `off` and `bloom_max_mip_dim` = 256, 512 ([`Glow::NATURAL`] with
 /// `max_mip_dimension: Some(v)`; `512_bilinear`, `512_m5`, `512_m5_bilinear`,
 /// `512_m4_bilinear`: 512 with 6, 5 or 4 mips, `bilinear_means` or not; `512_m5_bilinear_u1`:
-/// its up chain ending at `U_1`; `_cb`: with `composite_block`; full sweep only), `bloom_fusion` (which levels share a
+/// its up chain ending at `U_1`; `_cb`: with `composite_block`; `_fbs`: with
+/// `first_box_small`; `_tc`: with `tail_chain` (with `_u1`: the tail and `up3-1` in one dispatch); full sweep only), `bloom_fusion` (which levels share a
 /// dispatch, [`BloomFusion`]; [`Glow::NATURAL`]; full sweep only; the other bloom rows use
 /// [`DEFAULT_FUSION`]). The row time is the node scope `glow`
 /// (every pass and copy); the error is that of the glow term alone against the f64 kernel (see
@@ -280,6 +281,8 @@ pub fn bench_glow(
         // max 512 (f = 4 at 1920×1080) with FIRST_BOX's block means as bilinear samples
         // (`bilinear_means`), and 5 or 4 levels (5 ends at the default chain's last level size)
         let bilinear = DEFAULT_FUSION.with_bilinear_means(true);
+        // (and down1 on 8×8 outputs a workgroup: `first_box_small`)
+        let fbs = bilinear.with_first_box_small(true);
         for (name, mips, fusion) in [
             ("512_bilinear", 6, bilinear),
             ("512_m5", 5, DEFAULT_FUSION),
@@ -301,6 +304,31 @@ pub fn bench_glow(
                 BloomFusion {
                     chain_u1: true,
                     ..bilinear.with_composite_block(true)
+                },
+            ),
+            ("512_m5_bilinear_fbs", 5, fbs),
+            (
+                "512_m5_bilinear_u1_fbs",
+                5,
+                BloomFusion {
+                    chain_u1: true,
+                    ..fbs
+                },
+            ),
+            (
+                "512_m4_bilinear_u1_fbs",
+                4,
+                BloomFusion {
+                    chain_u1: true,
+                    ..fbs
+                },
+            ),
+            (
+                "512_m5_bilinear_u1_tc_fbs",
+                5,
+                BloomFusion {
+                    chain_u1: true,
+                    ..fbs.with_tail_chain(true)
                 },
             ),
         ] {

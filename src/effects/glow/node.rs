@@ -310,6 +310,11 @@ pub struct BloomFusion {
     /// texel weights) where the per-pixel composite takes 4 bilinear samples a pixel. Level 1
     /// at `f = 2` or `f = 4` only (else the per-pixel composite).
     pub composite_block: bool,
+    /// With `max_mip_dimension` reducing level 1 by `f > 2`: `down1` takes 8×8 outputs per
+    /// workgroup of 256 invocations (a 20×20 tile of block means, 1.6 an invocation) where
+    /// 16×16 outputs take a 36×36 tile (5.1 an invocation): four times the workgroups, more
+    /// halo. The same arithmetic.
+    pub first_box_small: bool,
 }
 
 /// The largest tail level (texels) [`BloomFusion::deep_tail`] takes: its 4×4 tiles, each
@@ -321,7 +326,7 @@ impl BloomFusion {
     /// The fusion with these fields, in their order, and the per-pass variants
     /// (`gather_once`, `means_grid`, `tail_grid`, `px2`, `tail_chain`, `unroll`,
     /// `tail_unroll`, `first_tall`, `tail_tile4`, `deep_tail`, `tent_2x`, `sanitize_bits`,
-    /// `bilinear_means`, `composite_block`) off.
+    /// `bilinear_means`, `composite_block`, `first_box_small`) off.
     pub const fn new(
         down_pairs: bool,
         tail: bool,
@@ -349,6 +354,7 @@ impl BloomFusion {
             sanitize_bits: false,
             bilinear_means: false,
             composite_block: false,
+            first_box_small: false,
         }
     }
 
@@ -405,6 +411,14 @@ impl BloomFusion {
         }
     }
 
+    /// `self` with `first_box_small` set.
+    pub const fn with_first_box_small(self, first_box_small: bool) -> Self {
+        Self {
+            first_box_small,
+            ..self
+        }
+    }
+
     /// `self` with `tent_2x` set.
     pub const fn with_tent_2x(self, tent_2x: bool) -> Self {
         Self { tent_2x, ..self }
@@ -436,8 +450,8 @@ impl BloomFusion {
     }
 
     /// Only the variants that do not fuse levels (`gather_once`, `px2`, `unroll`,
-    /// `first_tall`, `tent_2x`, `sanitize_bits`, `bilinear_means`, `composite_block`) of
-    /// `self`: what staged Rg11b10 chains use.
+    /// `first_tall`, `tent_2x`, `sanitize_bits`, `bilinear_means`, `composite_block`,
+    /// `first_box_small`) of `self`: what staged Rg11b10 chains use.
     const fn unfused(self) -> Self {
         Self::NONE
             .with_passes(self.gather_once, false, self.px2)
@@ -447,6 +461,7 @@ impl BloomFusion {
             .with_sanitize_bits(self.sanitize_bits)
             .with_bilinear_means(self.bilinear_means)
             .with_composite_block(self.composite_block)
+            .with_first_box_small(self.first_box_small)
     }
 
     /// One dispatch per level and direction, no per-pass variant.
@@ -1043,6 +1058,7 @@ impl GlowNode {
             && !gather_once
             && !base.contains_key("THRESHOLD");
         let first_tall = fusion.first_tall && !gather_once && !base.contains_key("FIRST_BOX");
+        let first_box_small = fusion.first_box_small && base.contains_key("FIRST_BOX");
         let tail4 = fusion.tail_tile4 && small_tiles && !fusion.tail_grid;
         let tile = if small_tiles { 8 } else { 16 };
         // outputs per invocation a side of the composite and the single up steps
@@ -1112,6 +1128,9 @@ impl GlowNode {
             }
             if bilinear_means {
                 first.insert("BILINEAR_MEANS", ShaderDef::Bool(true));
+            }
+            if first_box_small {
+                first.insert("FIRST_BOX_SMALL", ShaderDef::Bool(true));
             }
             let mut composite = base.clone();
             // the single up steps (U_0 stored directly)
@@ -1269,9 +1288,11 @@ impl GlowNode {
                             // textureGather (or FIRST_BOX's bilinear samples) of the source
                             e.push(sampler_entry());
                         }
-                        // 32x8 outputs per workgroup (FIRST_TALL: 32x16; FIRST_BOX: 16x16)
+                        // 32x8 outputs per workgroup (FIRST_TALL: 32x16; FIRST_BOX: 16x16,
+                        // FIRST_BOX_SMALL: 8x8)
                         let groups = if base.contains_key("FIRST_BOX") {
-                            [levels[0][0].div_ceil(16), levels[0][1].div_ceil(16), 1]
+                            let side = if first_box_small { 8 } else { 16 };
+                            [levels[0][0].div_ceil(side), levels[0][1].div_ceil(side), 1]
                         } else {
                             let rows = if first_tall { 16 } else { 8 };
                             [levels[0][0].div_ceil(32), levels[0][1].div_ceil(rows), 1]
