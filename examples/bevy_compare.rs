@@ -100,7 +100,7 @@ const CONFIGS: &[Config] = &[
         setup: Setup::SfumatoGlow,
         msaa: 1,
         span: "sfumato_glow",
-        what: "sfumato Glow::NATURAL (compute, 6 mips)",
+        what: "sfumato Glow::NATURAL (compute, 5 mips, max 512)",
     },
     Config {
         name: "bevy_bloom",

@@ -24,7 +24,9 @@ use glam::DVec3;
 use sfumato::context::HeadlessContext;
 use sfumato::effects::fog::synthetic::{street_lights, write_depth, Projection, SyntheticFrame};
 use sfumato::effects::fog::{Fog, FogNode};
-use sfumato::effects::glow::{bench_scene, BloomFusion, Glow, GlowNode, DEFAULT_FUSION};
+use sfumato::effects::glow::{
+    bench_scene, BloomFusion, Glow, GlowNode, BASE_FUSION, DEFAULT_FUSION,
+};
 use sfumato::harness::{ClockWarmer, GpuTimer, Offscreen, TimingStats};
 use sfumato::node::{compute_pass, run_nodes, EffectNode, FrameTargets, PrepareContext};
 use sfumato::noise::{NoiseVolume, NoiseVolumeDesc};
@@ -157,13 +159,12 @@ impl Rig<'_> {
     }
 }
 
-/// The bloom variants `--quick` times: the current default and the candidates for it.
-const QUICK_GLOW: [&str; 6] = [
+/// The bloom variants `--quick` times: the default, the 6-level default before it (`six`), and
+/// the default without `first_box_small` and with the tail chain.
+const QUICK_GLOW: [&str; 4] = [
     "natural",
+    "six",
     "mm512_m5_bilinear_u1",
-    "mm512_m5_bilinear_fbs",
-    "mm512_m5_bilinear_u1_fbs",
-    "mm512_m4_bilinear_u1_fbs",
     "mm512_m5_bilinear_u1_tc_fbs",
 ];
 
@@ -678,7 +679,14 @@ fn main() -> sfumato::Result<()> {
     // (the other fusions' and per-pass variants' rows: docs/bench/overhead_efece87.csv; the
     // `p_gridpairs`, `notailunroll`, `tall*`, `tail4` and `deep*` rows:
     // docs/bench/overhead_b11f584.csv)
-    let bilinear = DEFAULT_FUSION.with_bilinear_means(true);
+    // the 6-level chain from a halved target and its fusion before `bilinear_means`,
+    // `chain_u1` and `first_box_small` (the default until 2026-12-21)
+    let six = Glow {
+        mips: 6,
+        max_mip_dimension: None,
+        ..Glow::NATURAL
+    };
+    let bilinear = BASE_FUSION.with_bilinear_means(true);
     let bilinear_tsb = bilinear.with_tent_2x(true).with_sanitize_bits(true);
     // max_mip_dimension 512 (f = 4 at 1920×1080): 6 or 5 levels, FIRST_BOX's loads or its
     // bilinear samples
@@ -693,7 +701,7 @@ fn main() -> sfumato::Result<()> {
         ..bilinear
     };
     // the composite from point loads of U_1, 4×4 pixels an invocation
-    let cb = DEFAULT_FUSION.with_composite_block(true);
+    let cb = BASE_FUSION.with_composite_block(true);
     let bilinear_cb = bilinear.with_composite_block(true);
     let bilinear_u1_cb = bilinear_u1.with_composite_block(true);
     // down1 on 8×8 outputs a workgroup (first_box_small); with the tail chain (tail4-5 and
@@ -706,32 +714,28 @@ fn main() -> sfumato::Result<()> {
         ("mm512_m5_bilinear_u1_fbs", m512(5), u1_fbs, false),
         ("mm512_m4_bilinear_u1_fbs", m512(4), u1_fbs, false),
         ("mm512_m5_bilinear_u1_tc_fbs", m512(5), tc_fbs, false),
-        ("natural_cb", Glow::NATURAL, cb, false),
-        ("bilinear_cb", Glow::NATURAL, bilinear_cb, false),
+        ("six_cb", six, cb, false),
+        ("six_bilinear_cb", six, bilinear_cb, false),
         ("mm512_m5_bilinear_cb", m512(5), bilinear_cb, false),
         ("mm512_m4_bilinear_cb", m512(4), bilinear_cb, false),
         ("mm512_m5_bilinear_u1_cb", m512(5), bilinear_u1_cb, false),
-        ("mm512", m512(6), DEFAULT_FUSION, false),
+        ("mm512", m512(6), BASE_FUSION, false),
         ("mm512_bilinear", m512(6), bilinear, false),
-        ("mm512_m5", m512(5), DEFAULT_FUSION, false),
+        ("mm512_m5", m512(5), BASE_FUSION, false),
         ("mm512_m5_bilinear", m512(5), bilinear, false),
         ("mm512_m4_bilinear", m512(4), bilinear, false),
         ("mm512_m5_bilinear_u1", m512(5), bilinear_u1, false),
         ("natural", Glow::NATURAL, DEFAULT_FUSION, false),
         ("natural_unfused", Glow::NATURAL, BloomFusion::NONE, false),
-        ("bilinear", Glow::NATURAL, bilinear, false),
+        ("six", six, BASE_FUSION, false),
+        ("six_bilinear", six, bilinear, false),
         (
-            "bilinear_tall",
-            Glow::NATURAL,
+            "six_bilinear_tall",
+            six,
             bilinear.with_first_tall(true),
             false,
         ),
-        (
-            "bilinear_tent2x_sanbits",
-            Glow::NATURAL,
-            bilinear_tsb,
-            false,
-        ),
+        ("six_bilinear_tent2x_sanbits", six, bilinear_tsb, false),
         ("mips1", one, DEFAULT_FUSION, false),
         ("mips2", two, DEFAULT_FUSION, false),
         ("mips3", three, DEFAULT_FUSION, false),
@@ -767,13 +771,14 @@ fn main() -> sfumato::Result<()> {
     for (kind, g, fusion) in [
         ("natural", Glow::NATURAL, DEFAULT_FUSION),
         ("natural_unfused", Glow::NATURAL, BloomFusion::NONE),
-        ("bilinear", Glow::NATURAL, bilinear),
-        ("bilinear_tent2x_sanbits", Glow::NATURAL, bilinear_tsb),
+        ("six", six, BASE_FUSION),
+        ("six_bilinear", six, bilinear),
+        ("six_bilinear_tent2x_sanbits", six, bilinear_tsb),
         ("mm512_m5_bilinear", m512(5), bilinear),
         ("mm512_m4_bilinear", m512(4), bilinear),
         ("mm512_m5_bilinear_u1", m512(5), bilinear_u1),
-        ("natural_cb", Glow::NATURAL, cb),
-        ("bilinear_cb", Glow::NATURAL, bilinear_cb),
+        ("six_cb", six, cb),
+        ("six_bilinear_cb", six, bilinear_cb),
         ("mm512_m5_bilinear_cb", m512(5), bilinear_cb),
         ("mm512_m4_bilinear_cb", m512(4), bilinear_cb),
         ("mm512_m5_bilinear_u1_cb", m512(5), bilinear_u1_cb),

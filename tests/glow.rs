@@ -38,12 +38,12 @@ fn bloom_passes(n: usize, rg11b10: bool) -> u32 {
 }
 
 /// The up steps of the default fused chain of `n` levels (n ≥ 4) as the node documents them:
-/// from U_{n−1} (the tail's, 1-based) chains of up to 3 steps ending at U_2 or above, then
-/// single steps; returns the 1-based level each up dispatch writes.
+/// from U_{n−1} (the tail's, 1-based) chains of up to 3 steps ending at U_1 or above (a
+/// single step where one is left); returns the 1-based level each up dispatch writes.
 fn fused_up_writes(n: usize) -> Vec<usize> {
     let (mut t, mut v) = (n - 1, Vec::new());
     while t > 1 {
-        let m = 3.min(t - 2);
+        let m = 3.min(t - 1);
         t -= if m >= 2 { m } else { 1 };
         v.push(t);
     }
@@ -278,7 +278,8 @@ fn rg11b10_direct_and_staged_chains_agree() {
             Some(0.035),
             0.005,
         ),
-        // 4.7e-5
+        // 5.1e-3: each staged level is rounded to Rg11b10's 6/6/5 mantissa bits (≤ 2⁻⁷
+        // relative) where the fused chain keeps D_4, D_5 and U_3 in f32
         (
             "f16 max",
             Glow::NATURAL_RG11B10,
@@ -286,7 +287,7 @@ fn rg11b10_direct_and_staged_chains_agree() {
             48,
             f16_max,
             None,
-            5e-4,
+            0.01,
         ),
     ];
     for (name, g, w, h, img, bound, between) in cases {
@@ -379,21 +380,24 @@ fn scene_with_only_glow_has_no_noise_volume() {
     let s = scene.stats();
     assert!(!s.noise_volume);
     assert!(scene.noise_volume().is_none());
-    let levels = mip_sizes(w, h, 6);
-    assert_eq!(levels.len(), 6);
-    assert_eq!(s.passes_per_frame, bloom_passes(6, false));
-    // down1, a down pair, down, the tail, an up chain, up1, the composite
-    assert_eq!(s.pipelines, 7);
+    // the default 5 levels (64×40 is below 2 × 512: level 1 is the target halved)
+    let levels = mip_sizes(w, h, 5);
+    assert_eq!(levels.len(), 5);
+    assert_eq!(s.passes_per_frame, bloom_passes(5, false));
+    // down1, a down pair, the tail, an up chain ending at U_1, the composite
+    assert_eq!(s.pipelines, 5);
     // [copy, only without read_write] + the fused chain's textures + uniforms
     let chain = fused_chain_bytes(&levels);
-    assert_eq!(fused_dispatches(6), 7);
+    assert_eq!(fused_dispatches(5), 5);
+    assert_eq!(fused_up_writes(5), [1]);
     assert_eq!(fused_up_writes(6), [2, 1]);
+    assert_eq!(fused_up_writes(4), [1]);
     let copy = if target.read_write {
         0
     } else {
         u64::from(w * h) * 8
     };
-    assert_eq!(s.gpu_bytes, copy + chain + uniform_bytes(7), "{s:?}");
+    assert_eq!(s.gpu_bytes, copy + chain + uniform_bytes(5), "{s:?}");
     // no glow resource: no node
     let mut world = World::new();
     let scene = Scene::build(&mut world, &ctx.device, &ctx.queue).unwrap();
@@ -660,9 +664,9 @@ fn pipelines_and_memory_stable_over_frames() {
     for _ in 0..3 {
         assert_eq!(frame(&a, &mut nodes), s1);
     }
-    assert_eq!(s1.pipelines, 7);
+    assert_eq!(s1.pipelines, 5);
     let s2 = frame(&b, &mut nodes);
-    assert_eq!(s2.pipelines, 7, "a size change builds no pipeline");
+    assert_eq!(s2.pipelines, 5, "a size change builds no pipeline");
     assert_ne!(s2.gpu_bytes, s1.gpu_bytes, "textures follow the size");
     assert_eq!(frame(&b, &mut nodes), s2);
 }
@@ -778,6 +782,7 @@ fn bloom_max_mip_dimension_matches_its_kernel() {
     let smooth_img = smooth(w, h);
     let max64 = Glow {
         max_mip_dimension: Some(64),
+        mips: 6,
         ..Glow::NATURAL
     };
     // 256×144 with max 64: f = 4, level 1 is 64×36, six levels down to 2×2.
@@ -1122,7 +1127,14 @@ fn bloom_records_one_pass_of_dispatches() {
         let mut t = Offscreen::new(&ctx.device, w, h, F16, false);
         t.read_write = rw && ctx.color_read_write(F16);
         for (g, want) in [
-            (Glow::NATURAL, p(&[("bloom", 7)])),
+            (Glow::NATURAL, p(&[("bloom", 5)])),
+            (
+                Glow {
+                    mips: 6,
+                    ..Glow::NATURAL
+                },
+                p(&[("bloom", 7)]),
+            ),
             (
                 Glow {
                     mips: 3,
@@ -1135,14 +1147,14 @@ fn bloom_records_one_pass_of_dispatches() {
                     mips: 4,
                     ..Glow::NATURAL
                 },
-                p(&[("bloom", 6)]),
+                p(&[("bloom", 5)]),
             ),
             (
                 Glow {
                     mips: 5,
                     ..Glow::NATURAL
                 },
-                p(&[("bloom", 6)]),
+                p(&[("bloom", 5)]),
             ),
             (
                 Glow {
@@ -1166,8 +1178,6 @@ fn bloom_records_one_pass_of_dispatches() {
                     ("down3", 1),
                     ("down4", 1),
                     ("down5", 1),
-                    ("down6", 1),
-                    ("up5", 1),
                     ("up4", 1),
                     ("up3", 1),
                     ("up2", 1),
@@ -1183,6 +1193,16 @@ fn bloom_records_one_pass_of_dispatches() {
             assert_eq!(node.stats().passes_per_frame, want.len() as u32);
         }
         let mut node = GlowNode::new(Glow::NATURAL).unwrap();
+        node_frame(&ctx, &mut composer, &mut node, &t, &scene);
+        assert_eq!(
+            node.planned_dispatches(),
+            ["down1", "down2-3", "tail4-5", "up3-1", "composite"]
+        );
+        let six = Glow {
+            mips: 6,
+            ..Glow::NATURAL
+        };
+        let mut node = GlowNode::new(six).unwrap();
         node_frame(&ctx, &mut composer, &mut node, &t, &scene);
         assert_eq!(
             node.planned_dispatches(),

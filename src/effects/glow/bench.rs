@@ -12,9 +12,17 @@ use crate::node::{run_nodes, EffectNode, PrepareContext};
 use crate::shader::ShaderComposer;
 use crate::view::View;
 
-use super::node::{BloomFusion, GlowNode, DEFAULT_FUSION};
+use super::node::{BloomFusion, GlowNode, BASE_FUSION, DEFAULT_FUSION};
 use super::reference::{bloom_levels, composite, glow_term};
 use super::settings::{first_mip_factor, mip_sizes_max, Glow, GlowTier, MipFormat};
+
+/// The chain the `bloom_fusion` sweep runs: [`Glow::NATURAL`] with 6 levels from a halved
+/// target (no `max_mip_dimension`), the default until the 512 px first level.
+const SIX_HALVED: Glow = Glow {
+    mips: 6,
+    max_mip_dimension: None,
+    ..Glow::NATURAL
+};
 
 /// Rounds to the nearest f16 (what an Rgba16Float upload stores).
 pub(crate) fn quantize_f16(v: f32) -> f32 {
@@ -183,18 +191,20 @@ fn glow_only(
 
 /// Error-against-time sweep of the glow effect on [`bench_scene`] at `cfg.width × cfg.height`,
 /// Rgba16Float target. Knobs: `classic_taps` (radius 8), `classic_radius` (13 taps),
-/// `bloom_mips_rgba16f`, `bloom_mips_rg11b10` (the rest as [`Glow::NATURAL`]; Rg11b10 stored
-/// directly where [`HeadlessContext::rg11b10_storage`]), `bloom_mips_rg11b10_staged` = 3, 6
-/// (quick: 6; the staging-buffer path, only on devices that have the direct one),
-/// `bloom_firefly_guard` = `off` and `bloom_max_mip_dim` = 256, 512 ([`Glow::NATURAL`] with
-/// `max_mip_dimension: Some(v)`; `512_bilinear`, `512_m5`, `512_m5_bilinear`,
-/// `512_m4_bilinear`: 512 with 6, 5 or 4 mips, `bilinear_means` or not; `512_m5_bilinear_u1`:
-/// its up chain ending at `U_1`; `_cb`: with `composite_block`; `_fbs`: with
-/// `first_box_small`; `_tc`: with `tail_chain` (with `_u1`: the tail and `up3-1` in one dispatch); full sweep only), `bloom_fusion` (which levels share a
-/// dispatch, [`BloomFusion`]; [`Glow::NATURAL`]; full sweep only; the other bloom rows use
-/// [`DEFAULT_FUSION`]). The row time is the node scope `glow`
-/// (every pass and copy); the error is that of the glow term alone against the f64 kernel (see
-/// `glow_only`).
+/// `bloom_mips_rgba16f`, `bloom_mips_rg11b10` (the rest as [`Glow::NATURAL`] and
+/// [`DEFAULT_FUSION`]; quick: 5; Rg11b10 stored directly where
+/// [`HeadlessContext::rg11b10_storage`]), `bloom_mips_rg11b10_staged` = 3, 6 (quick: 6; the
+/// staging-buffer path, only on devices that have the direct one), `bloom_firefly_guard` =
+/// `off` (the default otherwise), and, full sweep only: `bloom_max_mip_dim` = 256, 512 (6
+/// levels under that first-level cap, `BASE_FUSION`: the fusion without `chain_u1`,
+/// `bilinear_means`, `first_box_small`); `512_m5`, `512_m4`: 5 or 4 levels; `_bilinear`:
+/// with `bilinear_means`; `_u1`: the up chain ending at `U_1` (`chain_u1`); `_cb`: with
+/// `composite_block`; `_fbs`: with `first_box_small`; `_tc`: with `tail_chain` (with `_u1`:
+/// the tail and `up3-1` in one dispatch); `512_m5_bilinear_u1_fbs` is the default.
+/// `bloom_fusion` (which levels share a dispatch, [`BloomFusion`]) on `SIX_HALVED` (6 levels
+/// from a halved target, the default chain before the 512 px first level); its `base…` rows
+/// vary `BASE_FUSION`. The row time is the node scope `glow` (every pass and copy); the error
+/// is that of the glow term alone against the f64 kernel (see `glow_only`).
 ///
 /// # Errors
 /// Node, profiler and device errors.
@@ -226,7 +236,7 @@ pub fn bench_glow(
         ..Glow::NATURAL
     };
     let (taps, radii, mips): (&[u32], &[f32], &[u32]) = if cfg.quick {
-        (&[13], &[], &[6])
+        (&[13], &[], &[5])
     } else {
         (
             &[7, 13, 25, 49],
@@ -271,21 +281,25 @@ pub fn bench_glow(
             g,
             DEFAULT_FUSION,
         ));
+        // 6 levels under a first level of at most 256 or 512 texels a side, the fusion of
+        // before `bilinear_means`, `chain_u1` and `first_box_small` (BASE_FUSION)
         for m in [256u32, 512] {
             let g = Glow {
                 max_mip_dimension: Some(m),
+                mips: 6,
                 ..Glow::NATURAL
             };
-            settings.push(("bloom_max_mip_dim".into(), m.to_string(), g, DEFAULT_FUSION));
+            settings.push(("bloom_max_mip_dim".into(), m.to_string(), g, BASE_FUSION));
         }
         // max 512 (f = 4 at 1920×1080) with FIRST_BOX's block means as bilinear samples
-        // (`bilinear_means`), and 5 or 4 levels (5 ends at the default chain's last level size)
-        let bilinear = DEFAULT_FUSION.with_bilinear_means(true);
+        // (`bilinear_means`), and 5 or 4 levels (5 ends at the 6-level halved chain's last
+        // level size); `512_m5_bilinear_u1_fbs` is the default (DEFAULT_FUSION)
+        let bilinear = BASE_FUSION.with_bilinear_means(true);
         // (and down1 on 8×8 outputs a workgroup: `first_box_small`)
         let fbs = bilinear.with_first_box_small(true);
         for (name, mips, fusion) in [
             ("512_bilinear", 6, bilinear),
-            ("512_m5", 5, DEFAULT_FUSION),
+            ("512_m5", 5, BASE_FUSION),
             ("512_m5_bilinear", 5, bilinear),
             ("512_m4_bilinear", 4, bilinear),
             (
@@ -363,71 +377,66 @@ pub fn bench_glow(
                 "p8t8u3_gridpairs",
                 p.with_passes(false, true, false).with_tail_grid(false),
             ),
-            ("default", DEFAULT_FUSION),
-            ("default_tailgrid", DEFAULT_FUSION.with_tail_grid(true)),
+            ("base", BASE_FUSION),
+            ("base_tailgrid", BASE_FUSION.with_tail_grid(true)),
+            ("base_notailunroll", BASE_FUSION.with_tail_unroll(false)),
+            ("base_tall", BASE_FUSION.with_first_tall(true)),
             (
-                "default_notailunroll",
-                DEFAULT_FUSION.with_tail_unroll(false),
+                "base_tall_notailunroll",
+                BASE_FUSION.with_first_tall(true).with_tail_unroll(false),
             ),
-            ("default_tall", DEFAULT_FUSION.with_first_tall(true)),
+            ("base_tail4", BASE_FUSION.with_tail_tile4(true)),
+            ("base_deep", BASE_FUSION.with_deep_tail(true)),
             (
-                "default_tall_notailunroll",
-                DEFAULT_FUSION.with_first_tall(true).with_tail_unroll(false),
-            ),
-            ("default_tail4", DEFAULT_FUSION.with_tail_tile4(true)),
-            ("default_deep", DEFAULT_FUSION.with_deep_tail(true)),
-            (
-                "default_deep_notailunroll",
-                DEFAULT_FUSION.with_deep_tail(true).with_tail_unroll(false),
+                "base_deep_notailunroll",
+                BASE_FUSION.with_deep_tail(true).with_tail_unroll(false),
             ),
             (
-                "default_deep_tall",
-                DEFAULT_FUSION.with_deep_tail(true).with_first_tall(true),
+                "base_deep_tall",
+                BASE_FUSION.with_deep_tail(true).with_first_tall(true),
             ),
-            ("default_tent2x", DEFAULT_FUSION.with_tent_2x(true)),
-            ("default_sanbits", DEFAULT_FUSION.with_sanitize_bits(true)),
+            ("base_tent2x", BASE_FUSION.with_tent_2x(true)),
+            ("base_sanbits", BASE_FUSION.with_sanitize_bits(true)),
             (
-                "default_deep_tall_tent2x_sanbits",
-                DEFAULT_FUSION
+                "base_deep_tall_tent2x_sanbits",
+                BASE_FUSION
                     .with_deep_tail(true)
                     .with_first_tall(true)
                     .with_tent_2x(true)
                     .with_sanitize_bits(true),
             ),
             (
-                "default_deep_tall_tent2x",
-                DEFAULT_FUSION
+                "base_deep_tall_tent2x",
+                BASE_FUSION
                     .with_deep_tail(true)
                     .with_first_tall(true)
                     .with_tent_2x(true),
             ),
             (
-                "default_tall_tail4",
-                DEFAULT_FUSION.with_first_tall(true).with_tail_tile4(true),
+                "base_tall_tail4",
+                BASE_FUSION.with_first_tall(true).with_tail_tile4(true),
             ),
-            ("default_bilinear", DEFAULT_FUSION.with_bilinear_means(true)),
+            ("base_bilinear", BASE_FUSION.with_bilinear_means(true)),
             (
-                "default_bilinear_tall",
-                DEFAULT_FUSION
-                    .with_bilinear_means(true)
-                    .with_first_tall(true),
+                "base_bilinear_tall",
+                BASE_FUSION.with_bilinear_means(true).with_first_tall(true),
             ),
             (
-                "default_bilinear_tent2x_sanbits",
-                DEFAULT_FUSION
+                "base_bilinear_tent2x_sanbits",
+                BASE_FUSION
                     .with_bilinear_means(true)
                     .with_tent_2x(true)
                     .with_sanitize_bits(true),
             ),
-            ("default_cb", DEFAULT_FUSION.with_composite_block(true)),
+            ("base_cb", BASE_FUSION.with_composite_block(true)),
             (
-                "default_bilinear_cb",
-                DEFAULT_FUSION
+                "base_bilinear_cb",
+                BASE_FUSION
                     .with_bilinear_means(true)
                     .with_composite_block(true),
             ),
         ] {
-            settings.push(("bloom_fusion".into(), name.into(), Glow::NATURAL, fusion));
+            settings.push(("bloom_fusion".into(), name.into(), SIX_HALVED, fusion));
         }
     }
     // the Rg11b10 chain through its staging buffer (what devices without Rg11b10 storage
@@ -502,7 +511,7 @@ pub fn bench_glow(
             .clone();
         // Rg11b10 storage writes where the device has them, but not in the staged rows
         let config = (glow, fusion, ctx.rg11b10_storage() && knob != STAGED_KNOB);
-        let is_default = glow == Glow::default() && knob != "bloom_fusion";
+        let is_default = glow == Glow::default() && fusion == DEFAULT_FUSION;
         let timing = time_glow(ctx, &mut composer, config, &target, &source, cfg)?;
         let output = glow_only(ctx, &mut composer, config, &black, &black_bytes, &source)?;
         emit(BenchCase {

@@ -27,7 +27,7 @@
 //! `radius` px, equal weights, clamp-to-edge. Cost: 1 full-res read + `taps` bilinear fetches
 //! (cached) + 1 write per pixel; it is fetch-bound for large `taps`.
 //!
-//! # Bloom: one compute pass of dispatches (Rgba16Float mips: 7 for the default 6 levels)
+//! # Bloom: one compute pass of dispatches (Rgba16Float mips: 6 for the default 5 levels)
 //! An exact 2× pyramid with clamp-to-edge (texel `X` of level `k` covers texels `2X`, `2X+1` of
 //! level `k−1`), so every level of every size is ≥ 1×1 and odd sizes need no special case.
 //! All dispatches sit in one compute pass `bloom` (wgpu orders each dispatch's storage writes
@@ -39,7 +39,10 @@
 //!   each texel sanitized and soft-knee prefiltered before the mean), store each mean once in
 //!   shared memory (7.5 KiB) and apply the 13-tap filter (Jimenez 2014: 5 groups of four 2×2
 //!   means, weights 0.5 and 4 × 0.125); with `firefly_guard` each group is weighted by
-//!   `1 / (1 + luma)` (Karis). Without `read_write` the workgroup also writes its 64×16 target
+//!   `1 / (1 + luma)` (Karis). Without a threshold (the default) each mean is first taken as
+//!   one bilinear sample at the block's shared corner, kept where every channel lies in
+//!   `[0, F16_MAX]` and otherwise recomputed from the gathers (so a NaN, infinite or negative
+//!   texel still counts as 0). Without `read_write` the workgroup also writes its 64×16 target
 //!   texels to the copy. Cost ≈ 1 full-res read (+ 1 full-res write through a copy) + ¼
 //!   (level-1) write.
 //! - the levels 2..n: `D_k` is the same 13 taps over `D_{k−1}` as bilinear samples at texel
@@ -58,14 +61,14 @@
 //!   `up(k+m)-(k+1)` writes `U_k` from `U_{k+m}` for up to m = 3 steps, with the texels of
 //!   `U_{k+m−1}..U_{k+1}` under its 16×16 outputs in shared memory (12×12, 10×10: a coarser
 //!   level's region is about half the finer one's plus the tent's reach; the tent's 4×4 texel
-//!   weights read from there), ending at `U_2`; `up1` runs alone (a chain ending at `U_1`
-//!   would run its serial phases over every level-1 tile). Default 6 levels: `down1`,
-//!   `down2-3`, `down4`, `tail5-6`, `up4-2`, `up1`, `composite` (7 dispatches instead of 12;
-//!   on an H100 at 1920×1080 0.0700 against 0.0877 ms); `D_5`, `D_6`, `U_3`, `U_4` get no
-//!   texture. Chains of 3 levels or fewer are not fused (their fused levels would be large
-//!   enough that the redundant halos cost more than the dependencies saved). The fused chain
-//!   gives the unfused one's pixels up to the f16 rounding of its levels (a test pins ≤ 4e-3
-//!   of the peak on odd and thin sizes).
+//!   weights read from there); the last chain may end at `U_1`. Default 5 levels: `down1`,
+//!   `down2-3`, `tail4-5`, `up3-1`, `composite` (5 dispatches instead of 10; on an H100 at
+//!   1920×1080, level 1 at 480×270, 0.0534 ms); `D_4`, `D_5`, `U_2`, `U_3` get no texture.
+//!   6 levels: `down1`, `down2-3`, `down4`, `tail5-6`, `up4-2`, `up1`, `composite` (7
+//!   instead of 12; on an H100 at 1920×1080 0.0653 against 0.0877 ms from a halved target). Chains of 3 levels or fewer are not fused (their fused levels
+//!   would be large enough that the redundant halos cost more than the dependencies saved).
+//!   The fused chain gives the unfused one's pixels up to the f16 rounding of its levels (a
+//!   test pins ≤ 4e-3 of the peak on odd and thin sizes).
 //!   The tent of 9 bilinear samples of the coarser level is evaluated as 4: its 1D texel
 //!   weights are the outer product of two 4-tap kernels, and each pair of taps is one linear
 //!   sample at the pair's weighted position (hardware sample positions carry 8 fractional bits
@@ -74,7 +77,8 @@
 //! - `composite`: one invocation per pixel, `base_scale · color + (intensity / n) ·
 //!   tent(U_1)` with the tent as the same 4 bilinear samples of `U_1` (of `D_1` with one
 //!   level), no workgroup memory. Cost ≈ 1 full-res read + 1 write + 4 cached samples. (On an
-//!   H100 at 1920×1080 it takes ≈ 0.012 ms; the previous composite, 32×32-pixel workgroups
+//!   H100 at 1920×1080 it takes ≈ 0.012 ms; 4×4 pixels an invocation from point loads of
+//!   `U_1`, fewer texture instructions, took 0.080; an earlier composite, 32×32-pixel workgroups
 //!   building a tile of `U_1` from `D_1` and `U_2` in shared memory, took ≈ 0.050.)
 //!
 //! Full-resolution traffic is therefore ≈ 2 reads + 1 write in place (2 + 2 through the copy;
@@ -93,13 +97,13 @@
 //! pins ≤ 0.5 % rel RMSE between them).
 //!
 //! ## `max_mip_dimension`
-//! [`Glow::max_mip_dimension`] (default `None` in every preset; `Some` in `[1, 16384]`, else
+//! [`Glow::max_mip_dimension`] (default `Some(512)` in every preset; `Some` in `[1, 16384]`, else
 //! `InvalidParameter`) caps the larger side of level 1, like Bevy's
 //! `Bloom::max_mip_dimension`. When the target is larger than `2m` on a side, level 1 is the
 //! target reduced by `f` = [`first_mip_factor`], the smallest power of two ≥ 2 with
 //! `ceil(size / f) ≤ m` on both axes (e.g. 1920×1080, m = 512 → f = 4, 480×270); later levels
 //! halve as before ([`mip_sizes_max`]), still ≥ 1×1 at any size. `down1` (def `FIRST_BOX`,
-//! 16×16 outputs per workgroup) fills a 36×36 shared-memory tile with the means of
+//! 8×8 outputs per workgroup of 256 invocations) fills a 20×20 shared-memory tile with the means of
 //! `(f/2)×(f/2)` target blocks (each texel read once, sanitized and prefiltered first; the
 //! fused copy is written while loading), replaces it by its 2×2 means and applies the same 13 taps
 //! and Karis weights (one per group of four taps) to that tile: the f = 2 filter with every step
@@ -109,9 +113,11 @@
 //! scaled by `f/2` (`σ_k² = (f/2)² · 4.5 (4^k − 1)/3`, see [`reference`](mod@reference)); the
 //! passes stay the same, the chain memory and level traffic drop by ≈ `4/f²`; full-resolution
 //! traffic is unchanged (down1 still reads every texel, and copies it without `read_write`;
-//! the composite writes every pixel). down1 keeps one thread per level-1 texel, each loading
-//! ≈ `f²/4 · 1296/256` texels, so very small maxima (f ≥ 16 at the target size) leave it few
-//! workgroups to spread that read over.
+//! the composite writes every pixel). Each of down1's invocations loads ≈ `f²/4 · 400/256`
+//! texels (four per level-1 texel of its workgroup's 8×8 and the halo); 16×16 outputs a
+//! workgroup (a 36×36 tile, 5.1 tile texels an invocation, a quarter of the workgroups) took
+//! 0.0231 ms at 1920×1080 on an H100 where 8×8 take 0.0167 (dispatch scopes). Very small
+//! maxima (f ≥ 16 at the target size) leave it few workgroups to spread that read over.
 //!
 //! ## CPU
 //! Warm frames allocate nothing in the node: the resource and plan keys are compared in place
@@ -139,7 +145,7 @@ use bevy_ecs::world::World;
 
 pub use bench::{bench_glow, bench_scene};
 pub use node::{
-    classic_offsets, BloomFusion, BloomParams, ClassicParams, GlowNode, DEFAULT_FUSION,
+    classic_offsets, BloomFusion, BloomParams, ClassicParams, GlowNode, BASE_FUSION, DEFAULT_FUSION,
 };
 pub use settings::{
     first_mip_factor, mip_sizes, mip_sizes_max, Glow, GlowComposite, GlowTier, MipFormat, F16_MAX,

@@ -471,17 +471,32 @@ impl BloomFusion {
 }
 
 /// The fusion Rgba16Float chains use: down pairs (from the means grid) and the tail on 8×8
-/// tiles, up chains of up to 3 steps ending at `U_2` (`up1` alone), samples issued before
-/// the stores (`unroll`). The fastest of the variants measured on an H100 (BENCHMARKS.md,
-/// `bloom_fusion` rows): 6 levels at 1920×1080 in 0.0702 ms against 0.0879 unfused; 16×16
-/// tiles leave the small levels too few workgroups, an up chain ending at `U_1` runs its
-/// serial phases over every level-1 tile, and the other per-pass variants (`gather_once`,
-/// `px2`, `tail_grid`, `tail_chain`, `deep_tail`, `first_tall`) measured slower;
-/// `tail_tile4`, `tent_2x`, `sanitize_bits` and the tail without `tail_unroll` within the
-/// run-to-run spread (~1.5 µs). (A cascade of `down1` through the tail in one dispatch, tiles
-/// handed on by atomic counters, measured 2.7× to 3.2× slower on an H200 and was removed.)
+/// tiles, up chains of up to 3 steps (`chain_u1`: the last may end at `U_1`), samples issued
+/// before the stores (`unroll`), `down1`'s 2×2 means as bilinear samples (`bilinear_means`) and,
+/// where level 1 is reduced by f > 2, on 8×8 outputs a workgroup (`first_box_small`). Measured on
+/// an H100 at 1920×1080 (BENCHMARKS.md, `bloom_max_mip_dim` and `bloom_fusion` rows): the
+/// default 5 levels under a 512 px first level in 0.0534 ms (0.0610 with 16×16 `down1` tiles,
+/// 0.0625 with `up1` alone); 6 levels from a halved target 0.0653 (0.0702 without
+/// `bilinear_means`) against 0.0879 unfused. 16×16 tiles leave the small levels too few
+/// workgroups, and the other per-pass variants (`gather_once`, `px2`, `tail_grid`,
+/// `tail_chain`, `deep_tail`, `first_tall`) measured slower, `composite_block` 2× slower (its
+/// 16 pixels an invocation); `tail_tile4`, `tent_2x`, `sanitize_bits` and the tail without
+/// `tail_unroll` within the run-to-run spread (~1.5 µs). (A cascade of `down1` through the
+/// tail in one dispatch, tiles handed on by atomic counters, measured 2.7× to 3.2× slower on
+/// an H200 and was removed.)
 #[doc(hidden)]
-pub const DEFAULT_FUSION: BloomFusion = BloomFusion::new(true, true, true, 3, false)
+pub const DEFAULT_FUSION: BloomFusion = BloomFusion::new(true, true, true, 3, true)
+    .with_passes(false, true, false)
+    .with_tail_grid(false)
+    .with_unroll(true)
+    .with_bilinear_means(true)
+    .with_first_box_small(true);
+
+/// The fusion the measurement sweeps vary from (bench `bloom_fusion` `base…` rows, the 6-level
+/// `bloom_max_mip_dim` rows, the `overhead` example): [`DEFAULT_FUSION`] without `chain_u1`,
+/// `bilinear_means` and `first_box_small`, the default until those were measured faster.
+#[doc(hidden)]
+pub const BASE_FUSION: BloomFusion = BloomFusion::new(true, true, true, 3, false)
     .with_passes(false, true, false)
     .with_tail_grid(false)
     .with_unroll(true);

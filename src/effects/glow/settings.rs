@@ -104,7 +104,8 @@ pub struct Glow {
     /// Bloom: mip levels of the chain, in `[1, 16]`; clamped at run time to the levels the target
     /// size allows (every level ≥ 1×1, see [`mip_sizes`]). Level `k` blurs with
     /// σ ≈ 2.12·2^(k−1) px (see [`crate::effects::glow::reference::bloom_sigmas`]; × f/2 with
-    /// [`Glow::max_mip_dimension`]). Default 6.
+    /// [`Glow::max_mip_dimension`]). Default 5 (with the default `max_mip_dimension` of 512 at
+    /// 1920×1080 the widest level is the same σ ≈ 78 px as 6 levels from a halved target).
     pub mips: u32,
     /// Bloom: storage format of the chain. Default [`MipFormat::Rgba16Float`].
     pub mip_format: MipFormat,
@@ -113,20 +114,22 @@ pub struct Glow {
     /// bloom. Default true.
     pub firefly_guard: bool,
     /// Bloom: the most texels the chain's first level may have on its larger side, `None` or
-    /// `Some` in `[1, 16384]`. Default `None` (every preset): level 1 is the target halved.
+    /// `Some` in `[1, 16384]`. Default `Some(512)` (every preset); `None`: level 1 is always
+    /// the target halved.
     /// With `Some(m)` and a target larger than `2m` on a side, level 1 is the target reduced by
     /// the smallest power of two `f ≥ 2` with `ceil(width / f) ≤ m` and `ceil(height / f) ≤ m`
     /// (see [`first_mip_factor`]); the chain continues 2× from there. Every level widens by
     /// `f / 2` in pixels (σ_k ≈ 2.12·2^(k−1)·f/2 px, the same kernel shape), and the chain's
-    /// memory and level passes cost about `4 / f²` of the default ones (the full-resolution
+    /// memory and level passes cost about `4 / f²` of a halved first level's (the full-resolution
     /// read, copy and composite stay). Like Bevy's `Bloom::max_mip_dimension`: the chain cost
     /// and the glow's width relative to the frame stop growing with the resolution.
     pub max_mip_dimension: Option<u32>,
 }
 
 impl Glow {
-    /// Physically-leaning HDR bloom: no threshold, energy-conserving, 6 mips, firefly guard.
-    /// The default.
+    /// Physically-leaning HDR bloom: no threshold, energy-conserving, 5 mips from a first level
+    /// of at most 512 texels a side (a quarter of 1920×1080), firefly guard. The default.
+    /// Targets up to 1024 px a side keep the halved first level (5 levels reach σ ≈ 39 px).
     pub const NATURAL: Self = Self {
         tier: GlowTier::Bloom,
         intensity: 0.15,
@@ -135,10 +138,10 @@ impl Glow {
         radius: 8.0,
         threshold: 0.0,
         softness: 0.5,
-        mips: 6,
+        mips: 5,
         mip_format: MipFormat::Rgba16Float,
         firefly_guard: true,
-        max_mip_dimension: None,
+        max_mip_dimension: Some(512),
     };
     /// The seed's glow: 13 taps on an 8 px disk, added at full strength.
     pub const CLASSIC: Self = Self {
