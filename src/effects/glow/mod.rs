@@ -27,7 +27,7 @@
 //! `radius` px, equal weights, clamp-to-edge. Cost: 1 full-res read + `taps` bilinear fetches
 //! (cached) + 1 write per pixel; it is fetch-bound for large `taps`.
 //!
-//! # Bloom: one compute pass of dispatches (Rgba16Float mips: 6 for the default 5 levels)
+//! # Bloom: one compute pass of dispatches (Rgba16Float mips: 5 for the default 5 levels)
 //! An exact 2× pyramid with clamp-to-edge (texel `X` of level `k` covers texels `2X`, `2X+1` of
 //! level `k−1`), so every level of every size is ≥ 1×1 and odd sizes need no special case.
 //! All dispatches sit in one compute pass `bloom` (wgpu orders each dispatch's storage writes

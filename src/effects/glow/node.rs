@@ -1776,10 +1776,12 @@ mod tests {
         mip_sizes_into(&mut l, 1920, 1080, 5, None);
         assert_eq!(l[3], [120, 68]);
         assert_eq!(labels(&l, deep), labels(&l, DEFAULT_FUSION));
-        // 4 levels of a small target: the deep tail reads level 1
+        // 4 levels of a small target: the deep tail reads level 1 (the up chain ends at U_1;
+        // without chain_u1, up2 and up1 alone)
         mip_sizes_into(&mut l, 64, 40, 4, None);
+        assert_eq!(labels(&l, deep), ["down1", "tail2-4", "up2-1", "composite"]);
         assert_eq!(
-            labels(&l, deep),
+            labels(&l, BASE_FUSION.with_deep_tail(true)),
             ["down1", "tail2-4", "up2", "up1", "composite"]
         );
     }
