@@ -463,8 +463,14 @@ pub fn bench_glow(
         .map(|s| mip_sizes_max(w, h, s.2.mips, s.2.max_mip_dimension).len())
         .max()
         .unwrap_or(0);
-    // Karis reference levels (every bloom row but one) and linear ones (the guard-off row).
-    let levels = bloom_levels(&scene, w, h, &Glow::NATURAL, max_levels);
+    // Karis reference levels of a halved first level (the f = 2 rows; the default's
+    // max_mip_dimension would reduce it further at this size) and linear ones (a guard-off
+    // row at f = 2).
+    let halved = Glow {
+        max_mip_dimension: None,
+        ..Glow::NATURAL
+    };
+    let levels = bloom_levels(&scene, w, h, &halved, max_levels);
     let mut linear_levels: Option<Vec<Vec<[f64; 3]>>> = None;
     let mut refs: BTreeMap<RefKey, Arc<Vec<[f64; 4]>>> = BTreeMap::new();
 
@@ -492,8 +498,13 @@ pub fn bench_glow(
                         let set = if glow.firefly_guard {
                             &levels
                         } else {
-                            linear_levels
-                                .get_or_insert_with(|| bloom_levels(&scene, w, h, &glow, n))
+                            linear_levels.get_or_insert_with(|| {
+                                let g = Glow {
+                                    max_mip_dimension: None,
+                                    ..glow
+                                };
+                                bloom_levels(&scene, w, h, &g, n)
+                            })
                         };
                         let mut acc = vec![[0.0; 3]; scene.len()];
                         for l in &set[..n] {
