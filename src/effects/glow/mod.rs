@@ -63,10 +63,11 @@
 //!   level's region is about half the finer one's plus the tent's reach; the tent's 4×4 texel
 //!   weights read from there); the last chain may end at `U_1`. Default 5 levels: `down1`,
 //!   `down2-3`, `tail4-5`, `up3-1`, `composite` (5 dispatches instead of 10; on an H100 at
-//!   1920×1080, level 1 at 480×270, 0.0534 ms); `D_4`, `D_5`, `U_2`, `U_3` get no texture.
+//!   1920×1080, level 1 at 480×270, 0.0532 ms); `D_4`, `D_5`, `U_2`, `U_3` get no texture.
 //!   6 levels: `down1`, `down2-3`, `down4`, `tail5-6`, `up4-2`, `up1`, `composite` (7
-//!   instead of 12; on an H100 at 1920×1080 0.0653 against 0.0877 ms from a halved target). Chains of 3 levels or fewer are not fused (their fused levels
-//!   would be large enough that the redundant halos cost more than the dependencies saved).
+//!   instead of 12; on an H100 at 1920×1080 0.0665 against 0.0862 ms from a halved
+//!   target). Chains of 3 levels or fewer are not fused (their fused levels would be large
+//!   enough that the redundant halos cost more than the dependencies saved).
 //!   The fused chain gives the unfused one's pixels up to the f16 rounding of its levels (a
 //!   test pins ≤ 4e-3 of the peak on odd and thin sizes).
 //!   The tent of 9 bilinear samples of the coarser level is evaluated as 4: its 1D texel

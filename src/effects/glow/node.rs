@@ -475,9 +475,9 @@ impl BloomFusion {
 /// before the stores (`unroll`), `down1`'s 2×2 means as bilinear samples (`bilinear_means`) and,
 /// where level 1 is reduced by f > 2, on 8×8 outputs a workgroup (`first_box_small`). Measured on
 /// an H100 at 1920×1080 (BENCHMARKS.md, `bloom_max_mip_dim` and `bloom_fusion` rows): the
-/// default 5 levels under a 512 px first level in 0.0534 ms (0.0610 with 16×16 `down1` tiles,
-/// 0.0625 with `up1` alone); 6 levels from a halved target 0.0653 (0.0702 without
-/// `bilinear_means`) against 0.0879 unfused. 16×16 tiles leave the small levels too few
+/// default 5 levels under a 512 px first level in 0.0532 ms (0.0606 with 16×16 `down1` tiles,
+/// 0.0548 with `up1` alone); 6 levels from a halved target 0.0665 (0.0709 without
+/// `bilinear_means`) against 0.0862 unfused. 16×16 tiles leave the small levels too few
 /// workgroups, and the other per-pass variants (`gather_once`, `px2`, `tail_grid`,
 /// `tail_chain`, `deep_tail`, `first_tall`) measured slower, `composite_block` 2× slower (its
 /// 16 pixels an invocation); `tail_tile4`, `tent_2x`, `sanitize_bits` and the tail without
