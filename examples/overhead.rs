@@ -25,7 +25,7 @@ use sfumato::context::HeadlessContext;
 use sfumato::effects::fog::synthetic::{street_lights, write_depth, Projection, SyntheticFrame};
 use sfumato::effects::fog::{Fog, FogNode};
 use sfumato::effects::glow::{
-    bench_scene, BloomFusion, Glow, GlowNode, BASE_FUSION, DEFAULT_FUSION,
+    bench_scene, BloomFusion, Glow, GlowNode, BASE_FUSION, DEFAULT_FUSION, SIX_HALVED,
 };
 use sfumato::harness::{ClockWarmer, GpuTimer, Offscreen, TimingStats};
 use sfumato::node::{compute_pass, run_nodes, EffectNode, FrameTargets, PrepareContext};
@@ -681,11 +681,7 @@ fn main() -> sfumato::Result<()> {
     // docs/bench/overhead_b11f584.csv)
     // the 6-level chain from a halved target and its fusion before `bilinear_means`,
     // `chain_u1` and `first_box_small` (the default until 2026-12-21)
-    let six = Glow {
-        mips: 6,
-        max_mip_dimension: None,
-        ..Glow::NATURAL
-    };
+    let six = SIX_HALVED;
     let bilinear = BASE_FUSION.with_bilinear_means(true);
     let bilinear_tsb = bilinear.with_tent_2x(true).with_sanitize_bits(true);
     // max_mip_dimension 512 (f = 4 at 1920×1080): 6 or 5 levels, FIRST_BOX's loads or its

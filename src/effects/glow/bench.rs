@@ -16,9 +16,11 @@ use super::node::{BloomFusion, GlowNode, BASE_FUSION, DEFAULT_FUSION};
 use super::reference::{bloom_levels, composite, glow_term};
 use super::settings::{first_mip_factor, mip_sizes_max, Glow, GlowTier, MipFormat};
 
-/// The chain the `bloom_fusion` sweep runs: [`Glow::NATURAL`] with 6 levels from a halved
-/// target (no `max_mip_dimension`), the default until the 512 px first level.
-const SIX_HALVED: Glow = Glow {
+/// The chain the `bloom_fusion` sweep and the `overhead` example's `six*` rows run:
+/// [`Glow::NATURAL`] with 6 levels from a halved target (no `max_mip_dimension`), the default
+/// until the 512 px first level.
+#[doc(hidden)]
+pub const SIX_HALVED: Glow = Glow {
     mips: 6,
     max_mip_dimension: None,
     ..Glow::NATURAL

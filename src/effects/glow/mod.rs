@@ -144,7 +144,7 @@ use std::sync::Arc;
 
 use bevy_ecs::world::World;
 
-pub use bench::{bench_glow, bench_scene};
+pub use bench::{bench_glow, bench_scene, SIX_HALVED};
 pub use node::{
     classic_offsets, BloomFusion, BloomParams, ClassicParams, GlowNode, BASE_FUSION, DEFAULT_FUSION,
 };
