@@ -4,52 +4,24 @@
 //! `cargo run --example glow [-- --size 960x540 --out DIR]` → `DIR/glow.png`
 //! (default `target/examples/glow.png`).
 
-mod support;
+mod host;
 
-use sfumato::context::HeadlessContext;
 use sfumato::effects::glow::{Glow, GlowNode};
-use sfumato::node::{run_nodes, EffectNode, PrepareContext};
+use sfumato::node::{color_read_write_supported, run_nodes, EffectNode, PrepareContext};
 use sfumato::shader::ShaderComposer;
 use sfumato::{FrameTargets, View};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let args = support::args::parse("glow [--size WxH] [--out DIR]");
-    let (width, height) = args.size.unwrap_or((960, 540));
-    let out = args
-        .out
-        .unwrap_or_else(|| "target/examples".into())
-        .join("glow.png");
+    let ((width, height), dir) = host::args((960, 540));
+    let out = dir.join("glow.png");
 
-    // The host's device and HDR frame (the glow node writes it from compute, so it needs
-    // STORAGE_BINDING; it samples it too, so TEXTURE_BINDING).
-    let ctx = HeadlessContext::new()?;
-    let format = wgpu::TextureFormat::Rgba16Float;
-    let frame = ctx.device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("host frame"),
-        size: wgpu::Extent3d {
-            width,
-            height,
-            depth_or_array_layers: 1,
-        },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format,
-        usage: wgpu::TextureUsages::STORAGE_BINDING
-            | wgpu::TextureUsages::TEXTURE_BINDING
-            | wgpu::TextureUsages::COPY_SRC
-            | wgpu::TextureUsages::COPY_DST,
-        view_formats: &[],
-    });
-    let view = frame.create_view(&Default::default());
-
-    // "Render" the scene: emissive disks on a dark background, uploaded as f16.
+    // "Render" the scene: emissive disks on a dark background.
     let shapes = [
         (0.3, 0.5, 0.08, [40.0f32, 20.0, 4.0]),
         (0.6, 0.4, 0.04, [4.0, 12.0, 30.0]),
         (0.75, 0.65, 0.02, [25.0, 25.0, 25.0]),
     ];
-    let mut texels = Vec::with_capacity((width * height * 8) as usize);
+    let mut pixels = Vec::with_capacity((width * height) as usize);
     for y in 0..height {
         for x in 0..width {
             let (u, v) = (
@@ -65,47 +37,38 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     }
                 }
             }
-            for ch in c {
-                texels.extend_from_slice(&sfumato::readback::f32_to_f16(ch).to_le_bytes());
-            }
+            pixels.push(c);
         }
     }
-    ctx.queue.write_texture(
-        frame.as_image_copy(),
-        &texels,
-        wgpu::TexelCopyBufferLayout {
-            offset: 0,
-            bytes_per_row: Some(width * 8),
-            rows_per_image: Some(height),
-        },
-        frame.size(),
-    );
+    // The host's device and its HDR frame (STORAGE_BINDING: the glow node writes it from
+    // compute; TEXTURE_BINDING: it samples it).
+    let host = host::Host::new()?;
+    let format = wgpu::TextureFormat::Rgba16Float;
+    let frame = host.hdr_frame(width, height, &pixels);
+    let view = frame.create_view(&Default::default());
 
     // The glow node, used alone: no World needed.
     let mut nodes: Vec<Box<dyn EffectNode>> = vec![Box::new(GlowNode::new(Glow::NATURAL)?)];
     let mut composer = ShaderComposer::new()?;
-    let mut encoder = ctx.device.create_command_encoder(&Default::default());
-    // In place where the device allows it (the host's device needs
-    // TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES; the headless context requests it), and
-    // Rg11b10 chains (`Glow::NATURAL_RG11B10`) stored directly where the device can.
-    let targets = FrameTargets::new(&view, format, width, height)?
-        .with_color_read_write(ctx.color_read_write(format))
-        .with_rg11b10_storage(ctx.rg11b10_storage());
+    let mut encoder = host.device.create_command_encoder(&Default::default());
+    // In place where the device allows it (computed once by a real host).
+    let read_write = color_read_write_supported(&host.adapter, &host.device, format);
+    let targets =
+        FrameTargets::new(&view, format, width, height)?.with_color_read_write(read_write);
     let mut cx = PrepareContext {
-        device: &ctx.device,
-        queue: &ctx.queue,
+        device: &host.device,
+        queue: &host.queue,
         composer: &mut composer,
         view: &View::default(),
     };
     run_nodes(&mut nodes, &mut cx, &mut encoder, &targets)?;
-    ctx.queue.submit([encoder.finish()]);
+    host.queue.submit([encoder.finish()]);
 
-    let hdr = sfumato::readback::read_rgba(&ctx.device, &ctx.queue, &frame, 0)?;
-    ctx.check_errors()?;
-    support::image::write_png(&out, width, height, &support::image::to_srgb8(&hdr))?;
+    let hdr = host.read_hdr(&frame)?;
+    host::write_png(&out, width, height, &hdr)?;
     println!(
         "glow: {width}x{height} on {}, {} passes -> {}",
-        ctx.adapter_line(),
+        host.adapter.get_info().name,
         nodes[0].stats().passes_per_frame,
         out.display()
     );

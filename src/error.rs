@@ -9,17 +9,6 @@ pub type Result<T, E = Error> = std::result::Result<T, E>;
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum Error {
-    /// No GPU adapter matched the request. The message names the fix.
-    #[error("no GPU adapter found{filter}: {hint}")]
-    NoAdapter {
-        /// Description of the filter that was applied (`WGPU_BACKEND`, `WGPU_ADAPTER_NAME`), empty if none.
-        filter: String,
-        /// How to fix it.
-        hint: &'static str,
-    },
-    /// The adapter refused to create a device.
-    #[error("requesting a device failed: {0}")]
-    RequestDevice(#[from] wgpu::RequestDeviceError),
     /// A shader failed to compose or validate; carries naga_oil's message with file and line.
     #[error("shader `{path}` failed to compose:\n{message}")]
     Shader {
@@ -66,31 +55,51 @@ pub enum Error {
         /// The slot that is missing.
         slot: crate::node::Slot,
     },
-    /// Reading GPU results back failed (buffer mapping or device poll).
-    #[error("GPU readback failed: {0}")]
-    Readback(String),
-    /// The GPU device reported a validation or out-of-memory error.
+    /// `encode` was called on a node that has not been prepared (no successful `prepare` yet).
+    #[error("{node}: not prepared (call prepare before encode)")]
+    NotPrepared {
+        /// Node name.
+        node: &'static str,
+    },
+    /// `encode` was called with targets other than the ones the last `prepare` saw (another
+    /// color view, size or format): prepare again with these targets.
+    #[error("{node}: the targets differ from the ones prepared ({what})")]
+    TargetsChanged {
+        /// Node name.
+        node: &'static str,
+        /// What differs.
+        what: &'static str,
+    },
+    /// A host texture handed to [`crate::node::FrameTargets`] that the nodes cannot use: wrong
+    /// format, size or usages. Checked before any node records work.
+    #[error("frame target `{target}`: {reason} (got {got})")]
+    InvalidTarget {
+        /// Which target (`color`, `depth`, `glow source`...).
+        target: &'static str,
+        /// What the nodes need.
+        reason: &'static str,
+        /// What the host's texture has, formatted.
+        got: String,
+    },
+    /// The GPU device reported a validation or out-of-memory error (captured by the error scope
+    /// around shader and pipeline creation in `prepare`).
     #[error("GPU error: {0}")]
     Gpu(String),
-    /// GPU timing could not be set up.
-    #[error("GPU profiler: {0}")]
-    Profiler(String),
 }
 
 impl Error {
     /// Short machine-readable kind, used in CSV outputs (`error:<kind>`).
     pub fn kind(&self) -> &'static str {
         match self {
-            Error::NoAdapter { .. } => "no_adapter",
-            Error::RequestDevice(_) => "request_device",
             Error::Shader { .. } => "shader",
             Error::InvalidTargetSize { .. } => "invalid_target_size",
             Error::UnsupportedFormat { .. } => "unsupported_format",
             Error::InvalidParameter { .. } => "invalid_parameter",
             Error::MissingInput { .. } => "missing_input",
-            Error::Readback(_) => "readback",
+            Error::NotPrepared { .. } => "not_prepared",
+            Error::TargetsChanged { .. } => "targets_changed",
+            Error::InvalidTarget { .. } => "invalid_target",
             Error::Gpu(_) => "gpu",
-            Error::Profiler(_) => "profiler",
         }
     }
 

@@ -10,22 +10,18 @@
 //! - [`node`]: the node contract ([`node::EffectNode`], [`node::FrameTargets`], pipeline keys,
 //!   [`node::run_nodes`] for hosts without a render graph).
 //! - [`scene`]: build only the nodes a `bevy_ecs::World` asks for.
-//! - [`noise`]: the shared noise volume, its f64 reference and the noise probe node.
+//! - [`noise`]: the shared noise volume and the noise probe node.
 //! - [`remap`], [`view`], [`fullscreen`], [`shader`]: shared building blocks (WGSL twins in
 //!   `wgsl/common/`).
-//! - [`harness`]: error metrics, GPU timing and the stability cases (used by the examples).
 #![warn(missing_docs)]
 
 #[cfg(feature = "bevy")]
 pub mod bevy;
-pub mod context;
 pub mod effects;
 pub mod error;
 pub mod fullscreen;
-pub mod harness;
 pub mod node;
 pub mod noise;
-pub mod readback;
 pub mod remap;
 pub mod scene;
 pub mod shader;

@@ -84,6 +84,21 @@ impl View {
         wrap_time(self.time * speed, 1.0) as f32
     }
 
+    /// Whether depth-buffer values grow with distance under [`View::clip_from_view`]: true for
+    /// the standard wgpu convention (near 0, far 1), false for reverse-Z (near 1, far 0; Bevy's
+    /// infinite reverse-Z included). Nodes that read the host's depth use this to tell the
+    /// far plane (background pixels) from geometry, so hosts need not declare their convention.
+    /// It compares the depths of two view-space points on the axis (z = −1 and −2); a
+    /// degenerate projection (NaN depths) counts as standard.
+    pub fn depth_grows_with_distance(&self) -> bool {
+        let p = self.clip_from_view.as_dmat4();
+        let depth = |z: f64| {
+            let c = p * glam::DVec4::new(0.0, 0.0, z, 1.0);
+            c.z / c.w
+        };
+        depth(-2.0).partial_cmp(&depth(-1.0)) != Some(std::cmp::Ordering::Less)
+    }
+
     /// The uniform as uploaded to the GPU.
     pub fn uniform(&self) -> ViewUniform {
         let clip_from_world = self.clip_from_view * self.view_from_world;

@@ -5,7 +5,6 @@
 //! noise_turbulence, tile_gradient_noise}`.
 
 pub mod probe;
-pub mod reference;
 pub mod volume;
 
 pub use probe::{NoiseProbe, NoiseProbeNode, NoiseSource, ProbeLayout};

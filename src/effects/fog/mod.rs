@@ -67,12 +67,8 @@
 //! ([`crate::node::FrameTargets::color_read_write`]) — a scratch copy of the color (one compute
 //! copy per frame, timed as `fog/copy`).
 
-pub mod bench;
 pub mod node;
-pub mod reference;
 pub mod settings;
-pub mod stability;
-pub mod synthetic;
 
 use std::sync::Arc;
 
@@ -84,10 +80,7 @@ pub use settings::{
     COLOR_MAX, C_MIN, MAX_LIGHTS, MAX_STEPS, POSITION_MAX, UPSAMPLE_DEPTH_TOLERANCE,
 };
 
-use crate::context::HeadlessContext;
 use crate::error::Result;
-use crate::harness::bench::{BenchCase, BenchConfig};
-use crate::harness::stability::StabilityCase;
 use crate::node::EffectNode;
 use crate::noise::{NoiseVolume, NoiseVolumeDesc};
 use crate::scene::SceneEffect;
@@ -138,21 +131,4 @@ impl SceneEffect for FogSceneEffect {
             })
             .collect()
     }
-}
-
-/// Stiff and extreme cases of the fog effect (see [`stability`]).
-pub fn stability_cases() -> Vec<StabilityCase> {
-    stability::cases()
-}
-
-/// Error-against-time sweep of the fog effect (see [`bench`](mod@bench)).
-///
-/// # Errors
-/// Node, profiler and device errors.
-pub fn bench_fog(
-    ctx: &HeadlessContext,
-    cfg: &BenchConfig,
-    emit: &mut dyn FnMut(BenchCase),
-) -> Result<()> {
-    bench::run(ctx, cfg, emit)
 }

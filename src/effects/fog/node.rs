@@ -131,7 +131,7 @@ impl Owned {
     ) -> Self {
         let (texture, view) =
             crate::node::texture_2d(device, label, [size.width, size.height], format, usage);
-        let bpp = crate::readback::texel_bytes(format).unwrap_or(16);
+        let bpp = format.block_copy_size(None).unwrap_or(16);
         let bytes = u64::from(size.width) * u64::from(size.height) * u64::from(bpp);
         Self {
             texture,

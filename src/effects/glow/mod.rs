@@ -134,26 +134,19 @@
 //! as 0 (they do not spread), the color passes through sanitized (a NaN color pixel becomes the
 //! glow alone), and every output value lies in `[-65504, 65504]`.
 
-mod bench;
 mod node;
-pub mod reference;
 mod settings;
-mod stability;
 
 use std::sync::Arc;
 
 use bevy_ecs::world::World;
 
-pub use bench::{bench_glow, bench_scene, SIX_HALVED};
 pub use node::{
     classic_offsets, BloomFusion, BloomParams, ClassicParams, GlowNode, BASE_FUSION, DEFAULT_FUSION,
 };
 pub use settings::{
     first_mip_factor, mip_sizes, mip_sizes_max, Glow, GlowComposite, GlowTier, MipFormat, F16_MAX,
     MAX_MIPS, MAX_MIP_DIMENSION, MAX_TAPS,
-};
-pub use stability::{
-    render_glow, render_glow_in_place, render_glow_with, stability_cases, RenderOptions,
 };
 
 use crate::error::Result;

@@ -860,7 +860,7 @@ impl GlowNode {
                 key.color_format,
                 usage,
             );
-            let texel = crate::readback::texel_bytes(key.color_format).map_or(16, u64::from);
+            let texel = key.color_format.block_copy_size(None).map_or(16, u64::from);
             bytes += u64::from(w) * u64::from(h) * texel;
             view
         });
@@ -1562,10 +1562,7 @@ const INPUTS: &[Slot] = &[Slot::HdrColor];
 const OUTPUTS: &[Slot] = &[Slot::HdrColor];
 
 fn not_prepared() -> Error {
-    Error::MissingInput {
-        node: "glow",
-        slot: Slot::HdrColor,
-    }
+    Error::NotPrepared { node: "glow" }
 }
 
 impl EffectNode for GlowNode {

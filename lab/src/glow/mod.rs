@@ -1,0 +1,10 @@
+//! Glow in the lab: the f64 reference, the error-against-time sweep and the stiff cases.
+
+pub mod bench;
+pub mod reference;
+pub mod stability;
+
+pub use bench::{bench_glow, bench_scene, SIX_HALVED};
+pub use stability::{
+    render_glow, render_glow_in_place, render_glow_with, stability_cases, RenderOptions,
+};

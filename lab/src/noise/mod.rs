@@ -1,0 +1,3 @@
+//! The noise volume's independent f64 reference.
+
+pub mod reference;

@@ -1,0 +1,174 @@
+//! Scene building and pruning, frame targets, pipeline caching.
+
+use bevy_ecs::world::World;
+use sfumato::noise::{NoiseFormat, NoiseProbe, NoiseSource, NoiseVolumeDesc};
+use sfumato::{Error, FrameTargets, Scene, View};
+use sfumato_lab::context::HeadlessContext;
+use sfumato_lab::harness::stability::probe_reference;
+use sfumato_lab::harness::{compare, Offscreen};
+
+fn ctx() -> HeadlessContext {
+    HeadlessContext::new().expect("a GPU adapter (install mesa-vulkan-drivers)")
+}
+
+fn frame(ctx: &HeadlessContext, scene: &mut Scene, target: &Offscreen) -> sfumato_lab::Result<()> {
+    let mut enc = ctx.device.create_command_encoder(&Default::default());
+    let view = View::default();
+    scene.render(&ctx.device, &ctx.queue, &view, &mut enc, &target.targets()?)?;
+    ctx.queue.submit([enc.finish()]);
+    ctx.check_errors()
+}
+
+#[test]
+fn empty_scene_creates_nothing() {
+    let ctx = ctx();
+    let mut world = World::new();
+    let mut scene = Scene::build(&mut world, &ctx.device, &ctx.queue).unwrap();
+    let target = Offscreen::new(&ctx.device, 8, 8, wgpu::TextureFormat::Rgba16Float, false);
+    frame(&ctx, &mut scene, &target).unwrap();
+    let s = scene.stats();
+    assert_eq!(s.pipelines, 0);
+    assert_eq!(s.gpu_bytes, 0);
+    assert_eq!(s.passes_per_frame, 0);
+    assert!(!s.noise_volume);
+    assert!(scene.noise_volume().is_none());
+    assert!(scene.nodes().is_empty());
+}
+
+#[test]
+fn alu_only_scene_has_no_noise_volume() {
+    let ctx = ctx();
+    let mut world = World::new();
+    world.spawn(NoiseProbe::ALU);
+    let mut scene = Scene::build(&mut world, &ctx.device, &ctx.queue).unwrap();
+    assert!(scene.noise_volume().is_none());
+    assert_eq!(
+        scene.stats().pipelines,
+        0,
+        "pipelines are built on first use"
+    );
+    let target = Offscreen::new(&ctx.device, 16, 16, wgpu::TextureFormat::Rgba16Float, false);
+    frame(&ctx, &mut scene, &target).unwrap();
+    let s = scene.stats();
+    assert!(!s.noise_volume);
+    assert_eq!(s.pipelines, 1);
+    assert_eq!(s.passes_per_frame, 1);
+    assert_eq!(s.gpu_bytes, 32, "only the probe's uniform");
+}
+
+#[test]
+fn volume_created_once_at_largest_size_and_best_format() {
+    let ctx = ctx();
+    let mut world = World::new();
+    let req = |size, format| NoiseProbe {
+        volume: NoiseVolumeDesc { size, format },
+        ..NoiseProbe::DEFAULT
+    };
+    world.spawn(req(32, NoiseFormat::Rgba16Float));
+    world.spawn(req(64, NoiseFormat::R8Unorm));
+    world.spawn(req(16, NoiseFormat::Rgba8Unorm));
+    world.spawn(NoiseProbe::ALU);
+    let mut scene = Scene::build(&mut world, &ctx.device, &ctx.queue).unwrap();
+    let vol = scene.noise_volume().expect("volume readers are present");
+    assert_eq!(
+        vol.desc(),
+        NoiseVolumeDesc {
+            size: 64,
+            format: NoiseFormat::Rgba16Float
+        }
+    );
+    let vol_bytes = vol.bytes();
+    assert_eq!(
+        vol_bytes,
+        (0..7).map(|l| (64u64 >> l).pow(3) * 8).sum::<u64>()
+    );
+    let target = Offscreen::new(&ctx.device, 16, 16, wgpu::TextureFormat::Rgba16Float, false);
+    frame(&ctx, &mut scene, &target).unwrap();
+    let s = scene.stats();
+    assert!(s.noise_volume);
+    assert_eq!(scene.nodes().len(), 4);
+    // three volume probes share one pipeline key per node; the ALU probe has its own
+    assert_eq!(s.pipelines, 4);
+    assert_eq!(s.gpu_bytes, vol_bytes + 4 * 32);
+}
+
+#[test]
+fn invalid_parameters_rejected_before_gpu_work() {
+    let ctx = ctx();
+    let mut world = World::new();
+    world.spawn(NoiseProbe {
+        scale: [0.0, 1.0],
+        ..NoiseProbe::DEFAULT
+    });
+    match Scene::build(&mut world, &ctx.device, &ctx.queue) {
+        Err(Error::InvalidParameter { name, .. }) => assert_eq!(name, "scale.x"),
+        Err(e) => panic!("wrong error {e}"),
+        Ok(_) => panic!("accepted scale 0"),
+    }
+    let mut world = World::new();
+    world.spawn(NoiseProbe {
+        volume: NoiseVolumeDesc {
+            size: 48,
+            format: NoiseFormat::Rgba8Unorm,
+        },
+        ..NoiseProbe::DEFAULT
+    });
+    assert!(matches!(
+        Scene::build(&mut world, &ctx.device, &ctx.queue),
+        Err(Error::InvalidParameter { name: "size", .. })
+    ));
+}
+
+#[test]
+fn zero_size_target_is_a_typed_error() {
+    let ctx = ctx();
+    let t = Offscreen::new(&ctx.device, 4, 4, wgpu::TextureFormat::Rgba16Float, false);
+    for (w, h) in [(0, 0), (0, 5), (5, 0)] {
+        assert!(matches!(
+            FrameTargets::new(&t.color_view, t.color.format(), w, h),
+            Err(Error::InvalidTargetSize { .. })
+        ));
+    }
+}
+
+#[test]
+fn odd_sizes_render_and_match_reference() {
+    let ctx = ctx();
+    for (w, h) in [(1, 1), (1, 7), (13, 1), (17, 9)] {
+        let mut world = World::new();
+        let p = NoiseProbe {
+            source: NoiseSource::Alu,
+            scale: [0.7, 0.4],
+            ..NoiseProbe::DEFAULT
+        };
+        world.spawn(p);
+        let mut scene = Scene::build(&mut world, &ctx.device, &ctx.queue).unwrap();
+        let target = Offscreen::new(&ctx.device, w, h, wgpu::TextureFormat::Rgba32Float, false);
+        frame(&ctx, &mut scene, &target).unwrap();
+        let out = target.read(&ctx.device, &ctx.queue).unwrap();
+        let m = compare(&out, &probe_reference(&p, w, h, 0.0), w, 4);
+        assert!(m.max_abs < 2e-6, "{w}x{h}: {m:?}");
+        assert_eq!(m.nan_count + m.inf_count, 0);
+    }
+}
+
+#[test]
+fn pipelines_cached_by_target_format() {
+    let ctx = ctx();
+    let mut world = World::new();
+    world.spawn(NoiseProbe::ALU);
+    let mut scene = Scene::build(&mut world, &ctx.device, &ctx.queue).unwrap();
+    let a = Offscreen::new(&ctx.device, 8, 8, wgpu::TextureFormat::Rgba16Float, false);
+    let b = Offscreen::new(&ctx.device, 8, 8, wgpu::TextureFormat::Rgba32Float, false);
+    frame(&ctx, &mut scene, &a).unwrap();
+    frame(&ctx, &mut scene, &b).unwrap();
+    frame(&ctx, &mut scene, &a).unwrap();
+    frame(&ctx, &mut scene, &a).unwrap();
+    assert_eq!(scene.stats().pipelines, 2);
+    // a format the compute path cannot write is a typed error, not a validation panic
+    let c = Offscreen::new(&ctx.device, 8, 8, wgpu::TextureFormat::Rgba8Unorm, false);
+    assert!(matches!(
+        frame(&ctx, &mut scene, &c),
+        Err(sfumato_lab::Error::Sfumato(Error::UnsupportedFormat { .. }))
+    ));
+}
