@@ -9,7 +9,9 @@
 //!
 //! - [`node`]: the node contract ([`node::EffectNode`], [`node::FrameTargets`], pipeline keys,
 //!   [`node::run_nodes`] for hosts without a render graph).
-//! - [`scene`]: build only the nodes a `bevy_ecs::World` asks for.
+//! - [`effects`]: the effects (one module each, behind cargo features), the [`Effect`] trait
+//!   every effect implements and the [`effects::registry`] that lists them.
+//! - [`scene`]: build only the nodes a `bevy_ecs::World` asks for, and keep them in step with it.
 //! - [`noise`]: the shared noise volume and the noise probe node.
 //! - [`remap`], [`view`], [`fullscreen`], [`shader`]: shared building blocks (WGSL twins in
 //!   `wgsl/common/`).
@@ -17,6 +19,7 @@
 
 #[cfg(feature = "bevy")]
 pub mod bevy;
+pub mod bind_cache;
 pub mod effects;
 pub mod error;
 pub mod fullscreen;
@@ -27,6 +30,13 @@ pub mod scene;
 pub mod shader;
 pub mod view;
 
+/// The glam of [`View`]'s matrices and vectors (0.33).
+pub use glam;
+/// The wgpu this crate is built on (`=30.0.2`): hosts that use `sfumato::wgpu` always match
+/// the version of the types the nodes take.
+pub use wgpu;
+
+pub use effects::{Effect, Stage};
 pub use error::{Error, Result};
 pub use node::{EffectNode, FrameTargets, NodeStats, Slot};
 pub use scene::Scene;

@@ -23,6 +23,8 @@ pub enum Slot {
     EnvironmentCubemap,
     /// A visibility / shadow mask.
     Visibility,
+    /// A shadow map rendered from the casters (shadows output; fog's light shafts read it).
+    ShadowMap,
 }
 
 impl fmt::Display for Slot {
@@ -30,6 +32,14 @@ impl fmt::Display for Slot {
         fmt::Debug::fmt(self, f)
     }
 }
+
+/// Usages the host's color texture needs: nodes write it from compute passes
+/// (`STORAGE_BINDING`), sample it (`TEXTURE_BINDING`) and copy it when it cannot be bound
+/// `read_write` (`COPY_SRC | COPY_DST`).
+pub const COLOR_USAGES: wgpu::TextureUsages = wgpu::TextureUsages::STORAGE_BINDING
+    .union(wgpu::TextureUsages::TEXTURE_BINDING)
+    .union(wgpu::TextureUsages::COPY_SRC)
+    .union(wgpu::TextureUsages::COPY_DST);
 
 /// The targets of one frame, borrowed from the host. Construct with [`FrameTargets::new`].
 #[derive(Clone, Copy)]
@@ -62,10 +72,16 @@ impl std::fmt::Debug for FrameTargets<'_> {
 }
 
 impl<'a> FrameTargets<'a> {
-    /// Wraps the host's color view. Any size ≥ 1×1 works, odd sizes included.
+    /// Wraps the host's color view (a view of mip 0 of a 2D texture). Any size ≥ 1×1 works,
+    /// odd sizes included. The texture is checked here, before any node records work:
+    /// `color_format` must be the texture's format, `width × height` its size, and its usages
+    /// must contain [`COLOR_USAGES`] (the nodes write it from compute, sample it and copy it).
+    /// Which formats a node can write it checks itself at `prepare`
+    /// ([`Error::UnsupportedFormat`]; every node writes `Rgba16Float` and `Rgba32Float`).
     ///
     /// # Errors
-    /// [`Error::InvalidTargetSize`] when `width` or `height` is 0.
+    /// [`Error::InvalidTargetSize`] when `width` or `height` is 0, [`Error::InvalidTarget`] when
+    /// the format, size or usages do not match the texture.
     pub fn new(
         color: &'a wgpu::TextureView,
         color_format: wgpu::TextureFormat,
@@ -74,6 +90,32 @@ impl<'a> FrameTargets<'a> {
     ) -> Result<Self> {
         if width == 0 || height == 0 {
             return Err(Error::InvalidTargetSize { width, height });
+        }
+        let texture = color.texture();
+        if texture.format() != color_format {
+            return Err(Error::InvalidTarget {
+                target: "color",
+                reason: "`color_format` must be the texture's format",
+                got: format!("{color_format:?} for a {:?} texture", texture.format()),
+            });
+        }
+        if (texture.width(), texture.height()) != (width, height) {
+            return Err(Error::InvalidTarget {
+                target: "color",
+                reason: "`width × height` must be the texture's size",
+                got: format!(
+                    "{width}x{height} for a {}x{} texture",
+                    texture.width(),
+                    texture.height()
+                ),
+            });
+        }
+        if !texture.usage().contains(COLOR_USAGES) {
+            return Err(Error::InvalidTarget {
+                target: "color",
+                reason: "the texture needs STORAGE_BINDING | TEXTURE_BINDING | COPY_SRC | COPY_DST",
+                got: format!("{:?}", texture.usage()),
+            });
         }
         Ok(Self {
             color,
@@ -385,11 +427,32 @@ pub trait EffectNode {
 /// Checks that `targets` provide everything in `inputs` that lives in the frame.
 ///
 /// # Errors
-/// [`Error::MissingInput`] naming the first absent slot.
+/// [`Error::MissingInput`] naming the first absent slot; [`Error::InvalidTarget`] for a depth
+/// view that is not a sampled depth texture of the color's size.
 pub fn check_inputs(node: &'static str, inputs: &[Slot], targets: &FrameTargets<'_>) -> Result<()> {
     for s in inputs {
-        if *s == Slot::Depth && targets.depth().is_none() {
+        if *s != Slot::Depth {
+            continue;
+        }
+        let Some(depth) = targets.depth() else {
             return Err(Error::MissingInput { node, slot: *s });
+        };
+        let t = depth.texture();
+        if !t.format().is_depth_stencil_format()
+            || !t.usage().contains(wgpu::TextureUsages::TEXTURE_BINDING)
+            || (t.width(), t.height()) != (targets.width(), targets.height())
+        {
+            return Err(Error::InvalidTarget {
+                target: "depth",
+                reason: "a depth texture with TEXTURE_BINDING, of the color's size",
+                got: format!(
+                    "{:?} {}x{} {:?}",
+                    t.format(),
+                    t.width(),
+                    t.height(),
+                    t.usage()
+                ),
+            });
         }
     }
     Ok(())
@@ -411,19 +474,32 @@ pub fn run_nodes(
         n.prepare(cx, targets)?;
     }
     for n in nodes.iter_mut() {
-        match targets.profiler() {
-            Some(p) => {
-                let q = p
-                    .begin_query(n.label(), encoder)
-                    .with_parent(targets.parent_scope());
-                let r = n.encode(encoder, &targets.with_parent_scope(&q));
-                p.end_query(encoder, q);
-                r?;
-            }
-            None => n.encode(encoder, targets)?,
-        }
+        encode_scoped(n.as_mut(), encoder, targets)?;
     }
     Ok(())
+}
+
+/// Encodes `node` inside a timing scope named by its label when the targets carry a profiler
+/// (its passes then appear as `label/pass`), directly otherwise.
+///
+/// # Errors
+/// The node's `encode` error.
+pub fn encode_scoped(
+    node: &mut dyn EffectNode,
+    encoder: &mut wgpu::CommandEncoder,
+    targets: &FrameTargets<'_>,
+) -> Result<()> {
+    match targets.profiler() {
+        Some(p) => {
+            let q = p
+                .begin_query(node.label(), encoder)
+                .with_parent(targets.parent_scope());
+            let r = node.encode(encoder, &targets.with_parent_scope(&q));
+            p.end_query(encoder, q);
+            r
+        }
+        None => node.encode(encoder, targets),
+    }
 }
 
 /// A single-sample 2D texture of one mip level and its default view (node-owned resources).

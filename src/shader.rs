@@ -66,6 +66,19 @@ pub const COMMON_MODULES: &[(&str, &str, &str)] = &[
 /// naga_oil's file/line diagnostic rather than as a panic inside wgpu.
 pub struct ShaderComposer {
     composer: Composer,
+    /// The device the cached pipelines belong to (the cache empties when another one comes).
+    device: Option<wgpu::Device>,
+    pipelines: HashMap<PipelineId, wgpu::ComputePipeline>,
+    created: u64,
+}
+
+/// What identifies a cached compute pipeline: shader file, defs and entry point (its layout is
+/// derived from the shader).
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+struct PipelineId {
+    path: &'static str,
+    defs: ShaderDefs,
+    entry: &'static str,
 }
 
 impl std::fmt::Debug for ShaderComposer {
@@ -112,7 +125,12 @@ impl ShaderComposer {
                 });
             }
         }
-        Ok(Self { composer })
+        Ok(Self {
+            composer,
+            device: None,
+            pipelines: HashMap::new(),
+            created: 0,
+        })
     }
 
     /// Composes `source` (which may `#import sfumato::...`) with `defs` into a validated naga module.
@@ -151,10 +169,12 @@ impl ShaderComposer {
         defs: &ShaderDefs,
     ) -> Result<wgpu::ShaderModule> {
         let module = self.compose(path, source, defs)?;
-        Ok(device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some(path),
-            source: wgpu::ShaderSource::Naga(Cow::Owned(module)),
-        }))
+        with_error_scope(device, || {
+            Ok(device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some(path),
+                source: wgpu::ShaderSource::Naga(Cow::Owned(module)),
+            }))
+        })
     }
 
     /// Composes `source` and creates a compute pipeline of its entry point `main` with an
@@ -171,17 +191,117 @@ impl ShaderComposer {
         label: &str,
     ) -> Result<wgpu::ComputePipeline> {
         let module = self.create_module(device, path, source, defs)?;
-        Ok(
-            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some(label),
-                layout: None,
-                module: &module,
-                entry_point: Some("main"),
-                compilation_options: Default::default(),
-                cache: None,
-            }),
-        )
+        with_error_scope(device, || {
+            Ok(
+                device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                    label: Some(label),
+                    layout: None,
+                    module: &module,
+                    entry_point: Some("main"),
+                    compilation_options: Default::default(),
+                    cache: None,
+                }),
+            )
+        })
     }
+}
+
+impl ShaderComposer {
+    /// The compute pipeline of `entry` in `source` (registered as `path`) composed with `defs`,
+    /// with an automatic layout; created on first use and shared by every node and view that
+    /// asks for the same `(path, defs, entry)` through this composer (a clone of the cached
+    /// handle). One composer per device: [`crate::Scene`] and the Bevy plugin keep one each, so
+    /// two cameras with the same effect compile its pipelines once. Creation runs inside error
+    /// scopes ([`with_error_scope`]).
+    ///
+    /// # Errors
+    /// [`Error::Shader`] if the source fails to compose, [`Error::Gpu`] if wgpu rejects the
+    /// module or pipeline.
+    pub fn pipeline(
+        &mut self,
+        device: &wgpu::Device,
+        path: &'static str,
+        source: &str,
+        defs: &ShaderDefs,
+        entry: &'static str,
+    ) -> Result<wgpu::ComputePipeline> {
+        if self.device.as_ref() != Some(device) {
+            self.pipelines.clear();
+            self.device = Some(device.clone());
+        }
+        let id = PipelineId {
+            path,
+            defs: defs.clone(),
+            entry,
+        };
+        if let Some(p) = self.pipelines.get(&id) {
+            return Ok(p.clone());
+        }
+        let module = self.create_module(device, path, source, defs)?;
+        let label = format!("{path}:{entry}");
+        let p = with_error_scope(device, || {
+            Ok(
+                device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                    label: Some(&label),
+                    layout: None,
+                    module: &module,
+                    entry_point: Some(entry),
+                    compilation_options: Default::default(),
+                    cache: None,
+                }),
+            )
+        })?;
+        self.created += 1;
+        self.pipelines.insert(id, p.clone());
+        Ok(p)
+    }
+
+    /// How many pipelines [`ShaderComposer::pipeline`] has compiled (cache misses) since the
+    /// composer was created.
+    pub fn pipelines_created(&self) -> u64 {
+        self.created
+    }
+}
+
+/// Runs `create` (shader module, pipeline or layout creation) inside validation and
+/// out-of-memory error scopes: a failure wgpu reports for it comes back as [`Error::Gpu`] from
+/// here (and from the node's `prepare`) instead of reaching only the device's uncaptured-error
+/// handler.
+///
+/// # Errors
+/// `create`'s own error, else [`Error::Gpu`] with wgpu's message.
+pub fn with_error_scope<T>(device: &wgpu::Device, create: impl FnOnce() -> Result<T>) -> Result<T> {
+    let oom = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+    let validation = device.push_error_scope(wgpu::ErrorFilter::Validation);
+    let r = create();
+    let v = ready(validation.pop());
+    let o = ready(oom.pop());
+    let value = r?;
+    match v.or(o) {
+        Some(e) => Err(Error::Gpu(e.to_string())),
+        None => Ok(value),
+    }
+}
+
+/// Polls a future that native wgpu resolves at once (error-scope pops); a future that is not
+/// ready after a few polls counts as "no error" rather than blocking the frame.
+fn ready<F: std::future::Future<Output = Option<wgpu::Error>>>(fut: F) -> Option<wgpu::Error> {
+    use std::task::{Context, Poll, RawWaker, RawWakerVTable, Waker};
+    fn clone(_: *const ()) -> RawWaker {
+        RawWaker::new(std::ptr::null(), &VTABLE)
+    }
+    fn noop(_: *const ()) {}
+    static VTABLE: RawWakerVTable = RawWakerVTable::new(clone, noop, noop, noop);
+    // SAFETY: the vtable's functions ignore the data pointer, so a null pointer is fine.
+    let waker = unsafe { Waker::from_raw(RawWaker::new(std::ptr::null(), &VTABLE)) };
+    let mut cx = Context::from_waker(&waker);
+    let mut fut = std::pin::pin!(fut);
+    for _ in 0..64 {
+        if let Poll::Ready(v) = fut.as_mut().poll(&mut cx) {
+            return v;
+        }
+    }
+    None
 }
 
 #[cfg(test)]

@@ -8,13 +8,13 @@
 mod support;
 
 use glam::DVec3;
-use sfumato_lab::context::HeadlessContext;
-use sfumato_lab::fog::synthetic::{street_lights, write_depth, Projection, SyntheticFrame};
 use sfumato::effects::fog::{Fog, FogNode};
-use sfumato_lab::harness::Offscreen;
 use sfumato::node::{run_nodes, PrepareContext};
 use sfumato::shader::ShaderComposer;
 use sfumato::EffectNode;
+use sfumato_lab::context::HeadlessContext;
+use sfumato_lab::fog::synthetic::{street_lights, write_depth, Projection, SyntheticFrame};
+use sfumato_lab::harness::Offscreen;
 
 fn main() -> sfumato_lab::Result<()> {
     let args = support::args::parse(

@@ -171,7 +171,7 @@ impl HeadlessContext {
 /// Gives Mesa's window-system code the `XDG_RUNTIME_DIR` it looks for, where the environment
 /// has none (CI, containers): a private folder under the temp dir. Without it every device
 /// creation prints `XDG_RUNTIME_DIR is invalid or not set` although nothing here has a window.
-fn quiet_wsi() {
+pub fn quiet_wsi() {
     static ONCE: std::sync::Once = std::sync::Once::new();
     ONCE.call_once(|| {
         if std::env::var_os("XDG_RUNTIME_DIR").is_some() {

@@ -155,6 +155,7 @@ impl Harness {
             .lock()
             .unwrap_or_else(|e| e.into_inner())
             .clear();
+        sfumato_lab::context::quiet_wsi();
         let mut app = App::new();
         app.add_plugins((
             TaskPoolPlugin::default(),

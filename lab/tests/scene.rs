@@ -172,3 +172,123 @@ fn pipelines_cached_by_target_format() {
         Err(sfumato_lab::Error::Sfumato(Error::UnsupportedFormat { .. }))
     ));
 }
+
+/// `Scene::update` re-reads the world: changed values reach the existing nodes (no pipeline is
+/// compiled again), entities that gain or lose an effect gain or lose its node, and the noise
+/// volume follows the request. Nodes run in stage order (probe, fog, glow).
+#[cfg(all(feature = "glow", feature = "fog"))]
+#[test]
+fn update_follows_the_world_without_rebuilding_pipelines() {
+    use sfumato::effects::fog::{Fog, FogLight};
+    use sfumato::effects::glow::Glow;
+    let ctx = ctx();
+    let mut world = World::new();
+    let probe = world.spawn(NoiseProbe::ALU).id();
+    let glow = world.spawn(Glow::NATURAL).id();
+    let mut scene = Scene::build(&mut world, &ctx.device, &ctx.queue).unwrap();
+    let labels = |s: &Scene| s.nodes().iter().map(|n| n.label()).collect::<Vec<_>>();
+    assert_eq!(labels(&scene), ["noise_probe", "glow"]);
+    let target = Offscreen::new(&ctx.device, 24, 16, wgpu::TextureFormat::Rgba16Float, false);
+    frame(&ctx, &mut scene, &target).unwrap();
+    let before = target.read(&ctx.device, &ctx.queue).unwrap();
+    let pipelines = scene.stats().pipelines;
+    assert!(pipelines >= 2, "{pipelines}");
+
+    // values change: the same nodes get them, nothing compiles again, the image changes
+    world.get_mut::<Glow>(glow).unwrap().intensity = 0.5;
+    world.get_mut::<NoiseProbe>(probe).unwrap().scale = [2.0, 3.0];
+    scene.update(&mut world, &ctx.device, &ctx.queue).unwrap();
+    assert_eq!(
+        scene.node_mut::<Glow>(glow).unwrap().params().intensity,
+        0.5
+    );
+    assert_eq!(
+        scene.node_mut::<NoiseProbe>(probe).unwrap().params().scale,
+        [2.0, 3.0]
+    );
+    frame(&ctx, &mut scene, &target).unwrap();
+    assert_eq!(scene.stats().pipelines, pipelines);
+    assert_ne!(target.read(&ctx.device, &ctx.queue).unwrap(), before);
+
+    // fog appears on the glow entity, lit by the lights the world holds at each update
+    world.entity_mut(glow).insert(Fog::INTEGRATED);
+    world.spawn(FogLight::default());
+    scene.update(&mut world, &ctx.device, &ctx.queue).unwrap();
+    assert_eq!(labels(&scene), ["noise_probe", "fog", "glow"]);
+    assert_eq!(scene.node_mut::<Fog>(glow).unwrap().lights().len(), 1);
+    world.spawn(FogLight::default());
+    scene.update(&mut world, &ctx.device, &ctx.queue).unwrap();
+    assert_eq!(scene.node_mut::<Fog>(glow).unwrap().lights().len(), 2);
+
+    // a noise request appears and goes: the volume follows it
+    assert!(scene.noise_volume().is_none());
+    *world.get_mut::<Fog>(glow).unwrap() = Fog::MARCHED;
+    scene.update(&mut world, &ctx.device, &ctx.queue).unwrap();
+    assert!(scene.noise_volume().is_some());
+    *world.get_mut::<Fog>(glow).unwrap() = Fog::INTEGRATED;
+    scene.update(&mut world, &ctx.device, &ctx.queue).unwrap();
+    assert!(scene.noise_volume().is_none());
+
+    // an invalid value is a typed error and the node keeps its parameters
+    world.get_mut::<Glow>(glow).unwrap().intensity = f32::NAN;
+    assert!(matches!(
+        scene.update(&mut world, &ctx.device, &ctx.queue),
+        Err(Error::InvalidParameter { .. })
+    ));
+    assert_eq!(
+        scene.node_mut::<Glow>(glow).unwrap().params().intensity,
+        0.5
+    );
+
+    // effects removed: their nodes go
+    world.entity_mut(glow).remove::<(Glow, Fog)>();
+    world.get_mut::<NoiseProbe>(probe).unwrap().scale = [1.0, 1.0];
+    scene.update(&mut world, &ctx.device, &ctx.queue).unwrap();
+    assert_eq!(labels(&scene), ["noise_probe"]);
+}
+
+/// A color texture that does not match what the host declares is a typed error up front.
+#[test]
+fn frame_targets_check_the_host_texture() {
+    let ctx = ctx();
+    let t = Offscreen::new(&ctx.device, 8, 6, wgpu::TextureFormat::Rgba16Float, false);
+    let wrong_format = FrameTargets::new(&t.color_view, wgpu::TextureFormat::Rgba32Float, 8, 6);
+    assert!(matches!(
+        wrong_format,
+        Err(Error::InvalidTarget {
+            target: "color",
+            ..
+        })
+    ));
+    let wrong_size = FrameTargets::new(&t.color_view, t.color.format(), 8, 5);
+    assert!(matches!(
+        wrong_size,
+        Err(Error::InvalidTarget {
+            target: "color",
+            ..
+        })
+    ));
+    let no_storage = ctx.device.create_texture(&wgpu::TextureDescriptor {
+        label: None,
+        size: wgpu::Extent3d {
+            width: 8,
+            height: 6,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: wgpu::TextureFormat::Rgba16Float,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_SRC,
+        view_formats: &[],
+    });
+    let v = no_storage.create_view(&Default::default());
+    assert!(matches!(
+        FrameTargets::new(&v, wgpu::TextureFormat::Rgba16Float, 8, 6),
+        Err(Error::InvalidTarget {
+            target: "color",
+            ..
+        })
+    ));
+    assert!(FrameTargets::new(&t.color_view, t.color.format(), 8, 6).is_ok());
+}

@@ -1,84 +1,58 @@
-//! The one trait an effect implements to run in Bevy, and where in `Core3d` it runs.
+//! Where in Bevy's `Core3d` schedule an effect's passes are recorded, and the render-world
+//! copy of each effect's scene-wide inputs.
 
-use std::sync::Arc;
-
-use bevy_app::SubApp;
-use bevy_ecs::component::Component;
+use bevy_ecs::change_detection::DetectChangesMut;
 use bevy_ecs::resource::Resource;
+use bevy_ecs::system::{Local, ResMut};
+use bevy_render::MainWorld;
 
-use crate::error::Result;
-use crate::node::EffectNode;
-use crate::noise::{NoiseVolume, NoiseVolumeDesc};
+use crate::effects::{Effect, Stage};
 
-/// Where in Bevy's `Core3d` schedule an effect's passes are recorded.
+/// Where in Bevy's `Core3d` schedule an effect's passes are recorded (from its [`Stage`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum EffectStage {
     /// After `Core3dSystems::MainPass` (opaque and transparent), before
     /// `Core3dSystems::EarlyPostProcess`: the view's depth is complete and the color is linear HDR
-    /// that no post-process has touched yet. Bevy's `VolumetricFog` runs here too. Fog.
+    /// that no post-process has touched yet. Bevy's `VolumetricFog` runs here too. Stages up to
+    /// [`Stage::Fog`].
     AfterMainPass,
     /// In `Core3dSystems::PostProcess`, before tonemapping: HDR color, where Bevy's `Bloom` runs.
-    /// Glow.
+    /// [`Stage::Additive`] and [`Stage::Glow`].
     BeforeTonemapping,
 }
 
-/// An effect as the Bevy adapter sees it: its settings type (a component on the camera entity,
-/// the same type the core uses), the node that renders it and the few facts the plugin needs to
-/// give that node its inputs.
-///
-/// Wiring one more effect is this `impl` plus one line in [`super::SfumatoPlugin`]
-/// (`app.add_plugins(SfumatoEffectPlugin::<MyEffect>::default())`); the generic
-/// [`super::SfumatoEffectPlugin`] does the rest: extraction, texture usages, the shared noise
-/// volume, node creation and updates, the `Core3d` system, a diagnostics time span and stats.
-///
-/// Requirements on the settings type: `Clone + PartialEq` (extracted by value every frame; the
-/// node is updated only when the value changes).
-pub trait SfumatoEffect: Component + Clone + PartialEq {
-    /// The core node that renders the effect (created and owned per view in the render world).
-    type Node: EffectNode + Send + Sync + 'static;
-    /// Scene-wide inputs shared by every view of this effect, kept in the render world and
-    /// filled by the extraction systems that [`SfumatoEffect::add_scene_systems`] adds (fog: its
-    /// lights). [`NoScene`] for effects that read only their settings.
-    type Scene: Resource + Default;
-    /// Short name: the node label, the `SfumatoSystems::Effect` set and the stats entry.
-    const LABEL: &'static str;
-    /// Name of the Bevy diagnostics time span wrapped around the node's passes: with
-    /// `RenderDiagnosticsPlugin` its GPU time is the diagnostic `render/<SPAN>/elapsed_gpu`.
-    const SPAN: &'static str;
-    /// Where in `Core3d` the node's passes are recorded.
-    const STAGE: EffectStage;
-    /// Whether the node samples the view's depth (the plugin then adds `TEXTURE_BINDING` to the
-    /// camera's depth usages and hands the node a depth-only view).
-    const READS_DEPTH: bool;
-
-    /// The shared noise volume these settings read, if any. Default: none.
-    fn noise_request(&self) -> Option<NoiseVolumeDesc> {
-        None
+impl From<Stage> for EffectStage {
+    fn from(s: Stage) -> Self {
+        if s.after_main_pass() {
+            EffectStage::AfterMainPass
+        } else {
+            EffectStage::BeforeTonemapping
+        }
     }
-
-    /// Creates the node for these settings. Called when a camera first carries the settings, and
-    /// again when the noise volume they read changes. Must not touch the GPU (nodes allocate on
-    /// their first `prepare`).
-    ///
-    /// # Errors
-    /// The node's validation errors.
-    fn create_node(
-        &self,
-        scene: &Self::Scene,
-        noise: Option<Arc<NoiseVolume>>,
-    ) -> Result<Self::Node>;
-
-    /// Hands changed settings or scene inputs to an existing node.
-    ///
-    /// # Errors
-    /// The node's validation errors (the node keeps its previous parameters).
-    fn update_node(&self, scene: &Self::Scene, node: &mut Self::Node) -> Result<()>;
-
-    /// Adds the render-world systems that fill [`SfumatoEffect::Scene`] (usually one system in
-    /// `ExtractSchedule`). Default: none.
-    fn add_scene_systems(_render_app: &mut SubApp) {}
 }
 
-/// The [`SfumatoEffect::Scene`] of effects without scene-wide inputs.
-#[derive(Resource, Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct NoScene;
+/// The scene-wide inputs of effect `E` (fog: its lights) as the render world holds them,
+/// gathered from the main world each frame by [`Effect::gather`] (the same code
+/// [`crate::Scene`] runs). Marked changed only when the value changes.
+#[derive(Resource)]
+pub struct EffectInputs<E: Effect>(pub E::Inputs);
+
+impl<E: Effect> Default for EffectInputs<E> {
+    fn default() -> Self {
+        Self(E::Inputs::default())
+    }
+}
+
+/// `ExtractSchedule`: runs [`Effect::gather`] on the main world.
+pub(crate) fn extract_inputs<E: Effect>(
+    mut main: ResMut<MainWorld>,
+    mut inputs: ResMut<EffectInputs<E>>,
+    mut scratch: Local<Option<E::Inputs>>,
+) {
+    let scratch = scratch.get_or_insert_with(E::Inputs::default);
+    E::gather(&mut main, scratch);
+    if inputs.0 != *scratch {
+        inputs.bypass_change_detection().0.clone_from(scratch);
+        inputs.set_changed();
+    }
+}

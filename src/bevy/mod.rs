@@ -13,8 +13,8 @@
 //! - The settings are sfumato's own parameter types, as components on the camera entity:
 //!   [`crate::effects::glow::Glow`], [`crate::effects::fog::Fog`] (and the debug
 //!   [`crate::noise::NoiseProbe`]). Fog lights are entities with sfumato's
-//!   [`crate::effects::fog::FogLight`] component (see [`FogLights`] for how their position is
-//!   read); Bevy's `PointLight` is not read.
+//!   [`crate::effects::fog::FogLight`] component (its `GlobalTransform` places it, see
+//!   [`crate::effects::fog::Fog`]'s `Effect` impl); Bevy's `PointLight` is not read.
 //! - Each frame the settings of every active camera are extracted to the render world; in
 //!   `RenderSystems::Prepare` one core node per camera and effect is created (or updated when
 //!   the settings change), and the shared noise volume is created only while some camera's
@@ -27,7 +27,7 @@
 //! - A camera with an effect gets `Hdr` (a required component) and, in the render world,
 //!   [`MAIN_TEXTURE_USAGES`] on its main texture (the nodes write it from compute) and
 //!   `TEXTURE_BINDING` on its depth texture when the effect reads depth.
-//! - Every node's passes sit in a Bevy diagnostics time span ([`SfumatoEffect::SPAN`]): with
+//! - Every node's passes sit in a Bevy diagnostics time span ([`crate::effects::Effect::SPAN`]): with
 //!   `RenderDiagnosticsPlugin` their GPU time is `render/sfumato_glow/elapsed_gpu`,
 //!   `render/sfumato_fog/elapsed_gpu`, measured by the same timer as Bevy's
 //!   `render/bloom/elapsed_gpu`.
@@ -41,17 +41,15 @@
 //!   skipped, and the error stands in [`SfumatoStats`] until it clears.
 //!
 //! # Adding an effect
-//! Implement [`SfumatoEffect`] for its settings type and add one line to [`SfumatoPlugin`].
+//! Nothing here: implement [`crate::effects::Effect`] and add its line to
+//! [`crate::effects::registry`]; the generic [`SfumatoEffectPlugin`] does the rest.
 
 mod effect;
-mod effects;
 mod plugin;
 mod render;
 mod stats;
 
-pub use effect::{EffectStage, NoScene, SfumatoEffect};
-#[cfg(feature = "fog")]
-pub use effects::FogLights;
+pub use effect::{EffectInputs, EffectStage};
 pub use plugin::{
     SfumatoCorePlugin, SfumatoEffectPlugin, SfumatoPlugin, SfumatoSystems, MAIN_TEXTURE_USAGES,
 };

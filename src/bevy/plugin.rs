@@ -21,26 +21,24 @@ use bevy_render::sync_world::RenderEntity;
 use bevy_render::view::{ExtractedView, ViewDepthStencilTexture, ViewTarget};
 use bevy_render::{Extract, ExtractSchedule, GpuResourceAppExt, Render, RenderApp, RenderSystems};
 
-use super::effect::{EffectStage, SfumatoEffect};
+use super::effect::{extract_inputs, EffectInputs, EffectStage};
 use super::render::{
     extract_clock, provide_noise, record_noise_stats, EffectViews, SfumatoClock,
     SfumatoRenderContext,
 };
 use super::stats::{EffectStats, SfumatoStats};
-use crate::node::{EffectNode, FrameTargets, NodeStats, PrepareContext};
+use crate::effects::registry::{self, Visitor};
+use crate::effects::Effect;
+use crate::node::{EffectNode, FrameTargets, NodeStats, PrepareContext, Slot};
 use crate::view::View;
 
 /// Usages the plugin adds to the main (HDR) texture of a camera that carries an effect: the
 /// nodes write it from compute passes (`STORAGE_BINDING`), sample or copy it
 /// (`TEXTURE_BINDING | COPY_SRC`) and may copy into it (`COPY_DST`).
-pub const MAIN_TEXTURE_USAGES: TextureUsages = TextureUsages::STORAGE_BINDING
-    .union(TextureUsages::TEXTURE_BINDING)
-    .union(TextureUsages::COPY_SRC)
-    .union(TextureUsages::COPY_DST);
+pub const MAIN_TEXTURE_USAGES: TextureUsages = crate::node::COLOR_USAGES;
 
-/// Adds every effect compiled into sfumato (cargo features): [`crate::noise::NoiseProbe`],
-/// [`crate::effects::glow::Glow`] (feature `glow`), [`crate::effects::fog::Fog`] (feature
-/// `fog`). Add it after Bevy's render plugins (`RenderPlugin`, `CorePipelinePlugin`), as any
+/// Adds every effect of [`crate::effects::registry`] (the effects compiled in by cargo
+/// features, and the debug [`crate::noise::NoiseProbe`]). Add it after Bevy's render plugins (`RenderPlugin`, `CorePipelinePlugin`), as any
 /// post-process plugin.
 ///
 /// An app with the plugin and no sfumato component on any camera creates no sfumato pipeline,
@@ -51,12 +49,13 @@ pub struct SfumatoPlugin;
 impl Plugin for SfumatoPlugin {
     fn build(&self, app: &mut App) {
         app.add_plugins(SfumatoCorePlugin);
-        // One line per wired effect; the order of effects of one stage is their pass order.
-        app.add_plugins(SfumatoEffectPlugin::<crate::noise::NoiseProbe>::default());
-        #[cfg(feature = "fog")]
-        app.add_plugins(SfumatoEffectPlugin::<crate::effects::fog::Fog>::default());
-        #[cfg(feature = "glow")]
-        app.add_plugins(SfumatoEffectPlugin::<crate::effects::glow::Glow>::default());
+        struct Add<'a>(&'a mut App);
+        impl Visitor for Add<'_> {
+            fn visit<E: Effect>(&mut self) {
+                self.0.add_plugins(SfumatoEffectPlugin::<E>::default());
+            }
+        }
+        registry::for_each(&mut Add(app));
     }
 }
 
@@ -74,7 +73,7 @@ pub enum SfumatoSystems {
     AfterMainPass,
     /// `Core3d`: effects of [`EffectStage::BeforeTonemapping`].
     BeforeTonemapping,
-    /// `Core3d`: the pass system of the effect with this [`SfumatoEffect::LABEL`].
+    /// `Core3d`: the pass system of the effect with this [`Effect::NAME`].
     Effect(&'static str),
     /// `Render`: each effect states the noise volume its views read.
     NoiseRequests,
@@ -99,9 +98,10 @@ impl SfumatoSystems {
 #[derive(Default)]
 pub struct SfumatoCorePlugin;
 
-/// The last effect of each stage, so that effects of one stage run in the order they were added.
+/// The last effect added of each Bevy stage with its [`crate::effects::Stage`], so that the
+/// effects of one Bevy stage run in [`crate::effects::Stage`] order (registry order within one).
 #[derive(Resource, Default)]
-struct EffectOrder(HashMap<EffectStage, &'static str>);
+struct EffectOrder(HashMap<EffectStage, (crate::effects::Stage, &'static str)>);
 
 impl Plugin for SfumatoCorePlugin {
     fn build(&self, app: &mut App) {
@@ -155,11 +155,11 @@ impl Plugin for SfumatoCorePlugin {
     }
 }
 
-/// Runs one [`SfumatoEffect`] in Bevy: extracts its settings from every active camera, adds the
+/// Runs one [`Effect`] in Bevy: extracts its settings from every active camera, adds the
 /// texture usages its node needs, creates and updates one node per view in
 /// `RenderSystems::Prepare`, and records the node's passes in `Core3d` at the effect's stage
 /// with Bevy's own device, queue and command encoder, inside a diagnostics time span named
-/// [`SfumatoEffect::SPAN`].
+/// [`Effect::SPAN`].
 pub struct SfumatoEffectPlugin<E>(PhantomData<fn() -> E>);
 
 impl<E> Default for SfumatoEffectPlugin<E> {
@@ -168,7 +168,7 @@ impl<E> Default for SfumatoEffectPlugin<E> {
     }
 }
 
-impl<E: SfumatoEffect> Plugin for SfumatoEffectPlugin<E> {
+impl<E: Effect> Plugin for SfumatoEffectPlugin<E> {
     fn build(&self, app: &mut App) {
         if !app.is_plugin_added::<SfumatoCorePlugin>() {
             app.add_plugins(SfumatoCorePlugin);
@@ -181,8 +181,8 @@ impl<E: SfumatoEffect> Plugin for SfumatoEffectPlugin<E> {
         };
         render_app
             .init_gpu_resource::<EffectViews<E>>()
-            .init_resource::<E::Scene>()
-            .add_systems(ExtractSchedule, extract_effect::<E>)
+            .init_resource::<EffectInputs<E>>()
+            .add_systems(ExtractSchedule, (extract_effect::<E>, extract_inputs::<E>))
             .add_systems(
                 Render,
                 (
@@ -194,24 +194,27 @@ impl<E: SfumatoEffect> Plugin for SfumatoEffectPlugin<E> {
                     record_effect_stats::<E>.in_set(RenderSystems::Cleanup),
                 ),
             );
-        E::add_scene_systems(render_app);
     }
 
     fn finish(&self, app: &mut App) {
         let Some(render_app) = app.get_sub_app_mut(RenderApp) else {
             return;
         };
-        let previous = render_app
-            .world_mut()
-            .resource_mut::<EffectOrder>()
-            .0
-            .insert(E::STAGE, E::LABEL);
+        let stage = EffectStage::from(E::STAGE);
+        let mut order = render_app.world_mut().resource_mut::<EffectOrder>();
+        let previous = order.0.get(&stage).copied();
+        if previous.is_none_or(|(s, _)| s <= E::STAGE) {
+            order.0.insert(stage, (E::STAGE, E::NAME));
+        }
         let system = encode_effect::<E>
-            .in_set(SfumatoSystems::stage(E::STAGE))
-            .in_set(SfumatoSystems::Effect(E::LABEL));
+            .in_set(SfumatoSystems::stage(stage))
+            .in_set(SfumatoSystems::Effect(E::NAME));
         match previous {
-            Some(prev) => {
+            Some((s, prev)) if s <= E::STAGE => {
                 render_app.add_systems(Core3d, system.after(SfumatoSystems::Effect(prev)))
+            }
+            Some((_, prev)) => {
+                render_app.add_systems(Core3d, system.before(SfumatoSystems::Effect(prev)))
             }
             None => render_app.add_systems(Core3d, system),
         };
@@ -221,9 +224,9 @@ impl<E: SfumatoEffect> Plugin for SfumatoEffectPlugin<E> {
 /// The settings of one view, extracted by value (a render-world component of sfumato's own,
 /// so that the settings type itself is never inserted into the render world).
 #[derive(Component, Clone)]
-pub(crate) struct Extracted<E: SfumatoEffect>(pub(crate) E);
+pub(crate) struct Extracted<E: Effect>(pub(crate) E);
 
-fn extract_effect<E: SfumatoEffect>(
+fn extract_effect<E: Effect>(
     mut commands: Commands,
     cameras: Extract<Query<(RenderEntity, &Camera, Option<&E>)>>,
 ) {
@@ -251,21 +254,19 @@ fn is_float_hdr(format: wgpu::TextureFormat) -> bool {
 /// does). A non-HDR main texture gets nothing (it cannot be a storage texture); the pass system
 /// then reports the camera.
 #[allow(clippy::type_complexity)]
-fn configure_view_usages<E: SfumatoEffect>(
-    mut views: Query<
-        (
-            &ExtractedView,
-            &mut CameraMainTextureUsages,
-            Option<&mut Camera3d>,
-        ),
-        With<Extracted<E>>,
-    >,
+fn configure_view_usages<E: Effect>(
+    mut views: Query<(
+        &ExtractedView,
+        &Extracted<E>,
+        &mut CameraMainTextureUsages,
+        Option<&mut Camera3d>,
+    )>,
 ) {
-    for (view, mut usages, camera_3d) in &mut views {
+    for (view, extracted, mut usages, camera_3d) in &mut views {
         if is_float_hdr(view.target_format) && !usages.0.contains(MAIN_TEXTURE_USAGES) {
             usages.0 |= MAIN_TEXTURE_USAGES;
         }
-        if E::READS_DEPTH {
+        if extracted.0.reads().contains(&Slot::Depth) {
             if let Some(mut c) = camera_3d {
                 c.depth_texture_usages.0 |= TextureUsages::TEXTURE_BINDING.bits();
             }
@@ -273,10 +274,7 @@ fn configure_view_usages<E: SfumatoEffect>(
     }
 }
 
-fn request_noise<E: SfumatoEffect>(
-    mut cx: ResMut<SfumatoRenderContext>,
-    views: Query<&Extracted<E>>,
-) {
+fn request_noise<E: Effect>(mut cx: ResMut<SfumatoRenderContext>, views: Query<&Extracted<E>>) {
     for Extracted(settings) in &views {
         if let Some(desc) = settings.noise_request() {
             cx.request(desc);
@@ -285,14 +283,14 @@ fn request_noise<E: SfumatoEffect>(
 }
 
 /// Creates, updates or drops this effect's nodes for this frame's views.
-fn prepare_effect<E: SfumatoEffect>(
+fn prepare_effect<E: Effect>(
     mut views: ResMut<EffectViews<E>>,
     cx: Res<SfumatoRenderContext>,
-    scene: Res<E::Scene>,
+    inputs: Res<EffectInputs<E>>,
     query: Query<(Entity, &Extracted<E>)>,
 ) {
     views.map.retain(|entity, _| query.contains(*entity));
-    let scene_changed = scene.is_changed();
+    let inputs_changed = inputs.is_changed();
     for (entity, Extracted(settings)) in &query {
         let state = views.map.entry(entity).or_default();
         let reads_noise = settings.noise_request().is_some();
@@ -307,7 +305,10 @@ fn prepare_effect<E: SfumatoEffect>(
                 continue;
             }
             let volume = if reads_noise { cx.noise.clone() } else { None };
-            match settings.create_node(&scene, volume) {
+            match settings
+                .validate(&inputs.0)
+                .and_then(|()| settings.create(&inputs.0, volume))
+            {
                 Ok(node) => {
                     state.node = Some(node);
                     state.settings = Some(settings.clone());
@@ -316,9 +317,9 @@ fn prepare_effect<E: SfumatoEffect>(
                 }
                 Err(e) => state.fail(entity, e.to_string()),
             }
-        } else if scene_changed || state.settings.as_ref() != Some(settings) {
+        } else if inputs_changed || state.settings.as_ref() != Some(settings) {
             if let Some(node) = state.node.as_mut() {
-                match settings.update_node(&scene, node) {
+                match settings.update(&inputs.0, node) {
                     Ok(()) => {
                         state.settings = Some(settings.clone());
                         state.error = None;
@@ -334,7 +335,7 @@ fn prepare_effect<E: SfumatoEffect>(
 /// node with this frame's targets (Bevy ping-pongs the main texture, so the current one is only
 /// known here, as in Bevy's own post-process systems) and encodes it into Bevy's command encoder.
 #[allow(clippy::type_complexity)]
-fn encode_effect<E: SfumatoEffect>(
+fn encode_effect<E: Effect>(
     view: ViewQuery<
         (
             &ViewTarget,
@@ -381,7 +382,11 @@ fn encode_effect<E: SfumatoEffect>(
         );
         return;
     }
-    if E::READS_DEPTH {
+    let reads_depth = state
+        .settings
+        .as_ref()
+        .is_some_and(|s| s.reads().contains(&Slot::Depth));
+    if reads_depth {
         let Some(depth) = depth else {
             state.fail(entity, "the view has no depth texture".to_string());
             return;
@@ -412,7 +417,7 @@ fn encode_effect<E: SfumatoEffect>(
             return;
         }
     };
-    if E::READS_DEPTH {
+    if reads_depth {
         if let Some((_, depth_view)) = &state.depth {
             targets = targets.with_depth(depth_view);
         }
@@ -488,7 +493,7 @@ fn encode_effect<E: SfumatoEffect>(
     }
 }
 
-fn record_effect_stats<E: SfumatoEffect>(views: Res<EffectViews<E>>, stats: Res<SfumatoStats>) {
+fn record_effect_stats<E: Effect>(views: Res<EffectViews<E>>, stats: Res<SfumatoStats>) {
     let mut node = NodeStats::default();
     let mut nodes = 0;
     let mut error: Option<&String> = None;
@@ -502,11 +507,11 @@ fn record_effect_stats<E: SfumatoEffect>(views: Res<EffectViews<E>>, stats: Res<
         }
     }
     let mut s = stats.lock();
-    let index = match s.effects.iter().position(|e| e.label == E::LABEL) {
+    let index = match s.effects.iter().position(|e| e.label == E::NAME) {
         Some(i) => i,
         None => {
             s.effects.push(EffectStats {
-                label: E::LABEL,
+                label: E::NAME,
                 ..EffectStats::default()
             });
             s.effects.len() - 1

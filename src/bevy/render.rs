@@ -13,8 +13,8 @@ use bevy_render::renderer::{RenderDevice, RenderQueue};
 use bevy_render::Extract;
 use bevy_time::Time;
 
-use super::effect::SfumatoEffect;
 use super::stats::SfumatoStats;
+use crate::effects::Effect;
 use crate::noise::{NoiseVolume, NoiseVolumeDesc};
 use crate::shader::ShaderComposer;
 
@@ -130,7 +130,7 @@ pub(crate) fn extract_clock(
 }
 
 /// One view's node and what it was built from.
-pub(crate) struct ViewState<E: SfumatoEffect> {
+pub(crate) struct ViewState<E: Effect> {
     pub(crate) node: Option<E::Node>,
     /// The settings last handed to the node.
     pub(crate) settings: Option<E>,
@@ -149,7 +149,7 @@ pub(crate) struct ViewState<E: SfumatoEffect> {
     pub(crate) error: Option<String>,
 }
 
-impl<E: SfumatoEffect> Default for ViewState<E> {
+impl<E: Effect> Default for ViewState<E> {
     fn default() -> Self {
         Self {
             node: None,
@@ -163,11 +163,11 @@ impl<E: SfumatoEffect> Default for ViewState<E> {
     }
 }
 
-impl<E: SfumatoEffect> ViewState<E> {
+impl<E: Effect> ViewState<E> {
     /// Records an error; logs it when it differs from the standing one.
     pub(crate) fn fail(&mut self, entity: Entity, message: String) {
         if self.error.as_deref() != Some(message.as_str()) {
-            error!("sfumato {} (view {entity}): {message}", E::LABEL);
+            error!("sfumato {} (view {entity}): {message}", E::NAME);
             self.error = Some(message);
         }
     }
@@ -175,11 +175,11 @@ impl<E: SfumatoEffect> ViewState<E> {
 
 /// The views of one effect, by render-world view entity. Created empty in `RenderStartup`.
 #[derive(Resource)]
-pub(crate) struct EffectViews<E: SfumatoEffect> {
+pub(crate) struct EffectViews<E: Effect> {
     pub(crate) map: HashMap<Entity, ViewState<E>>,
 }
 
-impl<E: SfumatoEffect> Default for EffectViews<E> {
+impl<E: Effect> Default for EffectViews<E> {
     fn default() -> Self {
         Self {
             map: HashMap::new(),

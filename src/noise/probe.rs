@@ -169,7 +169,8 @@ impl NoiseProbeNode {
     /// Replaces the parameters (source and volume must stay as created).
     ///
     /// # Errors
-    /// [`Error::InvalidParameter`] for invalid values or a changed source.
+    /// [`Error::InvalidParameter`] for invalid values, a changed source or a changed volume
+    /// description (the node samples the volume it was created with).
     pub fn set_params(&mut self, params: NoiseProbe) -> Result<()> {
         params.validate()?;
         if params.source != self.params.source {
@@ -178,6 +179,14 @@ impl NoiseProbeNode {
                 "source",
                 format!("{:?}", params.source),
                 "cannot change after creation: create a new node",
+            ));
+        }
+        if params.volume_request() != self.params.volume_request() {
+            return Err(Error::invalid(
+                "noise_probe",
+                "volume",
+                format!("{:?}", params.volume_request()),
+                "cannot change after creation: create a new node with the new volume",
             ));
         }
         self.params = params;
@@ -332,5 +341,42 @@ impl EffectNode for NoiseProbeNode {
             passes_per_frame: 1,
             noise_volume: self.volume.is_some(),
         }
+    }
+}
+
+/// The noise probe as an effect: a debug view, one node per [`NoiseProbe`] entity, that
+/// overwrites the color with the noise function.
+impl crate::effects::Effect for NoiseProbe {
+    const NAME: &'static str = "noise_probe";
+    const SPAN: &'static str = "sfumato_noise_probe";
+    const STAGE: crate::effects::Stage = crate::effects::Stage::Debug;
+    type Inputs = ();
+    type Node = NoiseProbeNode;
+
+    fn reads(&self) -> &'static [Slot] {
+        match self.source {
+            NoiseSource::Volume => INPUTS_VOLUME,
+            NoiseSource::Alu => &[],
+        }
+    }
+
+    fn writes(&self) -> &'static [Slot] {
+        OUTPUTS
+    }
+
+    fn validate(&self, _: &()) -> Result<()> {
+        NoiseProbe::validate(self)
+    }
+
+    fn noise_request(&self) -> Option<NoiseVolumeDesc> {
+        self.volume_request()
+    }
+
+    fn create(&self, _: &(), noise: Option<Arc<NoiseVolume>>) -> Result<NoiseProbeNode> {
+        NoiseProbeNode::new(*self, noise)
+    }
+
+    fn update(&self, _: &(), node: &mut NoiseProbeNode) -> Result<()> {
+        node.set_params(*self)
     }
 }

@@ -70,65 +70,86 @@
 pub mod node;
 pub mod settings;
 
-use std::sync::Arc;
-
-use bevy_ecs::world::World;
-
 pub use node::FogNode;
 pub use settings::{
     validate_lights, Attenuation, Fog, FogLight, FogTier, MarchResolution, ATTENUATION_MAX,
     COLOR_MAX, C_MIN, MAX_LIGHTS, MAX_STEPS, POSITION_MAX, UPSAMPLE_DEPTH_TOLERANCE,
 };
 
+use std::sync::Arc;
+
+use bevy_ecs::world::World;
+
+use crate::effects::{Effect, Stage};
 use crate::error::Result;
-use crate::node::EffectNode;
+use crate::node::Slot;
 use crate::noise::{NoiseVolume, NoiseVolumeDesc};
-use crate::scene::SceneEffect;
 
-/// The fog effect as the scene builder sees it: one [`FogNode`] per [`Fog`] component in the world
-/// (one per view entity), each with every [`FogLight`] entity's light
-/// as the world holds it at build time (update them later with [`FogNode::set_lights`]).
-pub struct FogSceneEffect;
+const FOG_READS: &[Slot] = &[Slot::HdrColor, Slot::Depth];
+const FOG_READS_VOLUME: &[Slot] = &[Slot::HdrColor, Slot::Depth, Slot::NoiseVolume];
+const FOG_WRITES: &[Slot] = &[Slot::HdrColor];
 
-fn collect(world: &mut World) -> (Vec<Fog>, Vec<FogLight>) {
-    let fogs: Vec<Fog> = world.query::<&Fog>().iter(world).copied().collect();
-    let lights: Vec<FogLight> = world.query::<&FogLight>().iter(world).copied().collect();
-    (fogs, lights)
-}
+/// Fog: one [`FogNode`] per view entity with [`Fog`], lit by every [`FogLight`] entity of the
+/// world (gathered each frame). With feature `bevy`, a light entity's `GlobalTransform`
+/// places it: [`FogLight::position`] is then read in the entity's local space (the default
+/// `Vec3::ZERO` puts the light at the entity's origin); without one it is a world position.
+impl Effect for Fog {
+    const NAME: &'static str = "fog";
+    const SPAN: &'static str = "sfumato_fog";
+    const STAGE: Stage = Stage::Fog;
+    type Inputs = Vec<FogLight>;
+    type Node = FogNode;
 
-impl SceneEffect for FogSceneEffect {
-    fn name(&self) -> &'static str {
-        "fog"
+    fn reads(&self) -> &'static [Slot] {
+        if self.volume_request().is_some() {
+            FOG_READS_VOLUME
+        } else {
+            FOG_READS
+        }
     }
 
-    fn noise_request(&self, world: &mut World) -> Result<Option<NoiseVolumeDesc>> {
-        let (fogs, lights) = collect(world);
-        if fogs.is_empty() {
-            return Ok(None);
-        }
-        validate_lights(&lights)?;
-        let mut req: Option<NoiseVolumeDesc> = None;
-        for f in &fogs {
-            f.validate()?;
-            if let Some(r) = f.volume_request() {
-                req = Some(req.map_or(r, |a| a.merge(r)));
-            }
-        }
-        Ok(req)
+    fn writes(&self) -> &'static [Slot] {
+        FOG_WRITES
     }
 
-    fn build(
-        &self,
-        world: &mut World,
-        _device: &wgpu::Device,
-        noise: Option<&Arc<NoiseVolume>>,
-    ) -> Result<Vec<Box<dyn EffectNode>>> {
-        let (fogs, lights) = collect(world);
-        fogs.into_iter()
-            .map(|f| {
-                let vol = f.volume_request().and(noise.cloned());
-                Ok(Box::new(FogNode::new(f, &lights, vol)?) as Box<dyn EffectNode>)
-            })
-            .collect()
+    fn validate(&self, lights: &Vec<FogLight>) -> Result<()> {
+        Fog::validate(self)?;
+        validate_lights(lights)
+    }
+
+    fn noise_request(&self) -> Option<NoiseVolumeDesc> {
+        self.volume_request()
+    }
+
+    fn gather(world: &mut World, lights: &mut Vec<FogLight>) {
+        lights.clear();
+        #[cfg(feature = "bevy")]
+        {
+            use bevy_transform::components::GlobalTransform;
+            let mut q = world.query::<(&FogLight, Option<&GlobalTransform>)>();
+            lights.extend(q.iter(world).map(|(l, t)| {
+                let mut l = *l;
+                if let Some(t) = t {
+                    l.position = t.transform_point(l.position);
+                }
+                l
+            }));
+        }
+        #[cfg(not(feature = "bevy"))]
+        lights.extend(world.query::<&FogLight>().iter(world).copied());
+    }
+
+    fn create(&self, lights: &Vec<FogLight>, noise: Option<Arc<NoiseVolume>>) -> Result<FogNode> {
+        FogNode::new(*self, lights, noise)
+    }
+
+    fn update(&self, lights: &Vec<FogLight>, node: &mut FogNode) -> Result<()> {
+        if node.params() != self {
+            node.set_params(*self)?;
+        }
+        if node.lights() != lights.as_slice() {
+            node.set_lights(lights)?;
+        }
+        Ok(())
     }
 }

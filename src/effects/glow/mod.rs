@@ -139,8 +139,6 @@ mod settings;
 
 use std::sync::Arc;
 
-use bevy_ecs::world::World;
-
 pub use node::{
     classic_offsets, BloomFusion, BloomParams, ClassicParams, GlowNode, BASE_FUSION, DEFAULT_FUSION,
 };
@@ -149,37 +147,42 @@ pub use settings::{
     MAX_MIPS, MAX_MIP_DIMENSION, MAX_TAPS,
 };
 
+use crate::effects::{Effect, Stage};
 use crate::error::Result;
-use crate::node::EffectNode;
-use crate::noise::{NoiseVolume, NoiseVolumeDesc};
-use crate::scene::SceneEffect;
+use crate::node::Slot;
+use crate::noise::NoiseVolume;
 
-/// The glow effect as the scene builder sees it: one [`GlowNode`] per [`Glow`] component (one
-/// per view entity), nothing without. Glow reads no noise volume.
-pub struct GlowSceneEffect;
+const GLOW_SLOTS: &[Slot] = &[Slot::HdrColor];
 
-impl SceneEffect for GlowSceneEffect {
-    fn name(&self) -> &'static str {
-        "glow"
+/// Glow: one [`GlowNode`] per view entity with [`Glow`]; reads and writes the HDR color, last
+/// before tonemapping; no depth, no noise.
+impl Effect for Glow {
+    const NAME: &'static str = "glow";
+    const SPAN: &'static str = "sfumato_glow";
+    const STAGE: Stage = Stage::Glow;
+    type Inputs = ();
+    type Node = GlowNode;
+
+    fn reads(&self) -> &'static [Slot] {
+        GLOW_SLOTS
     }
 
-    fn noise_request(&self, world: &mut World) -> Result<Option<NoiseVolumeDesc>> {
-        for g in world.query::<&Glow>().iter(world) {
-            g.validate()?;
+    fn writes(&self) -> &'static [Slot] {
+        GLOW_SLOTS
+    }
+
+    fn validate(&self, _: &()) -> Result<()> {
+        Glow::validate(self)
+    }
+
+    fn create(&self, _: &(), _: Option<Arc<NoiseVolume>>) -> Result<GlowNode> {
+        GlowNode::new(*self)
+    }
+
+    fn update(&self, _: &(), node: &mut GlowNode) -> Result<()> {
+        if node.params() != self {
+            node.set_params(*self)?;
         }
-        Ok(None)
-    }
-
-    fn build(
-        &self,
-        world: &mut World,
-        _device: &wgpu::Device,
-        _noise: Option<&Arc<NoiseVolume>>,
-    ) -> Result<Vec<Box<dyn EffectNode>>> {
-        let glows: Vec<Glow> = world.query::<&Glow>().iter(world).copied().collect();
-        glows
-            .into_iter()
-            .map(|g| Ok(Box::new(GlowNode::new(g)?) as Box<dyn EffectNode>))
-            .collect()
+        Ok(())
     }
 }
