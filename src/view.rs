@@ -10,6 +10,13 @@ use glam::{DVec3, Mat4, Vec3, Vec4};
 pub const DEFAULT_TIME_PERIOD: f64 = 4096.0;
 
 /// A camera and clock, as the host knows them.
+///
+/// # Pixel centres
+/// Pixel `(x, y)` (row 0 at the top) covers `[x, x+1) × [y, y+1)` of the viewport and its ray
+/// goes through the pixel's centre: `uv = ((x + 0.5) / width, (y + 0.5) / height)` with y down,
+/// NDC `(2u − 1, 1 − 2v)`. Every node shades at pixel centres ([`View::pixel_uv`],
+/// [`View::world_point`]; WGSL `sfumato::view::pixel_uv` and `world_from_uv_depth`), so a
+/// pixel's value is the one of its centre, and the f64 references use the same points.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct View {
     /// World to view (camera) transform. Default: identity.
@@ -82,6 +89,24 @@ impl View {
     /// in f64: the way effects scroll noise without losing precision at huge times.
     pub fn phase(&self, speed: f64) -> f32 {
         wrap_time(self.time * speed, 1.0) as f32
+    }
+
+    /// The uv of pixel `(x, y)`'s centre: `((x + 0.5) / width, (y + 0.5) / height)`, y down (see
+    /// [Pixel centres](View#pixel-centres)).
+    pub fn pixel_uv(&self, x: u32, y: u32) -> glam::DVec2 {
+        let [w, h] = self.viewport.map(|v| f64::from(v.max(1)));
+        glam::DVec2::new((f64::from(x) + 0.5) / w, (f64::from(y) + 0.5) / h)
+    }
+
+    /// The world point at pixel `(x, y)`'s centre and depth-buffer value `depth`, in f64 (the
+    /// inverse of `clip_from_view · view_from_world`): what a node reconstructs from the
+    /// host's depth there. A point at infinity (reverse-Z depth 0 with an infinite far plane)
+    /// is non-finite.
+    pub fn world_point(&self, x: u32, y: u32, depth: f64) -> DVec3 {
+        let uv = self.pixel_uv(x, y);
+        let m = (self.clip_from_view.as_dmat4() * self.view_from_world.as_dmat4()).inverse();
+        let p = m * glam::DVec4::new(uv.x * 2.0 - 1.0, 1.0 - uv.y * 2.0, depth, 1.0);
+        p.truncate() / p.w
     }
 
     /// Whether depth-buffer values grow with distance under [`View::clip_from_view`]: true for

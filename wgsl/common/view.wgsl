@@ -20,6 +20,12 @@ struct View {
     time: vec4<f32>,
 }
 
+/// The uv of pixel `pixel`'s centre, ((x + 0.5) / width, (y + 0.5) / height), y down: the
+/// pixel-centre convention every node follows (`View` in src/view.rs documents it).
+fn pixel_uv(view: View, pixel: vec2<u32>) -> vec2<f32> {
+    return (vec2<f32>(pixel) + 0.5) * view.viewport.zw;
+}
+
 /// World position of a pixel from its uv in [0,1] (y down) and its depth-buffer value.
 fn world_from_uv_depth(view: View, uv: vec2<f32>, depth: f32) -> vec3<f32> {
     let ndc = vec4<f32>(uv.x * 2.0 - 1.0, 1.0 - uv.y * 2.0, depth, 1.0);
