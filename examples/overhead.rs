@@ -3,9 +3,9 @@
 //! `case,scope,gpu_ms_median,gpu_ms_p90` (node-level scopes are encoder timestamps around
 //! the whole case; pass-level scopes are compute-pass timestamp writes).
 //!
-//! Then fog probes (node `set_probe_defs`): Classic and Integrated, the march with
-//! 1 and 4 lights, a 128³ instead of the default 64³ volume or no noise fetch at all, and the
-//! half-resolution composite alone (with 4 taps or 1). Last, the bloom's node time and each of
+//! Then fog rows: Classic and Integrated, the march with 1 and 4 lights and a 128³ instead of
+//! the default 64³ volume (the measurement probes that split the march and the composite
+//! were removed after `85532a6`; their figures are in BENCHMARKS.md). Last, the bloom's node time and each of
 //! its dispatches timed on its own.
 //!
 //! Each case runs with and without the [`ClockWarmer`] load in front of every frame (`warm` /
@@ -585,9 +585,8 @@ fn main() -> sfumato::Result<()> {
         }
     }
 
-    // 3. fog probes (in place, warm, per-pass timestamps on; row = node scope, `fog/<tier>` =
-    // the pass): Classic and Integrated, the march's noise volume size and no
-    // noise fetch at all, the half-resolution composite alone and with one tap of four
+    // 3. fog rows (in place, warm, per-pass timestamps on; row = node scope, `fog/<tier>` =
+    // the pass): Classic and Integrated, the march's noise volume size
     pristine.upload(&ctx.queue, &frame.color);
     let v = Fog::MARCHED.volume;
     let v128 = NoiseVolumeDesc { size: 128, ..v };
@@ -595,53 +594,19 @@ fn main() -> sfumato::Result<()> {
         tier: sfumato::effects::fog::FogTier::Classic,
         ..Fog::INTEGRATED
     };
-    type Probe<'p> = (&'p str, Fog, usize, &'p [&'static str]);
     let m128 = Fog {
         volume: v128,
         ..Fog::MARCHED
     };
-    let probes: Vec<Probe<'_>> = vec![
-        ("classic_l4", classic, 4, &[]),
-        ("integrated_l4", Fog::INTEGRATED, 4, &[]),
-        ("integrated_l1", Fog::INTEGRATED, 1, &[]),
-        ("integrated_l4_poly4", Fog::INTEGRATED, 4, &["PROBE_POLY4"]),
-        (
-            "integrated_l4_fastrr",
-            Fog::INTEGRATED,
-            4,
-            &["PROBE_FAST_RR"],
-        ),
-        (
-            "integrated_l4_fastrr_poly4",
-            Fog::INTEGRATED,
-            4,
-            &["PROBE_FAST_RR", "PROBE_POLY4"],
-        ),
-        (
-            "integrated_l4_atanrare",
-            Fog::INTEGRATED,
-            4,
-            &["PROBE_ATAN_RARE"],
-        ),
-        (
-            "integrated_l4_poly4_atanrare",
-            Fog::INTEGRATED,
-            4,
-            &["PROBE_POLY4", "PROBE_ATAN_RARE"],
-        ),
-        ("march_l4", Fog::MARCHED, 4, &[]),
-        ("march_l4_vol128", m128, 4, &[]),
-        ("march_l4_flat", Fog::MARCHED, 4, &["PROBE_FLAT_NOISE"]),
-        ("march_l1", Fog::MARCHED, 1, &[]),
-        ("composite_only", Fog::MARCHED, 4, &["PROBE_SKIP_MARCH"]),
-        (
-            "composite_one_tap",
-            Fog::MARCHED,
-            4,
-            &["PROBE_SKIP_MARCH", "PROBE_ONE_TAP"],
-        ),
+    let rows: Vec<(&str, Fog, usize)> = vec![
+        ("classic_l4", classic, 4),
+        ("integrated_l4", Fog::INTEGRATED, 4),
+        ("integrated_l1", Fog::INTEGRATED, 1),
+        ("march_l4", Fog::MARCHED, 4),
+        ("march_l4_vol128", m128, 4),
+        ("march_l1", Fog::MARCHED, 1),
     ];
-    for (name, fog, lights, defs) in probes.into_iter().filter(|_| want("fog") && !quick) {
+    for (name, fog, lights) in rows.into_iter().filter(|_| want("fog") && !quick) {
         let volume = match fog.volume_request() {
             Some(desc) => Some(std::sync::Arc::new(NoiseVolume::new(
                 &ctx.device,
@@ -651,8 +616,7 @@ fn main() -> sfumato::Result<()> {
             )?)),
             None => None,
         };
-        let mut node = FogNode::new(fog, &street_lights(lights, DVec3::ZERO), volume)?;
-        node.set_probe_defs(defs);
+        let node = FogNode::new(fog, &street_lights(lights, DVec3::ZERO), volume)?;
         let mut nodes: Vec<Box<dyn EffectNode>> = vec![Box::new(node)];
         let stats = rig.time(&mut composer, &mut nodes, &mut warm, true, true, false)?;
         print(name, &stats);

@@ -36,8 +36,6 @@ struct FogLight {
     q: f32,
     /// sqrt(q), computed on the CPU.
     sqrt_q: f32,
-    /// |position|^2 (measurement probe PROBE_FAST_RR only).
-    pp: f32,
 }
 
 /// Must be kept in sync with `FogUniform` in src/effects/fog/node.rs (a test compares sizes).
@@ -246,14 +244,6 @@ fn tier_light(l: FogLight, ray: vec4<f32>) -> vec4<f32> {
 /// max relative error 5.0e-6; the degree-7 fit, 1.2e-7, cost 0.7 us more at 4 lights and
 /// 1920x1080 on an H100, invisible at f16 output whose step is 4.9e-4).
 fn atanc_poly(r2: f32) -> f32 {
-#ifdef PROBE_POLY4
-    // measurement probe: degree 4 (least squares, max relative error 3.4e-5)
-    var d = 0.023372147232294083;
-    d = d * r2 - 0.09092891961336136;
-    d = d * r2 + 0.18457837402820587;
-    d = d * r2 - 0.33156895637512207;
-    return d * r2 + 0.9999656677246094;
-#endif
     var q = -0.013187235221266747;
     q = q * r2 + 0.05673525109887123;
     q = q * r2 - 0.12057935446500778;
@@ -270,17 +260,6 @@ fn atan2_over_y(y: f32, x: f32) -> f32 {
     let inv = 1.0 / big;
     let r = min(ax, y) * inv;
     let p = atanc_poly(r * r);
-#ifdef PROBE_ATAN_RARE
-    // measurement probe: selects for the two cases with one reciprocal, a branch for the rare
-    // x <= 0, y <= |x| (there y >= 2)
-    let rp = r * p;
-    let shallow = y <= ax;
-    var res = select((HALF_PI + select(-rp, rp, x < 0.0)) * inv, p * inv, shallow);
-    if (shallow && x <= 0.0) {
-        res = (PI - rp) / y;
-    }
-    return res;
-#endif
     if (y <= ax) {
         if (x > 0.0) {
             // atan(y/x) / y = p / x
@@ -322,13 +301,8 @@ fn tier_light(l: FogLight, ray: vec4<f32>) -> vec4<f32> {
     let dir = ray.xyz;
     let len = ray.w;
     let x0 = dot(l.position, dir);
-#ifdef PROBE_FAST_RR
-    // measurement probe: r^2 = |p|^2 - x0^2 (cancels for far lights near the ray)
-    let area = l.c + l.q * max(l.pp - x0 * x0, 0.0);
-#else
     let r = l.position - dir * x0;
     let area = l.c + l.q * dot(r, r);
-#endif
     let ra = inverseSqrt(area);
     let k = l.sqrt_q * ra;
     let kx = k * x0;
@@ -376,10 +350,6 @@ struct March {
 
 /// Noise value n in [0, 1] at tile coordinates u (channel r).
 fn noise_at(u: vec3<f32>) -> f32 {
-#ifdef PROBE_FLAT_NOISE
-    // measurement probe (FogNode::set_probe_defs): no fetch
-    return 0.5 + 1e-30 * u.x;
-#endif
 #ifdef NOISE_VOLUME
     var v = u;
     if ((fog.flags & FLAG_WRAP_NOISE) != 0u) {
@@ -611,14 +581,7 @@ fn shade(id: vec2<u32>, f: vec4<f32>, depth: f32) -> vec4<f32> {
     var wsum = 0.0;
     var nearest = vec4<f32>(0.0);
     var nearest_dl = 3.4e38;
-#ifdef PROBE_ONE_TAP
-    // measurement probe: the nearest sample only (wrong pixels; the composite's texture loads
-    // against its other work)
-    let taps = 1u;
-#else
-    let taps = 4u;
-#endif
-    for (var k = 0u; k < taps; k++) {
+    for (var k = 0u; k < 4u; k++) {
         let v = textureLoad(half_in, coords[k], 0);
         let dl = abs(textureLoad(half_len_in, coords[k], 0).r - lp);
         let w = bil[k] * max(1.0 - dl * inv_tol, 0.0);

@@ -81,9 +81,7 @@ pub(crate) struct LightGpu {
     color: [f32; 3],
     q: f32,
     sqrt_q: f32,
-    /// |position|² (f64 → f32), read only by the `PROBE_FAST_RR` measurement probe.
-    pp: f32,
-    pad: [f32; 2],
+    pad: [f32; 3],
 }
 
 /// What a pipeline of this node records.
@@ -239,7 +237,6 @@ pub struct FogNode {
     bind: Vec<BindCache>,
     bind_builds: u64,
     plan: Option<Plan>,
-    probe_defs: Vec<&'static str>,
 }
 
 impl FogNode {
@@ -275,7 +272,6 @@ impl FogNode {
             bind: Vec::new(),
             bind_builds: 0,
             plan: None,
-            probe_defs: Vec::new(),
         })
     }
 
@@ -317,19 +313,6 @@ impl FogNode {
         self.lights.clear();
         self.lights.extend_from_slice(lights);
         Ok(())
-    }
-
-    /// Measurement probes, not for rendering: extra shader defs of every fog pipeline
-    /// (`PROBE_FLAT_NOISE`: a constant density without any noise fetch; `PROBE_ONE_TAP`: the
-    /// half-resolution composite reads 1 sample of 4; `PROBE_POLY4`: Integrated's atan as a
-    /// degree-4 polynomial; `PROBE_ATAN_RARE`: its two common cases as selects;
-    /// `PROBE_FAST_RR`: r² as |p|² − x0², which cancels for far lights near the ray) and of
-    /// recording (`PROBE_SKIP_MARCH`: half resolution records the composite only). The
-    /// `overhead` example uses them to split a pass's time.
-    #[doc(hidden)]
-    pub fn set_probe_defs(&mut self, defs: &[&'static str]) {
-        self.probe_defs = defs.to_vec();
-        self.plan = None;
     }
 
     /// How many times `prepare` has built bind groups (diagnostics, starts at 0): it stays
@@ -378,9 +361,6 @@ impl FogNode {
         if depth_samples > 1 {
             // multisampled depth (e.g. a Bevy camera with MSAA): sample 0 is read
             base.insert("DEPTH_MS", ShaderDef::Bool(true));
-        }
-        for d in &self.probe_defs {
-            base.insert(*d, ShaderDef::Bool(true));
         }
         let mut defs = base.clone();
         match format {
@@ -761,8 +741,7 @@ impl EffectNode for FogNode {
                 color: l.color.to_array(),
                 q: l.attenuation.q,
                 sqrt_q: l.attenuation.q.sqrt(),
-                pp: rel.length_squared() as f32,
-                pad: [0.0; 2],
+                pad: [0.0; 3],
             }
         }));
         let rays = ray_columns(cx.view, width, height);
@@ -998,10 +977,7 @@ impl EffectNode for FogNode {
             .get(&plan.main)
             .ok_or_else(|| missing(Slot::HdrColor))?;
         // half resolution: the march (pass A) as the first dispatch of the same compute pass
-        // measurement probe: the composite alone (pass A's textures keep an earlier frame's)
-        let skip_march = self.probe_defs.contains(&"PROBE_SKIP_MARCH");
         let march = match &plan.march {
-            Some(_) if skip_march => None,
             Some(mk) => {
                 let pipe = self
                     .pipelines
@@ -1099,8 +1075,6 @@ mod tests {
             ],
             &["PASS_COMPOSITE"],
             &["PASS_COMPOSITE", "COLOR_RW", "OUT_RGBA32F"],
-            &["PASS_COMPOSITE", "PROBE_ONE_TAP"],
-            &["TIER_INTEGRATED", "PROBE_POLY4", "PROBE_ATAN_RARE"],
         ] {
             let mut d: ShaderDefs = defs.iter().map(|k| (*k, ShaderDef::Bool(true))).collect();
             c.compose(SHADER_PATH, SHADER, &d).unwrap();
