@@ -49,6 +49,11 @@ pub const COMMON_MODULES: &[(&str, &str, &str)] = &[
         include_str!("../wgsl/common/noise.wgsl"),
     ),
     (
+        "sfumato::fog_common",
+        "wgsl/fog/common.wgsl",
+        include_str!("../wgsl/fog/common.wgsl"),
+    ),
+    (
         "sfumato::view",
         "wgsl/common/view.wgsl",
         include_str!("../wgsl/common/view.wgsl"),

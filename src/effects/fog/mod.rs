@@ -68,7 +68,10 @@
 //! copy per frame, timed as `fog/copy`).
 
 pub mod bench;
+mod bindings;
+mod gpu;
 pub mod node;
+mod plan;
 pub mod reference;
 pub mod settings;
 pub mod stability;
