@@ -608,10 +608,28 @@ fn zero_lights_is_the_sanitized_input_and_256_lights_match() {
         let what = format!("{:?} {:?}", case.fog.tier, case.fog.march_resolution);
         case.frame.color[3] = [f32::NAN, 1.0, 2.0, 1.0];
         let out = render_case(&ctx, &case).unwrap();
+        // Zero lights: the output is the sanitized input up to the rounding of the paths that
+        // multiply it by a computed 1 (Rgba32Float target, so no f16 rounding hides it):
+        // - Classic: f·max(1 − 0, 0) + m·0 is exact; Marched full: T = 1, S = 0 exactly (the
+        //   march returns before its loop); alpha is passed through untouched everywhere.
+        // - Integrated: f·exp2(−log2(e)·0): WGSL allows exp2 3 + 2|x| ulp, so 3 ulp of 1
+        //   (≤ 3·2⁻²³) at x = 0, then the product rounds (½ ulp of f, ≤ 2⁻²⁴·|f|).
+        // - Marched half: T = (Σ w_k·1) / Σ w_k, the same sum twice, but WGSL allows 2.5 ulp
+        //   for x / y (NVIDIA computes x·rcp(y)), so T = 1 ± 2.5·2⁻²³, then f·T rounds.
+        // Hence |out − s| ≤ (3·2⁻²³ + 2⁻²⁴)·|s| < 4·2⁻²³·|s| for every tier; s = 0 (NaN input)
+        // stays exactly 0. The H200 (Vulkan) gave 0.0040000007 against 0.0040000002: 1 ulp.
+        // f32::EPSILON = 2⁻²³
+        let rel = 4.0 * f64::from(f32::EPSILON);
         for (o, i) in out.iter().zip(&case.frame.color) {
             let s = reference::sanitize(*i);
             for c in 0..4 {
-                assert_eq!(f64::from(o[c]), s[c], "{what}");
+                let o = f64::from(o[c]);
+                let bound = rel * s[c].abs();
+                assert!(
+                    (o - s[c]).abs() <= bound,
+                    "{what}: {o} vs {} (±{bound})",
+                    s[c]
+                );
             }
         }
     }
@@ -620,8 +638,17 @@ fn zero_lights_is_the_sanitized_input_and_256_lights_match() {
         let (out, r) = run_case(&ctx, &case).unwrap();
         let m = metrics(&out, &r);
         println!("{tier:?} 256 lights: {m:?}");
-        // measured 6.1e-6 (Classic)
-        assert!(m.rel_rmse < 3e-5, "{tier:?}: {m:?}");
+        // The storage-buffer loop. Per light, the closed form's own relative error
+        // (Integrated: the degree-5 atan polynomial, 5.0e-6) plus ~20 f32 operations of which
+        // the reciprocals, inverseSqrt and divisions may take 2–2.5 ulp in WGSL (≤ 40·2⁻²⁴ =
+        // 2.4e-6); then a sum of 256 positive terms, whose rounding is at most (n − 1)·2⁻²⁴ =
+        // 1.5e-5 of the sum in any order (FMA contraction or reassociation change which terms
+        // round, not the bound): δ ≤ 2.3e-5 on τ and E (Classic: Σa and Σla).
+        // Integrated: m·E·φ(τ) moves by ≤ 2δ of itself (|τφ'/φ| ≤ 1) and f·e^{−τ} by
+        // f·τe^{−τ}·δ ≤ f·δ/e; Classic: f·(1 − Σa) by ≤ f·Σa·δ (clamped at Σa ≥ 1), m·Σla by δ.
+        // Either way ≤ 2.5δ of the output's norm = 5.8e-5, plus the f32 reconstruction's share
+        // (Classic's test: 3.7e-6): rel RMSE < 6.5e-5. Measured 6.1e-6 (Classic, lavapipe).
+        assert!(m.rel_rmse < 6.5e-5, "{tier:?}: {m:?}");
     }
 }
 
@@ -651,21 +678,50 @@ fn stiff_and_extreme_cases() {
 
 #[test]
 fn huge_world_matches_the_same_scene_at_the_origin() {
-    // Camera-relative reconstruction: moving the whole scene to 1e6 changes almost nothing.
+    // Camera-relative reconstruction and lights made camera-relative in f64: far from the
+    // origin the node loses nothing beyond the f32 placement of what the host gives in f32
+    // (FogLight::position, and here the camera: the synthetic frame's View::look_at takes an
+    // f32 eye): each coordinate x sits within 2⁻²⁴·|x| of the exact value (0.031 at 1e6).
     let ctx = ctx();
     let at = |origin: DVec3| FogCase {
         fog: Fog::INTEGRATED,
         lights: street_lights(4, origin),
         frame: SyntheticFrame::street(W, H, origin, Projection::Standard),
     };
-    let near = render_case(&ctx, &at(DVec3::ZERO)).unwrap();
-    let far = render_case(&ctx, &at(DVec3::new(1e6, 0.0, -1e6))).unwrap();
+    let (near, r_near) = run_case(&ctx, &at(DVec3::ZERO)).unwrap();
     let near64: Vec<[f64; 4]> = near.iter().map(|p| p.map(f64::from)).collect();
-    let m = metrics(&far, &near64);
-    println!("1e6 vs origin: {m:?}");
-    // Measured 0 (the scene's offsets are exact in f32 at 1e6); f32 placement of the camera
-    // and lights there (ulp 0.0625) may move the image slightly in general.
-    assert!(m.rel_rmse < 1e-3, "{m:?}");
+    // integrated_matches_f64_closed_form's bound (the GPU against the f64 reference)
+    let gpu_bound = 2e-5;
+    for origin in [
+        // every offset of the scene exact in f32
+        DVec3::new(1e6, 0.0, -1e6),
+        // offsets that round differently across the 2^20 binade (ulp 0.0625 / 0.125)
+        DVec3::new(1_048_574.09, 0.0, -1e6 - 0.09),
+    ] {
+        let (far, r_far) = run_case(&ctx, &at(origin)).unwrap();
+        // 1. far away the GPU is as close to the f64 reference of its (f32-placed) scene as
+        //    at the origin
+        let m = metrics(&far, &r_far);
+        assert!(
+            m.rel_rmse < gpu_bound && m.max_abs < 1e-4,
+            "{origin}: {m:?}"
+        );
+        // 2. the f32 placement itself, in f64: the exact scene at the origin against the
+        //    f32-placed one far away
+        let r_far32: Vec<[f32; 4]> = r_far.iter().map(|p| p.map(|c| c as f32)).collect();
+        let shift = metrics(&r_far32, &r_near).rel_rmse;
+        // 3. hence, by the triangle inequality, the two GPU images
+        let m = metrics(&far, &near64);
+        println!("{origin}: GPU far vs origin {m:?}; f64 placement shift {shift:.3e}");
+        assert!(
+            m.rel_rmse <= shift + 2.0 * gpu_bound + 1e-7,
+            "{origin}: {m:?}"
+        );
+        // at 1e6 the placement moves lights and camera by ≤ 0.06 units relative to each
+        // other and to the geometry, against corona radii 1/√q of 0.25–2.2 units: a small
+        // shift of the glow and of the depth edges (measured 2.1e-2, 0 for the exact offsets)
+        assert!(shift < 0.05, "{origin}: {shift}");
+    }
 }
 
 #[test]

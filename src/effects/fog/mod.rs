@@ -8,7 +8,8 @@
 //! # Geometry
 //! For each pixel the segment runs from the camera `p0` to the fragment `p1`, reconstructed from
 //! the depth buffer with a camera-relative inverse view-projection computed in f64 (so world
-//! coordinates of 1e6 lose nothing; lights are made camera-relative in f64 as well). A pixel
+//! coordinates of 1e6 lose nothing; lights are made camera-relative in f64 as well, after the
+//! f32 rounding of [`FogLight::position`] itself: ≤ 2⁻²⁴·|x| per coordinate). A pixel
 //! whose reconstruction is non-finite (sky with reverse-Z infinite projections), behind the
 //! camera or farther than [`Fog::max_distance`] gets the segment of length `max_distance`
 //! along its view direction. Standard depth at the far plane reconstructs to the far plane.
@@ -45,7 +46,8 @@
 //!   With `contrast = 0` (D ≡ 1) and one light it converges to Integrated.
 //!
 //! All tiers read the color with NaN → 0 and clamp to `[0, 65504]`, and clamp the output to
-//! `[0, 65504]`; alpha passes through (sanitized). No light is cut early: every light is
+//! `[0, 65504]`; alpha passes through (sanitized, never fogged). With 0 lights every tier
+//! writes the sanitized input and nothing else. No light is cut early: every light is
 //! evaluated at every pixel, exactly as the f64 reference ([`reference`](mod@reference)) does.
 //!
 //! # Resolution of the march
@@ -57,9 +59,24 @@
 //! sample where all weights vanish), then composites `out = f·T + S`. The f64 model of that
 //! algorithm is [`reference::image_half`].
 //!
+//! # Kernels and their memory traffic
+//! One WGSL file per kernel family, one entry point per kernel (`wgsl/fog/`, over the shared
+//! `sfumato::fog_common` module of `common.wgsl`); per pixel of a `w×h` target:
+//! - `analytic.wgsl` `classic` / `integrated`: 1 color read, 1 depth read, 1 color write;
+//!   1–8 lights are uniform operands, more are `n` light reads (48 B each) per pixel.
+//! - `march.wgsl` `march` (Marched, [`MarchResolution::Full`]): the same, plus `steps` noise
+//!   fetches (trilinear: 8 texels of the volume, or ALU noise) per pixel.
+//! - `march.wgsl` `march_half` ([`MarchResolution::Half`], per 2×2 block): 4 depth reads,
+//!   `steps` noise fetches, 12 bytes written (`S, T` as Rgba16Float, `L` as R32Float); then
+//!   `upsample.wgsl` `upsample` per pixel: 1 color and 1 depth read, 4 × 12 bytes of the half
+//!   textures, 1 color write.
+//! - Without `read_write` color, one more color read and write (the copy).
+//!
+//! Measured times are in BENCHMARKS.md ("Volumetric fog").
+//!
 //! # Resources
-//! Classic and Integrated never create or bind the noise volume (the shader defs strip that
-//! path); only Marched with [`crate::noise::NoiseSource::Volume`] asks the scene for one
+//! Classic and Integrated never create or bind the noise volume (their kernels declare no
+//! noise binding); only Marched with [`crate::noise::NoiseSource::Volume`] asks the scene for one
 //! ([`Fog::volume`], default 64³ R8). The node owns one uniform (its parameters, the view as
 //! four ray columns and up to 8 lights) and the light buffer,
 //! at half resolution two ⌈w/2⌉×⌈h/2⌉ textures (Rgba16Float `S, T` and R32Float `L`), and —

@@ -161,8 +161,17 @@ impl Default for Attenuation {
 /// collects them (at most [`MAX_LIGHTS`]) into the node's storage buffer.
 #[derive(Component, Clone, Copy, Debug, PartialEq)]
 pub struct FogLight {
-    /// World position; finite, each |coordinate| ≤ [`POSITION_MAX`]. Default origin. The node
-    /// subtracts the camera position in f64, so huge worlds (1e6) keep their precision.
+    /// World position; finite, each |coordinate| ≤ [`POSITION_MAX`]. Default origin.
+    ///
+    /// Precision: the position is f32, so the light sits where the f32 value puts it: within
+    /// 2⁻²⁴·|x| of the intended coordinate x (half an ulp), i.e. ≤ 0.004 units at 1e5 and
+    /// ≤ 0.031 at 1e6 (≤ 32 at [`POSITION_MAX`]). Nothing is lost after that: the node
+    /// subtracts the f64 camera position ([`crate::View::camera_position`]) in f64 and uploads
+    /// the camera-relative position, so a light does not jitter as the camera moves and a
+    /// scene at 1e6 renders as the same scene at the origin up to that placement (tested:
+    /// `huge_world_matches_the_same_scene_at_the_origin`). Against a light volume of radius
+    /// `1/√q` (0.7 units for [`Attenuation::MIST`]) that is ≤ 4.4 % per coordinate at 1e6;
+    /// farther out, keep lights in a floating origin near the camera.
     pub position: Vec3,
     /// Linear HDR color `l_col`, each component in \[0, [`COLOR_MAX`]\]. Default (1, 1, 1).
     pub color: Vec3,
@@ -235,6 +244,11 @@ impl Default for FogLight {
 /// [`super::FogNode`]. (Not a resource: in bevy_ecs 0.20 a resource is a component that only
 /// one entity may hold, which would silently drop the fog of a second camera.)
 ///
+/// # Zero lights, alpha
+/// The mist only exists around lights: with no [`FogLight`] every tier draws the input image
+/// unchanged except for sanitizing (each channel NaN → 0, clamped to `[0, 65504]`). Alpha is
+/// never fogged: the host's alpha passes through, sanitized the same way.
+///
 /// The seed's names: `f_col` is the fragment color (the host's HDR color at the pixel), `m_col`
 /// is [`Fog::mist_color`], `l_col` is [`FogLight::color`]. How the tiers use them is in the
 /// module docs of [`crate::effects::fog`].
@@ -267,9 +281,10 @@ pub struct Fog {
     /// quarter of the memory; a scene whose other effects ask for more shares that volume
     /// instead (the scene merges requests to the larger size and the more precise format).
     /// 64³ rather than 128³: at the default 32 steps the step error dominates (on the bench
-    /// street, H100, 1920×1080: rel RMSE 0.034 for 32³ to 256³ alike) while the march is bound
-    /// by its noise fetches, which a small volume keeps in cache (0.141 against 0.185 ms for
-    /// 128³; see BENCHMARKS.md). Ask for 128³ when marching with many more steps.
+    /// street at 1920×1080: rel RMSE 0.034 for 32³ to 256³ alike) while the march is bound by
+    /// its noise fetches (one trilinear fetch per step and ray), which a small volume (256 KiB
+    /// at mip 0) keeps in cache; the timings are in BENCHMARKS.md (`marched_volume_size`).
+    /// Ask for 128³ when marching with many more steps.
     pub volume: NoiseVolumeDesc,
     /// Noise tiles per world unit, in \[1e-6, 1e3\]. Default 0.05 (one tile per 20 units).
     pub noise_scale: f32,
