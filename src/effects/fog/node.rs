@@ -8,7 +8,8 @@ use std::collections::HashMap;
 use std::sync::Arc;
 
 use super::bindings::{
-    create_bind_group, create_pipeline, BindResources, FogPipeline, HalfTextures, Owned,
+    create_bind_group, create_pipeline, BindCache, BindEntry, BindResources, FogPipeline,
+    HalfTextures, Owned,
 };
 use super::plan::{self, FogPipelineKey, FogPlan, TargetInfo};
 use super::settings::{validate_lights, Fog, FogLight};
@@ -21,18 +22,6 @@ pub use super::gpu::{HALF_LENGTH_FORMAT, HALF_MARCH_FORMAT, MAX_LIGHT_SLOTS};
 pub use super::plan::depth_grows_with_distance;
 
 const LABEL: &str = "fog";
-
-struct BindCache {
-    color: wgpu::TextureView,
-    depth: wgpu::TextureView,
-    main: FogPipelineKey,
-    march: Option<FogPipelineKey>,
-    generation: u64,
-    /// The kernel that writes the color.
-    group: wgpu::BindGroup,
-    /// The half-resolution march.
-    march_group: Option<wgpu::BindGroup>,
-}
 
 /// The volumetric fog node (see the module docs of [`crate::effects::fog`] for the formulas).
 ///
@@ -83,10 +72,7 @@ pub struct FogNode {
     half: Option<HalfTextures>,
     copy: crate::fullscreen::CopyPass,
     generation: u64,
-    /// Bind groups of the last two color/depth view pairs (hosts such as Bevy alternate two
-    /// main textures), most recent last.
-    bind: Vec<BindCache>,
-    bind_builds: u64,
+    bind: BindCache,
     plan: Option<FogPlan>,
 }
 
@@ -121,8 +107,7 @@ impl FogNode {
             half: None,
             copy: crate::fullscreen::CopyPass::new(),
             generation: 0,
-            bind: Vec::new(),
-            bind_builds: 0,
+            bind: BindCache::default(),
             plan: None,
         })
     }
@@ -168,7 +153,7 @@ impl FogNode {
     /// constant while a host alternates between two target view pairs (the node keeps the bind
     /// groups of the last two) and grows by one per new view pair, size or settings change.
     pub fn bind_group_builds(&self) -> u64 {
-        self.bind_builds
+        self.bind.builds()
     }
 
     fn reads_volume(&self) -> bool {
@@ -315,25 +300,14 @@ impl EffectNode for FogNode {
             self.generation += 1;
         }
 
-        let generation = self.generation;
-        let hit = self.bind.iter().position(|b| {
-            b.color == *targets.color()
-                && b.depth == *depth
-                && b.main == p.main
-                && b.march == march_key
-                && b.generation == generation
-        });
-        if let Some(i) = hit {
-            // most recent last, so the other entry is the one evicted next
-            let b = self.bind.remove(i);
-            self.bind.push(b);
-        } else {
+        let (color, generation) = (targets.color(), self.generation);
+        if !self.bind.touch(color, depth, p.main, march_key, generation) {
             let res = BindResources {
                 fog: fog_buffer,
                 lights: light_buffer,
                 scratch: self.scratch.as_ref().map(|s| &s.view),
                 depth,
-                color: targets.color(),
+                color,
                 volume: self.volume.as_deref(),
                 half: self.half.as_ref(),
             };
@@ -346,13 +320,8 @@ impl EffectNode for FogNode {
             };
             let group = group_of(&p.main)?;
             let march_group = march_key.as_ref().map(group_of).transpose()?;
-            self.bind_builds += 1;
-            self.bind.retain(|b| b.generation == generation);
-            if self.bind.len() >= 2 {
-                self.bind.remove(0);
-            }
-            self.bind.push(BindCache {
-                color: targets.color().clone(),
+            self.bind.insert(BindEntry {
+                color: color.clone(),
                 depth: depth.clone(),
                 main: p.main,
                 march: march_key,
@@ -373,18 +342,11 @@ impl EffectNode for FogNode {
         let p = self.plan.as_ref().ok_or_else(|| missing(Slot::HdrColor))?;
         let depth = targets.depth().ok_or_else(|| missing(Slot::Depth))?;
         let march_key = p.march.map(|(k, _, _)| k);
-        let bind = match self.bind.last() {
-            Some(b)
-                if b.color == *targets.color()
-                    && b.depth == *depth
-                    && b.main == p.main
-                    && b.march == march_key
-                    && b.generation == self.generation =>
-            {
-                b
-            }
-            _ => return Err(missing(Slot::HdrColor)),
-        };
+        let bind = self
+            .bind
+            .last()
+            .filter(|b| b.matches(targets.color(), depth, p.main, march_key, self.generation))
+            .ok_or_else(|| missing(Slot::HdrColor))?;
         let color_texture = targets.color().texture();
         let (width, height) = (targets.width(), targets.height());
         let t = &p.target;
