@@ -91,8 +91,16 @@ fn integrated_matches_f64_closed_form() {
         assert_fog_visible(&case, &r);
         let m = metrics(&out, &r);
         println!("integrated {lights} lights: {m:?}");
-        // As Classic (measured rel RMSE 1.1e-6 / 6.5e-6, max 3.1e-5 for 1 / 4 lights).
-        assert!(m.rel_rmse < 2e-5, "{lights} lights: {m:?}");
+        // Classic's reconstruction share plus the closed form's own error: the degree-5 atan
+        // polynomial (≤ 5.0e-6 relative on each τ_i) and ~20 f32 operations per light whose
+        // WGSL accuracy is ≤ 2.5 ulp each (≤ 40·2⁻²⁴ = 2.4e-6), carried to the output as ≤ 2.5×
+        // (see zero_lights_is_the_sanitized_input_and_256_lights_match): ≤ 2.5·7.4e-6 =
+        // 1.85e-5, plus the reconstruction's 3.7e-6 (Classic's test) < 2.5e-5; the sum of up to
+        // 64 lights rounds by ≤ 63·2⁻²⁴ = 3.8e-6 worst case, RMS-small. The max: values ≤ 1.3
+        // here, so the same relative bound gives < 4e-5, and far-depth pixels' reconstruction
+        // (≈ 1e-4 relative of the position at 100 units) is what the 1e-4 covers.
+        // Measured on lavapipe: rel RMSE 1.1e-6 / 6.5e-6, max 3.1e-5 for 1 / 4 lights.
+        assert!(m.rel_rmse < 2.5e-5, "{lights} lights: {m:?}");
         assert!(m.max_abs < 1e-4, "{lights} lights: {m:?}");
     }
 }
@@ -847,6 +855,10 @@ fn multisampled_depth_matches_single_sample() {
         3,
     );
     assert_eq!(m.nan_count + m.inf_count, 0);
+    // The same arithmetic on the same depth value (sample 0 of the multisampled texture is
+    // the value written to the single-sampled one): only the pipelines differ, so a driver may
+    // contract or schedule them differently. A few ulps of outputs ≤ 2 (max_value 1.24 here,
+    // ulp 2⁻²³ below 2): ≤ 8 ulp = 9.5e-7 < 1e-6. Measured 0 on lavapipe.
     assert!(m.max_abs < 1e-6, "MSAA depth vs single-sample: {m:?}");
     // and the single-sample image is the fog, not a pass-through: it differs from the input
     let moved = outs[0]
@@ -864,9 +876,12 @@ fn in_place_and_copy_paths_give_the_same_pixels() {
     let ctx = ctx();
     assert_in_place_supported(&ctx);
     let street = |tier| street_case(tier, 4);
+    // the bounds of classic_matches_f64, integrated_matches_f64_closed_form,
+    // marched_alu_matches_f64_march and (f16 S and T: + half an f16 ulp, 4.9e-4)
+    // half_resolution_matches_f64_on_a_smooth_scene
     let cases = [
         ("classic", street(FogTier::Classic), 2e-5),
-        ("integrated", street(FogTier::Integrated), 2e-5),
+        ("integrated", street(FogTier::Integrated), 2.5e-5),
         ("marched full", street(FogTier::Marched), 5e-4),
         (
             "marched half",
