@@ -482,6 +482,64 @@ mod tests {
         assert!(!depth_grows_with_distance(&v));
     }
 
+    /// Every key the planner can produce, over all settings, light counts and targets.
+    fn every_plan_key() -> Vec<FogPipelineKey> {
+        let mut keys = Vec::new();
+        for tier in [FogTier::Classic, FogTier::Integrated, FogTier::Marched] {
+            for res in [MarchResolution::Full, MarchResolution::Half] {
+                for noise_source in [NoiseSource::Volume, NoiseSource::Alu] {
+                    let fog = Fog {
+                        tier,
+                        march_resolution: res,
+                        noise_source,
+                        ..Fog::INTEGRATED
+                    };
+                    for n in 0..=MAX_LIGHT_SLOTS + 1 {
+                        for (in_place, samples) in [(false, 1), (true, 4)] {
+                            for format in [F16, wgpu::TextureFormat::Rgba32Float] {
+                                let t = TargetInfo {
+                                    format,
+                                    ..target(9, 7, in_place, samples)
+                                };
+                                let p = plan(&fog, n, t).unwrap();
+                                keys.push(p.main);
+                                keys.extend(p.march.map(|m| m.0));
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        keys
+    }
+
+    #[test]
+    fn every_def_in_the_shaders_is_one_the_planner_emits() {
+        let emitted: std::collections::BTreeSet<&str> = every_plan_key()
+            .iter()
+            .flat_map(|k| k.defs().into_keys())
+            .collect();
+        let common = include_str!("../../../wgsl/fog/common.wgsl");
+        for (path, source) in [ANALYTIC, MARCH, UPSAMPLE, ("wgsl/fog/common.wgsl", common)] {
+            for line in source.lines().map(str::trim) {
+                let used = line
+                    .strip_prefix("#ifdef ")
+                    .or_else(|| line.strip_prefix("#ifndef "))
+                    .map(str::trim)
+                    .into_iter()
+                    .chain(line.split("#{").skip(1).filter_map(|r| r.split('}').next()));
+                for def in used {
+                    assert!(emitted.contains(def), "{path}: {def} is never emitted");
+                }
+            }
+        }
+        // and each emitted def is read somewhere
+        let all = [ANALYTIC.1, MARCH.1, UPSAMPLE.1, common].concat();
+        for def in emitted {
+            assert!(all.contains(def), "{def} is emitted but read by no shader");
+        }
+    }
+
     #[test]
     fn every_kernel_composes() {
         let mut c = crate::shader::ShaderComposer::new().unwrap();
