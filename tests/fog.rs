@@ -660,6 +660,29 @@ fn zero_lights_is_the_sanitized_input_and_256_lights_match() {
     }
 }
 
+/// Alpha is never fogged: with lights on, every tier and resolution writes the host's alpha,
+/// sanitized (NaN → 0, clamped to [0, 65504]). It is copied, not computed: exact on any adapter.
+#[test]
+fn alpha_passes_through_sanitized() {
+    let ctx = ctx();
+    for case in [
+        street_case(FogTier::Classic, 4),
+        street_case(FogTier::Integrated, 4),
+        street_case(FogTier::Marched, 4),
+        with_half(street_case(FogTier::Marched, 4)),
+    ] {
+        let mut case = case;
+        for (i, p) in case.frame.color.iter_mut().enumerate() {
+            p[3] = [0.25, 1.0, f32::NAN, 1e6, -3.0, 0.0][i % 6];
+        }
+        let out = render_case(&ctx, &case).unwrap();
+        for (o, i) in out.iter().zip(&case.frame.color) {
+            let want = reference::sanitize(*i)[3];
+            assert_eq!(f64::from(o[3]), want, "{:?}: alpha {}", case.fog.tier, i[3]);
+        }
+    }
+}
+
 #[test]
 fn stiff_and_extreme_cases() {
     let ctx = ctx();
