@@ -91,8 +91,16 @@ fn integrated_matches_f64_closed_form() {
         assert_fog_visible(&case, &r);
         let m = metrics(&out, &r);
         println!("integrated {lights} lights: {m:?}");
-        // As Classic (measured rel RMSE 1.1e-6 / 6.5e-6, max 3.1e-5 for 1 / 4 lights).
-        assert!(m.rel_rmse < 2e-5, "{lights} lights: {m:?}");
+        // Classic's reconstruction share plus the closed form's own error: the degree-5 atan
+        // polynomial (≤ 5.0e-6 relative on each τ_i) and ~20 f32 operations per light whose
+        // WGSL accuracy is ≤ 2.5 ulp each (≤ 40·2⁻²⁴ = 2.4e-6), carried to the output as ≤ 2.5×
+        // (see zero_lights_is_the_sanitized_input_and_256_lights_match): ≤ 2.5·7.4e-6 =
+        // 1.85e-5, plus the reconstruction's 3.7e-6 (Classic's test) < 2.5e-5; the sum of up to
+        // 64 lights rounds by ≤ 63·2⁻²⁴ = 3.8e-6 worst case, RMS-small. The max: values ≤ 1.3
+        // here, so the same relative bound gives < 4e-5, and far-depth pixels' reconstruction
+        // (≈ 1e-4 relative of the position at 100 units) is what the 1e-4 covers.
+        // Measured on lavapipe: rel RMSE 1.1e-6 / 6.5e-6, max 3.1e-5 for 1 / 4 lights.
+        assert!(m.rel_rmse < 2.5e-5, "{lights} lights: {m:?}");
         assert!(m.max_abs < 1e-4, "{lights} lights: {m:?}");
     }
 }
@@ -608,10 +616,28 @@ fn zero_lights_is_the_sanitized_input_and_256_lights_match() {
         let what = format!("{:?} {:?}", case.fog.tier, case.fog.march_resolution);
         case.frame.color[3] = [f32::NAN, 1.0, 2.0, 1.0];
         let out = render_case(&ctx, &case).unwrap();
+        // Zero lights: the output is the sanitized input up to the rounding of the paths that
+        // multiply it by a computed 1 (Rgba32Float target, so no f16 rounding hides it):
+        // - Classic: f·max(1 − 0, 0) + m·0 is exact; Marched full: T = 1, S = 0 exactly (the
+        //   march returns before its loop); alpha is passed through untouched everywhere.
+        // - Integrated: f·exp2(−log2(e)·0): WGSL allows exp2 3 + 2|x| ulp, so 3 ulp of 1
+        //   (≤ 3·2⁻²³) at x = 0, then the product rounds (½ ulp of f, ≤ 2⁻²⁴·|f|).
+        // - Marched half: T = (Σ w_k·1) / Σ w_k, the same sum twice, but WGSL allows 2.5 ulp
+        //   for x / y (NVIDIA computes x·rcp(y)), so T = 1 ± 2.5·2⁻²³, then f·T rounds.
+        // Hence |out − s| ≤ (3·2⁻²³ + 2⁻²⁴)·|s| < 4·2⁻²³·|s| for every tier; s = 0 (NaN input)
+        // stays exactly 0. The H200 (Vulkan) gave 0.0040000007 against 0.0040000002: 1 ulp.
+        // f32::EPSILON = 2⁻²³
+        let rel = 4.0 * f64::from(f32::EPSILON);
         for (o, i) in out.iter().zip(&case.frame.color) {
             let s = reference::sanitize(*i);
             for c in 0..4 {
-                assert_eq!(f64::from(o[c]), s[c], "{what}");
+                let o = f64::from(o[c]);
+                let bound = rel * s[c].abs();
+                assert!(
+                    (o - s[c]).abs() <= bound,
+                    "{what}: {o} vs {} (±{bound})",
+                    s[c]
+                );
             }
         }
     }
@@ -620,8 +646,40 @@ fn zero_lights_is_the_sanitized_input_and_256_lights_match() {
         let (out, r) = run_case(&ctx, &case).unwrap();
         let m = metrics(&out, &r);
         println!("{tier:?} 256 lights: {m:?}");
-        // measured 6.1e-6 (Classic)
-        assert!(m.rel_rmse < 3e-5, "{tier:?}: {m:?}");
+        // The storage-buffer loop. Per light, the closed form's own relative error
+        // (Integrated: the degree-5 atan polynomial, 5.0e-6) plus ~20 f32 operations of which
+        // the reciprocals, inverseSqrt and divisions may take 2–2.5 ulp in WGSL (≤ 40·2⁻²⁴ =
+        // 2.4e-6); then a sum of 256 positive terms, whose rounding is at most (n − 1)·2⁻²⁴ =
+        // 1.5e-5 of the sum in any order (FMA contraction or reassociation change which terms
+        // round, not the bound): δ ≤ 2.3e-5 on τ and E (Classic: Σa and Σla).
+        // Integrated: m·E·φ(τ) moves by ≤ 2δ of itself (|τφ'/φ| ≤ 1) and f·e^{−τ} by
+        // f·τe^{−τ}·δ ≤ f·δ/e; Classic: f·(1 − Σa) by ≤ f·Σa·δ (clamped at Σa ≥ 1), m·Σla by δ.
+        // Either way ≤ 2.5δ of the output's norm = 5.8e-5, plus the f32 reconstruction's share
+        // (Classic's test: 3.7e-6): rel RMSE < 6.5e-5. Measured 6.1e-6 (Classic, lavapipe).
+        assert!(m.rel_rmse < 6.5e-5, "{tier:?}: {m:?}");
+    }
+}
+
+/// Alpha is never fogged: with lights on, every tier and resolution writes the host's alpha,
+/// sanitized (NaN → 0, clamped to [0, 65504]). It is copied, not computed: exact on any adapter.
+#[test]
+fn alpha_passes_through_sanitized() {
+    let ctx = ctx();
+    for case in [
+        street_case(FogTier::Classic, 4),
+        street_case(FogTier::Integrated, 4),
+        street_case(FogTier::Marched, 4),
+        with_half(street_case(FogTier::Marched, 4)),
+    ] {
+        let mut case = case;
+        for (i, p) in case.frame.color.iter_mut().enumerate() {
+            p[3] = [0.25, 1.0, f32::NAN, 1e6, -3.0, 0.0][i % 6];
+        }
+        let out = render_case(&ctx, &case).unwrap();
+        for (o, i) in out.iter().zip(&case.frame.color) {
+            let want = reference::sanitize(*i)[3];
+            assert_eq!(f64::from(o[3]), want, "{:?}: alpha {}", case.fog.tier, i[3]);
+        }
     }
 }
 
@@ -651,21 +709,50 @@ fn stiff_and_extreme_cases() {
 
 #[test]
 fn huge_world_matches_the_same_scene_at_the_origin() {
-    // Camera-relative reconstruction: moving the whole scene to 1e6 changes almost nothing.
+    // Camera-relative reconstruction and lights made camera-relative in f64: far from the
+    // origin the node loses nothing beyond the f32 placement of what the host gives in f32
+    // (FogLight::position, and here the camera: the synthetic frame's View::look_at takes an
+    // f32 eye): each coordinate x sits within 2⁻²⁴·|x| of the exact value (0.031 at 1e6).
     let ctx = ctx();
     let at = |origin: DVec3| FogCase {
         fog: Fog::INTEGRATED,
         lights: street_lights(4, origin),
         frame: SyntheticFrame::street(W, H, origin, Projection::Standard),
     };
-    let near = render_case(&ctx, &at(DVec3::ZERO)).unwrap();
-    let far = render_case(&ctx, &at(DVec3::new(1e6, 0.0, -1e6))).unwrap();
+    let (near, r_near) = run_case(&ctx, &at(DVec3::ZERO)).unwrap();
     let near64: Vec<[f64; 4]> = near.iter().map(|p| p.map(f64::from)).collect();
-    let m = metrics(&far, &near64);
-    println!("1e6 vs origin: {m:?}");
-    // Measured 0 (the scene's offsets are exact in f32 at 1e6); f32 placement of the camera
-    // and lights there (ulp 0.0625) may move the image slightly in general.
-    assert!(m.rel_rmse < 1e-3, "{m:?}");
+    // integrated_matches_f64_closed_form's bound (the GPU against the f64 reference)
+    let gpu_bound = 2e-5;
+    for origin in [
+        // every offset of the scene exact in f32
+        DVec3::new(1e6, 0.0, -1e6),
+        // offsets that round differently across the 2^20 binade (ulp 0.0625 / 0.125)
+        DVec3::new(1_048_574.09, 0.0, -1e6 - 0.09),
+    ] {
+        let (far, r_far) = run_case(&ctx, &at(origin)).unwrap();
+        // 1. far away the GPU is as close to the f64 reference of its (f32-placed) scene as
+        //    at the origin
+        let m = metrics(&far, &r_far);
+        assert!(
+            m.rel_rmse < gpu_bound && m.max_abs < 1e-4,
+            "{origin}: {m:?}"
+        );
+        // 2. the f32 placement itself, in f64: the exact scene at the origin against the
+        //    f32-placed one far away
+        let r_far32: Vec<[f32; 4]> = r_far.iter().map(|p| p.map(|c| c as f32)).collect();
+        let shift = metrics(&r_far32, &r_near).rel_rmse;
+        // 3. hence, by the triangle inequality, the two GPU images
+        let m = metrics(&far, &near64);
+        println!("{origin}: GPU far vs origin {m:?}; f64 placement shift {shift:.3e}");
+        assert!(
+            m.rel_rmse <= shift + 2.0 * gpu_bound + 1e-7,
+            "{origin}: {m:?}"
+        );
+        // at 1e6 the placement moves lights and camera by ≤ 0.06 units relative to each
+        // other and to the geometry, against corona radii 1/√q of 0.25–2.2 units: a small
+        // shift of the glow and of the depth edges (measured 2.1e-2, 0 for the exact offsets)
+        assert!(shift < 0.05, "{origin}: {shift}");
+    }
 }
 
 #[test]
@@ -793,6 +880,10 @@ fn multisampled_depth_matches_single_sample() {
         3,
     );
     assert_eq!(m.nan_count + m.inf_count, 0);
+    // The same arithmetic on the same depth value (sample 0 of the multisampled texture is
+    // the value written to the single-sampled one): only the pipelines differ, so a driver may
+    // contract or schedule them differently. A few ulps of outputs ≤ 2 (max_value 1.24 here,
+    // ulp 2⁻²³ below 2): ≤ 8 ulp = 9.5e-7 < 1e-6. Measured 0 on lavapipe.
     assert!(m.max_abs < 1e-6, "MSAA depth vs single-sample: {m:?}");
     // and the single-sample image is the fog, not a pass-through: it differs from the input
     let moved = outs[0]
@@ -810,9 +901,12 @@ fn in_place_and_copy_paths_give_the_same_pixels() {
     let ctx = ctx();
     assert_in_place_supported(&ctx);
     let street = |tier| street_case(tier, 4);
+    // the bounds of classic_matches_f64, integrated_matches_f64_closed_form,
+    // marched_alu_matches_f64_march and (f16 S and T: + half an f16 ulp, 4.9e-4)
+    // half_resolution_matches_f64_on_a_smooth_scene
     let cases = [
         ("classic", street(FogTier::Classic), 2e-5),
-        ("integrated", street(FogTier::Integrated), 2e-5),
+        ("integrated", street(FogTier::Integrated), 2.5e-5),
         ("marched full", street(FogTier::Marched), 5e-4),
         (
             "marched half",
