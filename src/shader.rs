@@ -73,7 +73,8 @@ pub struct ShaderComposer {
     composer: Composer,
     /// The device the cached pipelines belong to (the cache empties when another one comes).
     device: Option<wgpu::Device>,
-    pipelines: HashMap<PipelineId, wgpu::ComputePipeline>,
+    /// Per key type `K` and object type `T`, a `HashMap<K, T>` (see [`ShaderComposer::cached`]).
+    objects: HashMap<std::any::TypeId, Box<dyn std::any::Any + Send + Sync>>,
     created: u64,
 }
 
@@ -133,7 +134,7 @@ impl ShaderComposer {
         Ok(Self {
             composer,
             device: None,
-            pipelines: HashMap::new(),
+            objects: HashMap::new(),
             created: 0,
         })
     }
@@ -230,21 +231,14 @@ impl ShaderComposer {
         defs: &ShaderDefs,
         entry: &'static str,
     ) -> Result<wgpu::ComputePipeline> {
-        if self.device.as_ref() != Some(device) {
-            self.pipelines.clear();
-            self.device = Some(device.clone());
-        }
         let id = PipelineId {
             path,
             defs: defs.clone(),
             entry,
         };
-        if let Some(p) = self.pipelines.get(&id) {
-            return Ok(p.clone());
-        }
-        let module = self.create_module(device, path, source, defs)?;
-        let label = format!("{path}:{entry}");
-        let p = with_error_scope(device, || {
+        self.cached(device, id, |c| {
+            let module = c.create_module(device, path, source, defs)?;
+            let label = format!("{path}:{entry}");
             Ok(
                 device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
                     label: Some(&label),
@@ -255,14 +249,55 @@ impl ShaderComposer {
                     cache: None,
                 }),
             )
-        })?;
-        self.created += 1;
-        self.pipelines.insert(id, p.clone());
-        Ok(p)
+        })
     }
 
-    /// How many pipelines [`ShaderComposer::pipeline`] has compiled (cache misses) since the
-    /// composer was created.
+    /// The GPU object (pipeline, layout, a node's pipeline-and-layout pair...) cached under a
+    /// typed `key`, created with `create` on first use inside error scopes
+    /// ([`with_error_scope`]) and shared, as a clone of the handle, by every node and view
+    /// that asks this composer for the same key. Effects key their pipelines with their own
+    /// key types, so keys of different effects never collide. The cache empties when another
+    /// device is passed (one composer per device is the intended use).
+    ///
+    /// # Errors
+    /// `create`'s error, or [`Error::Gpu`] if wgpu rejects what it creates.
+    pub fn cached<K, T>(
+        &mut self,
+        device: &wgpu::Device,
+        key: K,
+        create: impl FnOnce(&mut ShaderComposer) -> Result<T>,
+    ) -> Result<T>
+    where
+        K: std::hash::Hash + Eq + Send + Sync + 'static,
+        T: Clone + Send + Sync + 'static,
+    {
+        if self.device.as_ref() != Some(device) {
+            self.objects.clear();
+            self.device = Some(device.clone());
+        }
+        let tid = std::any::TypeId::of::<HashMap<K, T>>();
+        let hit = self
+            .objects
+            .get(&tid)
+            .and_then(|m| m.downcast_ref::<HashMap<K, T>>())
+            .and_then(|m| m.get(&key));
+        if let Some(v) = hit {
+            return Ok(v.clone());
+        }
+        let v = with_error_scope(device, || create(self))?;
+        self.created += 1;
+        let map = self
+            .objects
+            .entry(tid)
+            .or_insert_with(|| Box::new(HashMap::<K, T>::new()));
+        if let Some(m) = map.downcast_mut::<HashMap<K, T>>() {
+            m.insert(key, v.clone());
+        }
+        Ok(v)
+    }
+
+    /// How many objects [`ShaderComposer::cached`] (and [`ShaderComposer::pipeline`]) has
+    /// created (cache misses) since the composer was created: pipelines compiled.
     pub fn pipelines_created(&self) -> u64 {
         self.created
     }

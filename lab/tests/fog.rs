@@ -1200,3 +1200,62 @@ fn half_resolution_does_not_bleed_across_depth_edges() {
     );
     assert!(ours.2 < 0.45, "{ours:?}");
 }
+
+/// Encoding before any prepare, or with targets other than the prepared ones, are distinct
+/// typed errors (not "missing input").
+#[test]
+fn unprepared_and_changed_targets_are_distinct_errors() {
+    let ctx = ctx();
+    let frame = SyntheticFrame::street(8, 8, DVec3::ZERO, Projection::Standard);
+    let mut c = ShaderComposer::new().unwrap();
+    let mut node = FogNode::new(Fog::INTEGRATED, &street_lights(2, DVec3::ZERO), None).unwrap();
+    let a = Offscreen::new(&ctx.device, 8, 8, wgpu::TextureFormat::Rgba16Float, true);
+    let b = Offscreen::new(&ctx.device, 8, 8, wgpu::TextureFormat::Rgba16Float, true);
+    write_depth(&ctx, &mut c, &a, &frame.depth).unwrap();
+    write_depth(&ctx, &mut c, &b, &frame.depth).unwrap();
+    let mut enc = ctx.device.create_command_encoder(&Default::default());
+    assert!(matches!(
+        node.encode(&mut enc, &a.targets().unwrap()),
+        Err(Error::NotPrepared { node: "fog" })
+    ));
+    let mut cx = sfumato::node::PrepareContext {
+        device: &ctx.device,
+        queue: &ctx.queue,
+        composer: &mut c,
+        view: &frame.view,
+    };
+    node.prepare(&mut cx, &a.targets().unwrap()).unwrap();
+    assert!(matches!(
+        node.encode(&mut enc, &b.targets().unwrap()),
+        Err(Error::TargetsChanged { node: "fog", .. })
+    ));
+    node.encode(&mut enc, &a.targets().unwrap()).unwrap();
+    ctx.queue.submit([enc.finish()]);
+    ctx.check_errors().unwrap();
+}
+
+/// Two fog nodes (two views) on one composer compile each pipeline once.
+#[test]
+fn two_views_share_the_pipelines() {
+    let ctx = ctx();
+    let frame = SyntheticFrame::street(8, 8, DVec3::ZERO, Projection::Standard);
+    let lights = street_lights(2, DVec3::ZERO);
+    let mut c = ShaderComposer::new().unwrap();
+    let mut first = FogNode::new(Fog::INTEGRATED, &lights, None).unwrap();
+    let mut second = FogNode::new(Fog::INTEGRATED, &lights, None).unwrap();
+    let t = Offscreen::new(&ctx.device, 8, 8, wgpu::TextureFormat::Rgba16Float, true);
+    write_depth(&ctx, &mut c, &t, &frame.depth).unwrap();
+    let mut cx = sfumato::node::PrepareContext {
+        device: &ctx.device,
+        queue: &ctx.queue,
+        composer: &mut c,
+        view: &frame.view,
+    };
+    let before = cx.composer.pipelines_created();
+    first.prepare(&mut cx, &t.targets().unwrap()).unwrap();
+    let one = cx.composer.pipelines_created() - before;
+    second.prepare(&mut cx, &t.targets().unwrap()).unwrap();
+    assert!(one >= 1);
+    assert_eq!(cx.composer.pipelines_created() - before, one);
+    ctx.check_errors().unwrap();
+}

@@ -8,6 +8,7 @@ use crate::error::Result;
 use crate::node::Slot;
 use crate::noise::NoiseVolume;
 
+#[derive(Clone)]
 pub(super) struct FogPipeline {
     pub layout: wgpu::BindGroupLayout,
     pub pipeline: wgpu::ComputePipeline,
@@ -199,86 +200,24 @@ pub(super) fn create_bind_group(
     }))
 }
 
-/// The bind groups of one color/depth view pair for one pair of pipeline keys.
-pub(super) struct BindEntry {
+/// What one pair of bind groups binds: the host's color and depth views, the pipeline keys
+/// and the node's resource generation (bumped when node-owned textures are rebuilt).
+#[derive(Clone, PartialEq)]
+pub(super) struct BindKey {
     pub color: wgpu::TextureView,
     pub depth: wgpu::TextureView,
     pub main: FogPipelineKey,
     pub march: Option<FogPipelineKey>,
-    /// The node's resource generation the groups were built at.
     pub generation: u64,
+}
+
+/// The bind groups of one [`BindKey`].
+pub(super) struct BindGroups {
     /// The kernel that writes the color.
     pub group: wgpu::BindGroup,
     /// The half-resolution march.
     pub march_group: Option<wgpu::BindGroup>,
 }
 
-impl BindEntry {
-    /// Whether the entry binds these views for these keys at this generation.
-    pub fn matches(
-        &self,
-        color: &wgpu::TextureView,
-        depth: &wgpu::TextureView,
-        main: FogPipelineKey,
-        march: Option<FogPipelineKey>,
-        generation: u64,
-    ) -> bool {
-        self.color == *color
-            && self.depth == *depth
-            && self.main == main
-            && self.march == march
-            && self.generation == generation
-    }
-}
-
-/// The bind groups of the last two color/depth view pairs (hosts such as Bevy alternate two
-/// main textures), most recent last.
-#[derive(Default)]
-pub(super) struct BindCache {
-    entries: Vec<BindEntry>,
-    builds: u64,
-}
-
-impl BindCache {
-    /// Makes the matching entry the most recent; false when there is none.
-    pub fn touch(
-        &mut self,
-        color: &wgpu::TextureView,
-        depth: &wgpu::TextureView,
-        main: FogPipelineKey,
-        march: Option<FogPipelineKey>,
-        generation: u64,
-    ) -> bool {
-        let hit = self
-            .entries
-            .iter()
-            .position(|b| b.matches(color, depth, main, march, generation));
-        if let Some(i) = hit {
-            // most recent last, so the other entry is the one evicted next
-            let b = self.entries.remove(i);
-            self.entries.push(b);
-        }
-        hit.is_some()
-    }
-
-    /// Adds a newly built entry: drops those of older generations and the least recent
-    /// beyond two.
-    pub fn insert(&mut self, entry: BindEntry) {
-        self.builds += 1;
-        self.entries.retain(|b| b.generation == entry.generation);
-        if self.entries.len() >= 2 {
-            self.entries.remove(0);
-        }
-        self.entries.push(entry);
-    }
-
-    /// The most recent entry.
-    pub fn last(&self) -> Option<&BindEntry> {
-        self.entries.last()
-    }
-
-    /// How many entries were built.
-    pub fn builds(&self) -> u64 {
-        self.builds
-    }
-}
+/// The bind groups of the last two keys (hosts such as Bevy alternate two main textures).
+pub(super) type BindCache = crate::bind_cache::BindCache<BindKey, BindGroups>;

@@ -8,7 +8,7 @@ use std::collections::HashMap;
 use std::sync::Arc;
 
 use super::bindings::{
-    create_bind_group, create_pipeline, BindCache, BindEntry, BindResources, FogPipeline,
+    create_bind_group, create_pipeline, BindCache, BindGroups, BindKey, BindResources, FogPipeline,
     HalfTextures, Owned,
 };
 use super::plan::{self, FogPipelineKey, FogPlan, TargetInfo};
@@ -164,11 +164,13 @@ impl FogNode {
         if self.pipelines.contains_key(&key) {
             return Ok(());
         }
-        let (path, source) = key.kernel.shader();
-        let module = cx
-            .composer
-            .create_module(cx.device, path, source, &key.defs())?;
-        let pipe = create_pipeline(cx.device, &module, &key);
+        // compiled once per device: every fog node and view shares it through the composer
+        let device = cx.device;
+        let pipe = cx.composer.cached(device, key, |c| {
+            let (path, source) = key.kernel.shader();
+            let module = c.create_module(device, path, source, &key.defs())?;
+            Ok(create_pipeline(device, &module, &key))
+        })?;
         self.pipelines.insert(key, pipe);
         Ok(())
     }
@@ -299,36 +301,34 @@ impl EffectNode for FogNode {
             self.generation += 1;
         }
 
-        let (color, generation) = (targets.color(), self.generation);
-        if !self.bind.touch(color, depth, p.main, march_key, generation) {
+        let key = BindKey {
+            color: targets.color().clone(),
+            depth: depth.clone(),
+            main: p.main,
+            march: march_key,
+            generation: self.generation,
+        };
+        let (pipelines, scratch, volume, half) =
+            (&self.pipelines, &self.scratch, &self.volume, &self.half);
+        self.bind.get_or_try_insert(key, |key| {
             let res = BindResources {
                 fog: fog_buffer,
                 lights: light_buffer,
-                scratch: self.scratch.as_ref().map(|s| &s.view),
-                depth,
-                color,
-                volume: self.volume.as_deref(),
-                half: self.half.as_ref(),
+                scratch: scratch.as_ref().map(|s| &s.view),
+                depth: &key.depth,
+                color: &key.color,
+                volume: volume.as_deref(),
+                half: half.as_ref(),
             };
-            let group_of = |key: &FogPipelineKey| {
-                let pipe = self
-                    .pipelines
-                    .get(key)
-                    .ok_or_else(|| missing(Slot::HdrColor))?;
-                create_bind_group(device, pipe, key, &res)
+            let group_of = |k: &FogPipelineKey| {
+                let pipe = pipelines.get(k).ok_or_else(|| missing(Slot::HdrColor))?;
+                create_bind_group(device, pipe, k, &res)
             };
-            let group = group_of(&p.main)?;
-            let march_group = march_key.as_ref().map(group_of).transpose()?;
-            self.bind.insert(BindEntry {
-                color: color.clone(),
-                depth: depth.clone(),
-                main: p.main,
-                march: march_key,
-                generation,
-                group,
-                march_group,
-            });
-        }
+            Ok::<_, Error>(BindGroups {
+                group: group_of(&key.main)?,
+                march_group: key.march.as_ref().map(group_of).transpose()?,
+            })
+        })?;
         self.plan = Some(p);
         Ok(())
     }
@@ -338,14 +338,25 @@ impl EffectNode for FogNode {
         encoder: &mut wgpu::CommandEncoder,
         targets: &FrameTargets<'_>,
     ) -> Result<()> {
-        let p = self.plan.as_ref().ok_or_else(|| missing(Slot::HdrColor))?;
+        let p = self
+            .plan
+            .as_ref()
+            .ok_or(Error::NotPrepared { node: LABEL })?;
         let depth = targets.depth().ok_or_else(|| missing(Slot::Depth))?;
         let march_key = p.march.map(|(k, _, _)| k);
         let bind = self
             .bind
-            .last()
-            .filter(|b| b.matches(targets.color(), depth, p.main, march_key, self.generation))
-            .ok_or_else(|| missing(Slot::HdrColor))?;
+            .get(&BindKey {
+                color: targets.color().clone(),
+                depth: depth.clone(),
+                main: p.main,
+                march: march_key,
+                generation: self.generation,
+            })
+            .ok_or(Error::TargetsChanged {
+                node: LABEL,
+                what: "color or depth view",
+            })?;
         let color_texture = targets.color().texture();
         let (width, height) = (targets.width(), targets.height());
         let t = &p.target;
@@ -353,7 +364,10 @@ impl EffectNode for FogNode {
             || (t.width, t.height) != (width, height)
             || color_texture.format() != t.format
         {
-            return Err(missing(Slot::HdrColor));
+            return Err(Error::TargetsChanged {
+                node: LABEL,
+                what: "size, format or read_write",
+            });
         }
         if p.scratch {
             let scratch = self
@@ -361,7 +375,10 @@ impl EffectNode for FogNode {
                 .as_ref()
                 .ok_or_else(|| missing(Slot::HdrColor))?;
             if color_texture.size() != scratch.texture.size() {
-                return Err(missing(Slot::HdrColor));
+                return Err(Error::TargetsChanged {
+                    node: LABEL,
+                    what: "size",
+                });
             }
             self.copy.encode(encoder, targets, "copy", width, height);
         }
