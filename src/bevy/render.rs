@@ -192,5 +192,6 @@ pub(crate) fn record_noise_stats(cx: Res<SfumatoRenderContext>, stats: Res<Sfuma
     let mut s = stats.lock();
     s.noise_volume = cx.noise.is_some();
     s.noise_bytes = cx.noise.as_ref().map_or(0, |n| n.bytes());
+    s.pipelines_compiled = cx.composer.as_ref().map_or(0, |c| c.pipelines_created());
     s.frames += 1;
 }

@@ -9,7 +9,7 @@ use crate::node::NodeStats;
 /// One wired effect's share of [`SfumatoStatsSnapshot`].
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct EffectStats {
-    /// The effect's [`super::SfumatoEffect::LABEL`].
+    /// The effect's [`crate::effects::Effect::NAME`].
     pub label: &'static str,
     /// Views (cameras) that carry the effect's settings this frame.
     pub views: usize,
@@ -34,6 +34,9 @@ pub struct SfumatoStatsSnapshot {
     pub noise_bytes: u64,
     /// Frames rendered since the plugin started.
     pub frames: u64,
+    /// Pipelines compiled by the plugin's shared composer (one per device): every view of an
+    /// effect uses the same pipelines, so a second camera with the same settings adds none.
+    pub pipelines_compiled: u64,
 }
 
 impl SfumatoStatsSnapshot {
@@ -42,7 +45,8 @@ impl SfumatoStatsSnapshot {
         self.effects.iter().find(|e| e.label == label)
     }
 
-    /// Pipelines over all effects.
+    /// Pipelines the nodes hold over all effects (a pipeline shared by two views counts twice;
+    /// [`SfumatoStatsSnapshot::pipelines_compiled`] counts it once).
     pub fn pipelines(&self) -> usize {
         self.effects.iter().map(|e| e.node.pipelines).sum()
     }

@@ -9,6 +9,7 @@ use bevy_ecs::component::Component;
 use super::volume::{NoiseVolume, NoiseVolumeDesc};
 use crate::error::{Error, Result};
 use crate::fullscreen::workgroups_2d;
+use crate::bind_cache::BindCache;
 use crate::node::{
     compute_pass, EffectNode, FrameTargets, NodeStats, PipelineCache, PipelineKey, PrepareContext,
     Slot,
@@ -132,7 +133,7 @@ pub struct NoiseProbeNode {
     volume: Option<Arc<NoiseVolume>>,
     pipelines: PipelineCache<wgpu::ComputePipeline>,
     uniform: Option<wgpu::Buffer>,
-    bind: Option<(wgpu::TextureView, PipelineKey, wgpu::BindGroup)>,
+    bind: BindCache<(wgpu::TextureView, PipelineKey), wgpu::BindGroup>,
     key: Option<PipelineKey>,
 }
 
@@ -156,7 +157,7 @@ impl NoiseProbeNode {
             volume,
             pipelines: PipelineCache::default(),
             uniform: None,
-            bind: None,
+            bind: BindCache::default(),
             key: None,
         })
     }
@@ -242,13 +243,14 @@ impl EffectNode for NoiseProbeNode {
         };
         let device = cx.device;
         let composer = &mut *cx.composer;
+        // compiled once per device (shared by every probe node through the composer)
         let pipeline = self.pipelines.get_or_try_insert(key.clone(), |k| {
-            composer.compute_pipeline(
+            composer.pipeline(
                 device,
                 "wgsl/noise/probe.wgsl",
                 include_str!("../../wgsl/noise/probe.wgsl"),
                 &k.defs,
-                "sfumato noise probe",
+                "main",
             )
         })?;
         let uniform = self.uniform.get_or_insert_with(|| {
@@ -269,35 +271,35 @@ impl EffectNode for NoiseProbeNode {
             size: [targets.width(), targets.height()],
         };
         cx.queue.write_buffer(uniform, 0, bytemuck::bytes_of(&u));
-        let stale = !matches!(&self.bind, Some((v, k, _)) if v == targets.color() && *k == key);
-        if stale {
-            let mut entries = vec![
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: uniform.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: wgpu::BindingResource::TextureView(targets.color()),
-                },
-            ];
-            if let Some(vol) = &self.volume {
-                entries.push(wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: wgpu::BindingResource::TextureView(vol.view()),
-                });
-                entries.push(wgpu::BindGroupEntry {
-                    binding: 3,
-                    resource: wgpu::BindingResource::Sampler(vol.sampler()),
-                });
-            }
-            let bg = device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("sfumato noise probe"),
-                layout: &pipeline.get_bind_group_layout(0),
-                entries: &entries,
-            });
-            self.bind = Some((targets.color().clone(), key.clone(), bg));
-        }
+        let volume = &self.volume;
+        self.bind
+            .get_or_try_insert((targets.color().clone(), key.clone()), |(color, _)| {
+                let mut entries = vec![
+                    wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: uniform.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 1,
+                        resource: wgpu::BindingResource::TextureView(color),
+                    },
+                ];
+                if let Some(vol) = volume {
+                    entries.push(wgpu::BindGroupEntry {
+                        binding: 2,
+                        resource: wgpu::BindingResource::TextureView(vol.view()),
+                    });
+                    entries.push(wgpu::BindGroupEntry {
+                        binding: 3,
+                        resource: wgpu::BindingResource::Sampler(vol.sampler()),
+                    });
+                }
+                Ok::<_, Error>(device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("sfumato noise probe"),
+                    layout: &pipeline.get_bind_group_layout(0),
+                    entries: &entries,
+                }))
+            })?;
         self.key = Some(key);
         Ok(())
     }
@@ -307,24 +309,20 @@ impl EffectNode for NoiseProbeNode {
         encoder: &mut wgpu::CommandEncoder,
         targets: &FrameTargets<'_>,
     ) -> Result<()> {
-        let missing = Error::MissingInput {
+        let key = self.key.as_ref().ok_or(Error::NotPrepared {
             node: "noise_probe",
-            slot: Slot::HdrColor,
-        };
-        let key = self.key.as_ref().ok_or(missing)?;
-        let pipeline = self.pipelines.get(key).ok_or(Error::MissingInput {
-            node: "noise_probe",
-            slot: Slot::HdrColor,
         })?;
-        let bg = match &self.bind {
-            Some((v, k, bg)) if v == targets.color() && k == key => bg,
-            _ => {
-                return Err(Error::MissingInput {
-                    node: "noise_probe",
-                    slot: Slot::HdrColor,
-                })
-            }
+        let changed = Error::TargetsChanged {
+            node: "noise_probe",
+            what: "color view or format",
         };
+        let pipeline = self.pipelines.get(key).ok_or(Error::NotPrepared {
+            node: "noise_probe",
+        })?;
+        let bg = self
+            .bind
+            .get(&(targets.color().clone(), key.clone()))
+            .ok_or(changed)?;
         let [x, y, z] = workgroups_2d(targets.width(), targets.height());
         compute_pass(encoder, targets, "noise_probe", |pass| {
             pass.set_pipeline(pipeline);
