@@ -290,6 +290,36 @@ impl Harness {
             .map(|m| m.value)
     }
 
+    /// A second HDR camera rendering the same scene into its own image.
+    fn second_camera(&mut self) -> Entity {
+        let mut image =
+            Image::new_target_texture(SIZE, SIZE, wgpu::TextureFormat::Rgba16Float, None);
+        image.texture_descriptor.usage |= wgpu::TextureUsages::COPY_SRC;
+        let handle: Handle<Image> = self
+            .app
+            .world_mut()
+            .resource_mut::<Assets<Image>>()
+            .add(image);
+        self.app
+            .world_mut()
+            .spawn((
+                Camera3d::default(),
+                Camera {
+                    order: 1,
+                    ..Default::default()
+                },
+                RenderTarget::Image(handle.into()),
+                Hdr,
+                Msaa::Off,
+                Tonemapping::None,
+                DebandDither::Disabled,
+                CameraMainTextureUsages::default().with(wgpu::TextureUsages::COPY_DST),
+                Transform::default(),
+                DrawSquare,
+            ))
+            .id()
+    }
+
     fn camera(&mut self) -> EntityWorldMut<'_> {
         self.app.world_mut().entity_mut(self.camera)
     }
@@ -384,6 +414,19 @@ fn bevy_glow_brightens_around_emissive_and_prunes() {
     assert!(ms.is_finite() && ms > 0.0, "glow GPU time {ms}");
     let max = glow.iter().flatten().fold(0f32, |m, v| m.max(*v));
     assert!(max <= 65504.0, "bounded: {max}");
+
+    // A second camera with the same glow: a second node, no pipeline compiled again (one
+    // pipeline cache per device, shared by every view).
+    let compiled = s.pipelines_compiled;
+    assert!(compiled > 0, "glow's pipelines come from the shared cache: {s:?}");
+    let second = h.second_camera();
+    h.app.world_mut().entity_mut(second).insert(Glow::NATURAL);
+    let _ = h.render();
+    let s2 = h.stats();
+    let g2 = s2.effect("glow").expect("glow stats");
+    assert_eq!((g2.views, g2.nodes), (2, 2), "{g2:?}");
+    assert_eq!(s2.pipelines_compiled, compiled, "{s2:?}");
+    h.app.world_mut().entity_mut(second).despawn();
 
     // Removing the component drops the node again.
     h.camera().remove::<Glow>();
