@@ -24,9 +24,7 @@ use glam::DVec3;
 use sfumato::context::HeadlessContext;
 use sfumato::effects::fog::synthetic::{street_lights, write_depth, Projection, SyntheticFrame};
 use sfumato::effects::fog::{Fog, FogNode};
-use sfumato::effects::glow::{
-    bench_scene, BloomFusion, Glow, GlowNode, BASE_FUSION, DEFAULT_FUSION, SIX_HALVED,
-};
+use sfumato::effects::glow::{bench_scene, Glow, GlowNode};
 use sfumato::harness::{ClockWarmer, GpuTimer, Offscreen, TimingStats};
 use sfumato::node::{compute_pass, run_nodes, EffectNode, FrameTargets, PrepareContext};
 use sfumato::noise::{NoiseVolume, NoiseVolumeDesc};
@@ -159,14 +157,8 @@ impl Rig<'_> {
     }
 }
 
-/// The bloom variants `--quick` times: the default, the 6-level default before it (`six`), and
-/// the default without `first_box_small` and with the tail chain.
-const QUICK_GLOW: [&str; 4] = [
-    "natural",
-    "six",
-    "mm512_m5_bilinear_u1",
-    "mm512_m5_bilinear_u1_tc_fbs",
-];
+/// The bloom rows `--quick` times: the default.
+const QUICK_GLOW: [&str; 1] = ["natural"];
 
 fn main() -> sfumato::Result<()> {
     let args = support::args::parse("usage: overhead [--size WxH] [--effects glow,fog] [--quick]");
@@ -659,8 +651,8 @@ fn main() -> sfumato::Result<()> {
     }
 
     // 4. the bloom: node time (no per-pass timestamps) and each dispatch between its own
-    // timestamps (serialised: their sum exceeds the node time), 6 and 3 levels, the fused
-    // chain (default) and one dispatch per level and direction
+    // timestamps (serialised: their sum exceeds the node time), the default and other level
+    // counts
     pristine.upload(&ctx.queue, &scene);
     let three = Glow {
         mips: 3,
@@ -676,75 +668,30 @@ fn main() -> sfumato::Result<()> {
         mips: 2,
         ..Glow::NATURAL
     };
-    // (the other fusions' and per-pass variants' rows: docs/bench/overhead_efece87.csv; the
-    // `p_gridpairs`, `notailunroll`, `tall*`, `tail4` and `deep*` rows:
-    // docs/bench/overhead_b11f584.csv)
-    // the 6-level chain from a halved target and its fusion before `bilinear_means`,
-    // `chain_u1` and `first_box_small` (the default until 2026-12-21)
-    let six = SIX_HALVED;
-    let bilinear = BASE_FUSION.with_bilinear_means(true);
-    let bilinear_tsb = bilinear.with_tent_2x(true).with_sanitize_bits(true);
-    // max_mip_dimension 512 (f = 4 at 1920×1080): 6 or 5 levels, FIRST_BOX's loads or its
-    // bilinear samples
+    // (the rows of the fusions and per-pass variants that lost, `six*`, `mm512_*_bilinear*`,
+    // `*_cb`, `*_fbs`, `*_tc*`, `*_unfused`: docs/bench/overhead_efece87.csv,
+    // docs/bench/overhead_b11f584.csv and BENCHMARKS.md, measured at commits where they still
+    // build, the last being 85532a6)
+    // max_mip_dimension 512 (f = 4 at 1920×1080) with 4 or 6 levels (the default has 5)
     let m512 = |mips: u32| Glow {
         max_mip_dimension: Some(512),
         mips,
         ..Glow::NATURAL
     };
-    // (its up chain ending at U_1: one dispatch fewer)
-    let bilinear_u1 = BloomFusion {
-        chain_u1: true,
-        ..bilinear
-    };
-    // the composite from point loads of U_1, 4×4 pixels an invocation
-    let cb = BASE_FUSION.with_composite_block(true);
-    let bilinear_cb = bilinear.with_composite_block(true);
-    let bilinear_u1_cb = bilinear_u1.with_composite_block(true);
-    // down1 on 8×8 outputs a workgroup (first_box_small); with the tail chain (tail4-5 and
-    // up3-1 in one dispatch)
-    let fbs = bilinear.with_first_box_small(true);
-    let u1_fbs = bilinear_u1.with_first_box_small(true);
-    let tc_fbs = u1_fbs.with_tail_chain(true);
     let variants = [
-        ("mm512_m5_bilinear_fbs", m512(5), fbs, false),
-        ("mm512_m5_bilinear_u1_fbs", m512(5), u1_fbs, false),
-        ("mm512_m4_bilinear_u1_fbs", m512(4), u1_fbs, false),
-        ("mm512_m5_bilinear_u1_tc_fbs", m512(5), tc_fbs, false),
-        ("six_cb", six, cb, false),
-        ("six_bilinear_cb", six, bilinear_cb, false),
-        ("mm512_m5_bilinear_cb", m512(5), bilinear_cb, false),
-        ("mm512_m4_bilinear_cb", m512(4), bilinear_cb, false),
-        ("mm512_m5_bilinear_u1_cb", m512(5), bilinear_u1_cb, false),
-        ("mm512", m512(6), BASE_FUSION, false),
-        ("mm512_bilinear", m512(6), bilinear, false),
-        ("mm512_m5", m512(5), BASE_FUSION, false),
-        ("mm512_m5_bilinear", m512(5), bilinear, false),
-        ("mm512_m4_bilinear", m512(4), bilinear, false),
-        ("mm512_m5_bilinear_u1", m512(5), bilinear_u1, false),
-        ("natural", Glow::NATURAL, DEFAULT_FUSION, false),
-        ("natural_unfused", Glow::NATURAL, BloomFusion::NONE, false),
-        ("six", six, BASE_FUSION, false),
-        ("six_bilinear", six, bilinear, false),
-        (
-            "six_bilinear_tall",
-            six,
-            bilinear.with_first_tall(true),
-            false,
-        ),
-        ("six_bilinear_tent2x_sanbits", six, bilinear_tsb, false),
-        ("mips1", one, DEFAULT_FUSION, false),
-        ("mips2", two, DEFAULT_FUSION, false),
-        ("mips3", three, DEFAULT_FUSION, false),
-        ("mips3_unfused", three, BloomFusion::NONE, false),
+        ("natural", Glow::NATURAL),
+        ("mm512_m4", m512(4)),
+        ("mm512_m6", m512(6)),
+        ("mips1", one),
+        ("mips2", two),
+        ("mips3", three),
     ];
-    for (kind, g, fusion, manual) in variants
+    for (kind, g) in variants
         .into_iter()
         .filter(|(kind, ..)| want("glow") && keep(kind))
     {
         for dispatch_timing in [false, true] {
-            let mut node = GlowNode::new(g)?;
-            node.set_fusion(fusion);
-            node.set_probe_manual_loads(manual);
+            let node = GlowNode::new(g)?;
             let mut nodes: Vec<Box<dyn EffectNode>> = vec![Box::new(node)];
             let stats = rig.time(
                 &mut composer,
@@ -764,31 +711,12 @@ fn main() -> sfumato::Result<()> {
     }
     // 5. the steady-state cost per node: `k` encodes of one node under one node scope
     // (`Repeat`), its time / k against k = 1, for the default bloom and the fastest copy
-    for (kind, g, fusion) in [
-        ("natural", Glow::NATURAL, DEFAULT_FUSION),
-        ("natural_unfused", Glow::NATURAL, BloomFusion::NONE),
-        ("six", six, BASE_FUSION),
-        ("six_bilinear", six, bilinear),
-        ("six_bilinear_tent2x_sanbits", six, bilinear_tsb),
-        ("mm512_m5_bilinear", m512(5), bilinear),
-        ("mm512_m4_bilinear", m512(4), bilinear),
-        ("mm512_m5_bilinear_u1", m512(5), bilinear_u1),
-        ("six_cb", six, cb),
-        ("six_bilinear_cb", six, bilinear_cb),
-        ("mm512_m5_bilinear_cb", m512(5), bilinear_cb),
-        ("mm512_m4_bilinear_cb", m512(4), bilinear_cb),
-        ("mm512_m5_bilinear_u1_cb", m512(5), bilinear_u1_cb),
-        ("mm512_m5_bilinear_fbs", m512(5), fbs),
-        ("mm512_m5_bilinear_u1_fbs", m512(5), u1_fbs),
-        ("mm512_m4_bilinear_u1_fbs", m512(4), u1_fbs),
-        ("mm512_m5_bilinear_u1_tc_fbs", m512(5), tc_fbs),
-    ]
-    .into_iter()
-    .filter(|(kind, ..)| want("glow") && keep(kind))
+    for (kind, g) in [("natural", Glow::NATURAL), ("mm512_m6", m512(6))]
+        .into_iter()
+        .filter(|(kind, ..)| want("glow") && keep(kind))
     {
         for k in [1u32, 20] {
-            let mut node = GlowNode::new(g)?;
-            node.set_fusion(fusion);
+            let node = GlowNode::new(g)?;
             let mut nodes: Vec<Box<dyn EffectNode>> = vec![Box::new(Repeat { inner: node, k })];
             let stats = rig.time(&mut composer, &mut nodes, &mut warm, true, false, false)?;
             print(&format!("glow_{kind}_x{k}_per_node"), &per_node(&stats, k));

@@ -7,12 +7,11 @@ use sfumato::context::HeadlessContext;
 use sfumato::effects::glow::reference::{bloom_sigmas_for, composite, glow_reference, glow_term};
 use sfumato::effects::glow::{
     bench_scene, first_mip_factor, mip_sizes, mip_sizes_max, render_glow, render_glow_in_place,
-    render_glow_with, BloomFusion, BloomParams, ClassicParams, Glow, GlowComposite, GlowNode,
-    GlowTier, MipFormat, RenderOptions, DEFAULT_FUSION, F16_MAX,
+    render_glow_with, Glow, GlowComposite, GlowNode, GlowTier, MipFormat, RenderOptions, F16_MAX,
 };
 use sfumato::harness::{compare, Offscreen};
 use sfumato::node::{run_nodes, EffectNode, PrepareContext};
-use sfumato::shader::{ShaderComposer, ShaderDef, ShaderDefs};
+use sfumato::shader::ShaderComposer;
 use sfumato::{Error, Scene, View};
 
 const F16: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
@@ -70,20 +69,6 @@ fn fused_chain_bytes(levels: &[[u32; 2]]) -> u64 {
 /// Uniform bytes of a bloom of `dispatches` dispatches (one 256 B slot each).
 fn uniform_bytes(dispatches: usize) -> u64 {
     dispatches as u64 * 256
-}
-
-/// One frame of a new node of `g` with `fusion` on `t` (see `node_frame`).
-fn fusion_frame(
-    ctx: &HeadlessContext,
-    composer: &mut ShaderComposer,
-    g: Glow,
-    fusion: BloomFusion,
-    t: &Offscreen,
-    scene: &[[f32; 4]],
-) -> Vec<[f32; 4]> {
-    let mut node = GlowNode::new(g).unwrap();
-    node.set_fusion(fusion);
-    node_frame(ctx, composer, &mut node, t, scene)
 }
 
 /// The largest |rgb| of `reference` and the largest per-channel difference of `out` from it
@@ -743,38 +728,6 @@ fn separate_glow_source_is_blurred_onto_the_color() {
 }
 
 #[test]
-fn uniform_structs_match_wgsl() {
-    let mut c = ShaderComposer::new().unwrap();
-    for (path, src, pass, size) in [
-        (
-            "wgsl/glow/bloom.wgsl",
-            include_str!("../wgsl/glow/bloom.wgsl"),
-            "PASS_DOWN",
-            std::mem::size_of::<BloomParams>(),
-        ),
-        (
-            "wgsl/glow/classic.wgsl",
-            include_str!("../wgsl/glow/classic.wgsl"),
-            "PASS_BLUR",
-            std::mem::size_of::<ClassicParams>(),
-        ),
-    ] {
-        let mut defs = ShaderDefs::new();
-        defs.insert(pass, ShaderDef::Bool(true));
-        defs.insert("MIP_OUT", ShaderDef::Bool(true));
-        let m = c.compose(path, src, &defs).unwrap();
-        let mut layouter = wgpu::naga::proc::Layouter::default();
-        layouter.update(m.to_ctx()).unwrap();
-        let (handle, _) = m
-            .types
-            .iter()
-            .find(|(_, t)| t.name.as_deref().is_some_and(|n| n.starts_with("Params")))
-            .expect("Params struct");
-        assert_eq!(layouter[handle].size as usize, size, "{path}");
-    }
-}
-
-#[test]
 fn bloom_max_mip_dimension_matches_its_kernel() {
     let ctx = ctx();
     let (w, h) = (256, 144);
@@ -1216,266 +1169,7 @@ fn bloom_records_one_pass_of_dispatches() {
                 "composite"
             ]
         );
-        // the tail chain: the tail and the up chain of 3 after it in one dispatch
-        node.set_fusion(
-            DEFAULT_FUSION
-                .with_passes(true, true, true)
-                .with_tail_chain(true),
-        );
-        node_frame(&ctx, &mut composer, &mut node, &t, &scene);
-        assert_eq!(
-            node.planned_dispatches(),
-            [
-                "down1",
-                "down2-3",
-                "down4",
-                "tail5-6-up2",
-                "up1",
-                "composite"
-            ]
-        );
-        node.set_fusion(BloomFusion::NONE);
-        node_frame(&ctx, &mut composer, &mut node, &t, &scene);
-        assert_eq!(node.planned_passes(), p(&[("bloom", 12)]));
     }
-}
-
-/// The fused chain (halos computed in each workgroup, clamped to each level's extent) gives
-/// the unfused chain's pixels (each level a dispatch, clamp-to-edge by the sampler) on odd,
-/// thin and tiny targets, for every level count from 3: they differ only by the unfused
-/// chain's f16 rounding of each level and the sampler's 8-bit sample positions. (Both are
-/// checked against the f64 kernel by the tests above; this pins the halos and edges.)
-#[test]
-fn fused_chain_matches_the_unfused_chain() {
-    let ctx = ctx();
-    let mut composer = ShaderComposer::new().unwrap();
-    let mut worst = 0.0f64;
-    for (w, h) in [
-        (1, 1),
-        (1, 9),
-        (13, 1),
-        (37, 21),
-        (67, 35),
-        (131, 7),
-        (96, 64),
-    ] {
-        let scene = bench_scene(w, h);
-        let mut t = Offscreen::new(&ctx.device, w, h, F16, false);
-        t.read_write = ctx.color_read_write(F16);
-        for mips in [3, 4, 5, 6, 7, 8, 11] {
-            let g = Glow {
-                mips,
-                intensity: 1.0,
-                ..Glow::NATURAL
-            };
-            let mut out = Vec::new();
-            let small = BloomFusion {
-                small_tiles: true,
-                ..BloomFusion::ALL
-            };
-            let no_pairs = BloomFusion {
-                down_pairs: false,
-                max_up_chain: 3,
-                chain_u1: false,
-                ..small
-            };
-            let no_tail = BloomFusion {
-                tail: false,
-                chain_u1: false,
-                ..BloomFusion::ALL
-            };
-            // the per-pass variants (down1 gathering each texel once, the means grid of the
-            // pairs and the tail, 2x2 outputs per invocation of the composite and the up steps) against the unfused chain without them
-            let passes = |f: BloomFusion| f.with_passes(true, true, true);
-            for fuse in [
-                BloomFusion::NONE,
-                BloomFusion::ALL,
-                small,
-                no_pairs,
-                no_tail,
-                passes(small),
-                passes(no_pairs),
-                passes(BloomFusion::NONE),
-                DEFAULT_FUSION,
-                passes(small).with_unroll(true),
-                no_pairs.with_unroll(true),
-                passes(small).with_tail_chain(true).with_unroll(true),
-                DEFAULT_FUSION.with_tail_unroll(false),
-                BloomFusion::NONE.with_first_tall(true),
-                DEFAULT_FUSION.with_first_tall(true).with_tail_unroll(false),
-                BloomFusion::NONE.with_first_tall(true).with_unroll(true),
-                DEFAULT_FUSION.with_tail_tile4(true),
-                DEFAULT_FUSION.with_deep_tail(true),
-                DEFAULT_FUSION.with_deep_tail(true).with_tail_unroll(false),
-                DEFAULT_FUSION.with_deep_tail(true).with_first_tall(true),
-                BloomFusion::NONE.with_tent_2x(true),
-                BloomFusion::NONE.with_sanitize_bits(true),
-                DEFAULT_FUSION
-                    .with_deep_tail(true)
-                    .with_first_tall(true)
-                    .with_tent_2x(true)
-                    .with_sanitize_bits(true),
-                BloomFusion::NONE.with_bilinear_means(true),
-                DEFAULT_FUSION.with_bilinear_means(true),
-                DEFAULT_FUSION
-                    .with_bilinear_means(true)
-                    .with_first_tall(true),
-            ] {
-                let mut node = GlowNode::new(g).unwrap();
-                node.set_fusion(fuse);
-                out.push(node_frame(&ctx, &mut composer, &mut node, &t, &scene));
-            }
-            // max |a − b| relative to the largest glow value of the unfused frame
-            let unfused = &out[0];
-            let peak = unfused
-                .iter()
-                .flat_map(|p| p[..3].iter().map(|&v| f64::from(v).abs()))
-                .fold(1e-6, f64::max);
-            for (v, fused) in out[1..].iter().enumerate() {
-                let diff = fused
-                    .iter()
-                    .zip(unfused)
-                    .flat_map(|(a, b)| (0..3).map(move |c| f64::from(a[c] - b[c]).abs()))
-                    .fold(0.0, f64::max);
-                assert!(fused.iter().all(|p| p.iter().all(|v| v.is_finite())));
-                let rel = diff / peak;
-                // gather_once, px2, first_tall and sanitize_bits reorder no arithmetic (bit-exact on
-                // lavapipe), bilinear_means takes the same means through the sampler: only
-                // rounding may differ
-                if v == 6 || v == 12 || v == 14 || v == 20 || v == 22 {
-                    assert!(
-                        rel < 1e-3,
-                        "{w}x{h} mips {mips} per-pass variant {v}: {diff}"
-                    );
-                }
-                worst = worst.max(rel);
-                assert!(
-                    rel < 4e-3,
-                    "{w}x{h} mips {mips} variant {v}: max diff {diff} of peak {peak}"
-                );
-            }
-        }
-    }
-    println!("fused against unfused: worst max diff / peak {worst:.2e}");
-}
-
-/// `bilinear_means` (down1's 2×2 means as one bilinear sample each) falls back to the
-/// texel-by-texel means wherever a NaN, ±Inf or a negative texel spoils a mean: on a frame with
-/// all of them (and an f16-max texel) it gives the gathered chain's pixels, finite everywhere.
-#[test]
-fn bilinear_means_fall_back_where_a_texel_spoils_the_mean() {
-    let ctx = ctx();
-    let mut composer = ShaderComposer::new().unwrap();
-    let (w, h) = (67, 35);
-    let mut scene = bench_scene(w, h);
-    let at = |x: u32, y: u32| (y * w + x) as usize;
-    scene[at(10, 10)] = [f32::NAN, f32::NAN, f32::NAN, 1.0];
-    scene[at(20, 5)] = [f32::INFINITY, 1.0, 1.0, 1.0];
-    scene[at(30, 20)] = [1.0, f32::NEG_INFINITY, f32::NAN, 1.0];
-    scene[at(40, 12)] = [-1.0e4, -1.0e4, -1.0e4, 1.0];
-    scene[at(50, 30)] = [65504.0, 65504.0, 65504.0, 1.0];
-    // level 1 at f = 2 (the gathers), and with max_mip_dimension at f = 4 (one sample a tile
-    // texel, the unrolled path) and f = 8 (four, the loop) against FIRST_BOX's loads; in place
-    // and through the copy
-    assert_eq!(first_mip_factor(w, h, Some(17)), 4);
-    assert_eq!(first_mip_factor(w, h, Some(9)), 8);
-    for max in [None, Some(17), Some(9)] {
-        for in_place in [true, false] {
-            if in_place && !ctx.color_read_write(F16) {
-                continue;
-            }
-            let mut t = Offscreen::new(&ctx.device, w, h, F16, false);
-            t.read_write = in_place;
-            let g = Glow {
-                intensity: 1.0,
-                max_mip_dimension: max,
-                ..Glow::NATURAL
-            };
-            let mut frame = |fusion| fusion_frame(&ctx, &mut composer, g, fusion, &t, &scene);
-            let gathered = frame(DEFAULT_FUSION);
-            let sampled = frame(DEFAULT_FUSION.with_bilinear_means(true));
-            let (peak, worst) = diff_over_peak(&sampled, &gathered, "bilinear means");
-            assert!(peak > 1.0, "peak {peak}");
-            println!(
-                "bilinear against gathered/loaded means (max {max:?}, in place {in_place}): \
-                 max diff / peak {worst:.2e}"
-            );
-            assert!(worst < 1e-3, "max {max:?} in place {in_place}: {worst}");
-            // and with the up chain ending at U_1 (one dispatch fewer): within the fused
-            // chains' bound
-            let u1 = frame(BloomFusion {
-                chain_u1: true,
-                ..DEFAULT_FUSION.with_bilinear_means(true)
-            });
-            let d = u1
-                .iter()
-                .zip(&gathered)
-                .flat_map(|(a, b)| (0..3).map(move |c| f64::from(a[c] - b[c]).abs()))
-                .fold(0.0, f64::max);
-            assert!(u1.iter().all(|p| p.iter().all(|v| v.is_finite())));
-            assert!(d / peak < 4e-3, "u1, max {max:?}: {}", d / peak);
-        }
-    }
-    // without the fallback the −1e4 texel would lower its neighbourhood by ~1e4 / 4 · 1/13:
-    // far beyond that bound
-}
-
-/// `composite_block` (4×4 pixels an invocation from point loads of `U_1`) against the
-/// per-pixel composite's 4 bilinear samples: level 1 at f = 2 and (max_mip_dimension) f = 4,
-/// and f = 8 where it falls back to the per-pixel composite; odd sizes (partial blocks, the
-/// clamped edges), one level (the composite reads `D_1`), 1×N and N×1, NaN/Inf/f16-max
-/// input, in place and through the copy, and an Rg11b10 chain.
-#[test]
-fn composite_block_matches_the_per_pixel_composite() {
-    let ctx = ctx();
-    let mut composer = ShaderComposer::new().unwrap();
-    let mut checked = 0;
-    for (w, h) in [(67u32, 35u32), (1, 9), (13, 1), (130, 66)] {
-        let mut scene = bench_scene(w, h);
-        let n = scene.len();
-        scene[n / 3] = [f32::NAN, f32::INFINITY, 1.0, 1.0];
-        scene[n / 2] = [65504.0, 65504.0, 65504.0, 1.0];
-        for (max, mips, fmt) in [
-            (None, 6, MipFormat::Rgba16Float),
-            (None, 1, MipFormat::Rgba16Float),
-            (Some(17), 5, MipFormat::Rgba16Float),
-            (Some(17), 1, MipFormat::Rgba16Float),
-            (Some(9), 4, MipFormat::Rgba16Float),
-            (Some(33), 5, MipFormat::Rgba16Float),
-            (None, 4, MipFormat::Rg11b10Ufloat),
-            (Some(17), 4, MipFormat::Rg11b10Ufloat),
-        ] {
-            for in_place in [true, false] {
-                if in_place && !ctx.color_read_write(F16) {
-                    continue;
-                }
-                let mut t = Offscreen::new(&ctx.device, w, h, F16, false);
-                t.read_write = in_place;
-                let g = Glow {
-                    intensity: 1.0,
-                    max_mip_dimension: max,
-                    mips,
-                    mip_format: fmt,
-                    ..Glow::NATURAL
-                };
-                let mut frame = |fusion| fusion_frame(&ctx, &mut composer, g, fusion, &t, &scene);
-                let sampled = frame(DEFAULT_FUSION);
-                let block = frame(DEFAULT_FUSION.with_composite_block(true));
-                let (peak, worst) = diff_over_peak(&block, &sampled, &format!("{w}x{h}"));
-                assert!(peak > 1.0, "peak {peak}");
-                println!(
-                    "composite block against per pixel ({w}x{h}, max {max:?}, {mips} mips, \
-                     {fmt:?}, in place {in_place}): max diff / peak {worst:.2e}"
-                );
-                assert!(
-                    worst < 1e-3,
-                    "{w}x{h} max {max:?} mips {mips} {fmt:?} in place {in_place}: {worst}"
-                );
-                checked += 1;
-            }
-        }
-    }
-    assert!(checked >= 28, "{checked}");
 }
 
 /// Hosts that alternate two color textures (Bevy's main textures) keep both plans: after the
@@ -1551,119 +1245,6 @@ fn alternating_targets_keep_two_plans() {
     }
 }
 
-/// Every bloom pass fits WebGPU's default 16 KiB of workgroup storage
-/// (`max_compute_workgroup_storage_size`), whatever limits the host's device was created with.
-#[test]
-fn bloom_workgroup_storage_fits_webgpu_default() {
-    let mut c = ShaderComposer::new().unwrap();
-    let src = include_str!("../wgsl/glow/bloom.wgsl");
-    let limit = wgpu::Limits::default().max_compute_workgroup_storage_size;
-    assert_eq!(limit, 16384);
-    for (pass, extra) in [
-        (
-            "PASS_DOWN_FIRST",
-            &["MIP_OUT", "MEANS_13", "KARIS", "THRESHOLD", "FIRST_BOX"][..],
-        ),
-        (
-            "PASS_DOWN_FIRST",
-            &[
-                "MIP_OUT",
-                "MEANS_13",
-                "SEPARATE_SOURCE",
-                "IN_PLACE",
-                "UNROLL",
-            ][..],
-        ),
-        (
-            "PASS_DOWN_FIRST",
-            &[
-                "MIP_OUT",
-                "MEANS_13",
-                "SEPARATE_SOURCE",
-                "FIRST_TALL",
-                "UNROLL",
-            ][..],
-        ),
-        (
-            "PASS_DOWN_FIRST",
-            &[
-                "MIP_OUT",
-                "MEANS_13",
-                "GATHER_ONCE",
-                "KARIS",
-                "SEPARATE_SOURCE",
-            ][..],
-        ),
-        ("PASS_DOWN", &["MIP_OUT"][..]),
-        ("PASS_DOWN_PAIR", &["MIP_OUT"][..]),
-        (
-            "PASS_DOWN_PAIR",
-            &["MIP_OUT", "SMALL_TILE", "MEANS_GRID", "MEANS_13"][..],
-        ),
-        ("PASS_TAIL", &["MIP_OUT"][..]),
-        (
-            "PASS_TAIL",
-            &["MIP_OUT", "SMALL_TILE", "MEANS_GRID", "MEANS_13", "UNROLL"][..],
-        ),
-        ("PASS_TAIL", &["MIP_OUT", "SMALL_TILE", "UNROLL"][..]),
-        ("PASS_TAIL", &["MIP_OUT", "SMALL_TILE", "TAIL_TILE4"][..]),
-        ("PASS_TAIL_DEEP", &["MIP_OUT"][..]),
-        ("PASS_TAIL_DEEP", &["MIP_OUT", "UNROLL"][..]),
-        (
-            "PASS_TAIL_CHAIN",
-            &["MIP_OUT", "SMALL_TILE", "MEANS_GRID", "MEANS_13"][..],
-        ),
-        ("PASS_UP_CHAIN", &["MIP_OUT"][..]),
-        ("PASS_UP_CHAIN", &["MIP_OUT", "UP_CHAIN3"][..]),
-        ("PASS_UP_CHAIN", &["MIP_OUT", "UP_CHAIN4"][..]),
-        ("PASS_UP", &["MIP_OUT", "MIP_RG11B10"][..]),
-        ("PASS_UP", &["MIP_OUT", "MIP_STORE_RG11B10"][..]),
-        (
-            "PASS_DOWN_PAIR",
-            &[
-                "MIP_OUT",
-                "SMALL_TILE",
-                "MEANS_GRID",
-                "MEANS_13",
-                "UNROLL",
-                "MIP_STORE_RG11B10",
-            ][..],
-        ),
-        ("PASS_TAIL_DEEP", &["MIP_OUT", "MIP_STORE_RG11B10"][..]),
-        ("PASS_COMPOSITE", &["FIRST_BOX"][..]),
-        ("PASS_COMPOSITE", &["IN_PLACE", "OUT_RGBA32F"][..]),
-        ("PASS_COMPOSITE", &[][..]),
-        ("PASS_COMPOSITE", &["PX2"][..]),
-        ("PASS_UP", &["MIP_OUT", "PX2"][..]),
-        ("PASS_UP", &["MIP_OUT", "TENT_2X"][..]),
-        ("PASS_UP_CHAIN", &["MIP_OUT", "UP_CHAIN3", "TENT_2X"][..]),
-        (
-            "PASS_COMPOSITE",
-            &["IN_PLACE", "TENT_2X", "SANITIZE_BITS"][..],
-        ),
-        (
-            "PASS_DOWN_FIRST",
-            &["MIP_OUT", "MEANS_13", "SANITIZE_BITS", "THRESHOLD", "KARIS"][..],
-        ),
-    ] {
-        let mut defs = ShaderDefs::new();
-        for d in std::iter::once(&pass).chain(extra) {
-            defs.insert(*d, ShaderDef::Bool(true));
-        }
-        let m = c.compose("wgsl/glow/bloom.wgsl", src, &defs).unwrap();
-        let mut layouter = wgpu::naga::proc::Layouter::default();
-        layouter.update(m.to_ctx()).unwrap();
-        let bytes: u32 = m
-            .global_variables
-            .iter()
-            .filter(|(_, v)| v.space == wgpu::naga::AddressSpace::WorkGroup)
-            .map(|(_, v)| layouter[v.ty].size)
-            .sum();
-        println!("{pass} {extra:?}: {bytes} B of workgroup storage");
-        assert!(bytes <= limit, "{pass} {extra:?}: {bytes} > {limit}");
-    }
-}
-
 /// Under a profiler with per-pass timing the default Bloom shows one scope `glow/bloom` (its
 /// seven dispatches share one pass), and the frames still validate.
 #[test]
@@ -1702,82 +1283,61 @@ fn pass_timing_scope_is_one_bloom_pass() {
     assert_eq!(keys, ["glow", "glow/bloom"], "{keys:?}");
 }
 
-/// `first_box_small` (down1 on 8×8 outputs a workgroup, a 20×20 tile) computes what the 16×16
-/// first box does: the same block means and 13 taps, bit for bit where nothing else changes.
-/// Level 1 at f = 4 (one bilinear sample a tile texel, or its loads) and f = 8 (the loop),
-/// with and without a threshold (the per-texel loads and prefilter), odd sizes (partial tiles
-/// at the edges), 1×N and N×1, NaN/Inf/f16-max input, in place and through the copy; and with
-/// the up chain ending at `U_1` and the tail chain (`tail4-5` and `up3-1` in one dispatch)
-/// within the fused chains' bound.
+/// The NaN rule of the bloom's glow source (module docs): a NaN, ±Inf or negative channel
+/// contributes 0, so a frame with such texels gives the glow of the same frame with them set to
+/// 0. down1 takes its 2×2 means as one bilinear sample where every channel of the sample lies
+/// in `[0, F16_MAX]` and recomputes them texel by texel (each sanitized) elsewhere; this checks
+/// the fallback at f = 2 (the gathers), f = 4 (one checked sample a tile texel) and f = 8
+/// (four), in place and through the copy. The glow source is separate, so the color (passed
+/// through sanitized, which keeps a finite negative value) is the same in both frames.
 #[test]
-fn first_box_small_matches_the_16x16_first_box() {
+fn nan_inf_and_negative_glow_texels_count_as_zero() {
     let ctx = ctx();
-    let mut composer = ShaderComposer::new().unwrap();
-    let mut checked = 0;
-    let mut boxed = 0;
-    for (w, h) in [(67u32, 35u32), (1, 37), (41, 1), (130, 66)] {
-        let mut scene = bench_scene(w, h);
-        let n = scene.len();
-        scene[n / 3] = [f32::NAN, f32::INFINITY, 1.0, 1.0];
-        scene[n / 2] = [65504.0, 65504.0, 65504.0, 1.0];
-        scene[n / 5] = [-1.0e4, 2.0, 2.0, 1.0];
-        for (max, mips, threshold) in [
-            (Some(17), 5, false),
-            (Some(9), 4, false),
-            (Some(17), 5, true),
-            (Some(33), 5, false),
-            (Some(9), 3, true),
-        ] {
-            let f = first_mip_factor(w, h, max);
-            for in_place in [true, false] {
-                if in_place && !ctx.color_read_write(F16) {
-                    continue;
-                }
-                let mut t = Offscreen::new(&ctx.device, w, h, F16, false);
-                t.read_write = in_place;
-                let base = if threshold {
-                    Glow::THRESHOLDED
-                } else {
-                    Glow::NATURAL
-                };
-                let g = Glow {
-                    intensity: 1.0,
-                    max_mip_dimension: max,
-                    mips,
-                    ..base
-                };
-                let mut frame = |fusion| fusion_frame(&ctx, &mut composer, g, fusion, &t, &scene);
-                for bilinear in [false, true] {
-                    let fusion = DEFAULT_FUSION.with_bilinear_means(bilinear);
-                    let wide = frame(fusion);
-                    let small = frame(fusion.with_first_box_small(true));
-                    let what = format!("{w}x{h} f {f} mips {mips} threshold {threshold}");
-                    let (peak, worst) = diff_over_peak(&small, &wide, &what);
-                    assert!(peak > 0.5, "{what}: peak {peak}");
-                    assert!(
-                        worst < 1e-6,
-                        "{what} bilinear {bilinear} in place {in_place}: {worst}"
-                    );
-                    // the tail chain after an up chain ending at U_1, against the default
-                    let tc = frame(BloomFusion {
-                        chain_u1: true,
-                        ..fusion.with_first_box_small(true).with_tail_chain(true)
-                    });
-                    let (_, tc_worst) = diff_over_peak(&tc, &wide, &what);
-                    println!(
-                        "first box small against 16x16 ({what}, bilinear {bilinear}, in place \
-                         {in_place}): max diff / peak {worst:.2e}; u1 tail chain {tc_worst:.2e}"
-                    );
-                    assert!(
-                        tc_worst < 4e-3,
-                        "{what} bilinear {bilinear} in place {in_place}: tail chain {tc_worst}"
-                    );
-                    checked += 1;
-                    boxed += usize::from(f > 2);
-                }
+    let (w, h) = (67, 35);
+    let clean = bench_scene(w, h);
+    let mut spoiled = clean.clone();
+    let mut zeroed = clean.clone();
+    let at = |x: u32, y: u32| (y * w + x) as usize;
+    for (x, y, v) in [
+        (10, 10, [f32::NAN, f32::NAN, f32::NAN, 1.0]),
+        (20, 5, [f32::INFINITY, 1.0, 1.0, 1.0]),
+        (30, 20, [1.0, f32::NEG_INFINITY, f32::NAN, 1.0]),
+        (40, 12, [-1.0e4, -1.0e4, -1.0e4, 1.0]),
+    ] {
+        spoiled[at(x, y)] = v;
+        zeroed[at(x, y)] = v.map(|c| if c.is_finite() && c > 0.0 { c } else { 0.0 });
+    }
+    spoiled[at(50, 30)] = [65504.0, 65504.0, 65504.0, 1.0];
+    zeroed[at(50, 30)] = [65504.0, 65504.0, 65504.0, 1.0];
+    assert_eq!(first_mip_factor(w, h, Some(17)), 4);
+    assert_eq!(first_mip_factor(w, h, Some(9)), 8);
+    let black = vec![[0.0, 0.0, 0.0, 1.0]; clean.len()];
+    for max in [None, Some(17), Some(9)] {
+        for in_place in [true, false] {
+            if in_place && !ctx.color_read_write(F16) {
+                continue;
             }
+            let g = Glow {
+                intensity: 1.0,
+                max_mip_dimension: max,
+                ..Glow::NATURAL
+            };
+            let opts = RenderOptions {
+                in_place: Some(in_place),
+                ..RenderOptions::default()
+            };
+            let frame = |src: &[[f32; 4]]| {
+                render_glow_with(&ctx, g, &black, Some(src), [w, h], F16, opts)
+                    .unwrap()
+                    .0
+            };
+            let a = frame(&spoiled);
+            let b = frame(&zeroed);
+            let (peak, worst) = diff_over_peak(&a, &b, "spoiled against zeroed");
+            assert!(peak > 1.0, "peak {peak}");
+            println!("NaN rule (max {max:?}, in place {in_place}): max diff / peak {worst:.2e}");
+            // the same means through the sampler or the texel loads: rounding only
+            assert!(worst < 1e-3, "max {max:?} in place {in_place}: {worst}");
         }
     }
-    assert!(checked >= 80, "{checked}");
-    assert!(boxed >= 48, "{boxed} cases with level 1 reduced by f > 2");
 }

@@ -220,19 +220,11 @@ fn copy_block(q0: vec2<i32>, span: vec2<i32>, li: u32) {
 // FIRST_BOX_SMALL: 8x8 outputs per workgroup of the same 256 invocations, a 20x20 tile
 // (4.7 KiB): four times the workgroups, 1.6 tile texels an invocation where 16x16 take 5.1 (more
 // halo: 400 tile texels for 64 outputs where 1296 serve 256), the 13 taps on 64 invocations.
-#ifdef FIRST_BOX_SMALL
 const OUT_SIDE: u32 = 8u;
 const TILE: u32 = 20u;
 const NA: u32 = 10u;
 const NO: u32 = 9u;
 const TILE_LEN: u32 = 400u;
-#else
-const OUT_SIDE: u32 = 16u;
-const TILE: u32 = 36u;
-const NA: u32 = 18u;
-const NO: u32 = 17u;
-const TILE_LEN: u32 = 1296u;
-#endif
 const MEANS_N: u32 = NA * NA + NO * NO;
 var<workgroup> tile_r: array<f32, TILE_LEN>;
 var<workgroup> tile_g: array<f32, TILE_LEN>;
@@ -311,15 +303,9 @@ fn main(
         // f = 4: one sample a tile texel, all of the invocation's (the last round's beyond
         // the tile clamped to its last texel) issued before any check
         let last = TILE_LEN - 1u;
-#ifdef FIRST_BOX_SMALL
         let rounds = 2u;
         var c: array<vec2<i32>, 2>;
         var s: array<vec3<f32>, 2>;
-#else
-        let rounds = 6u;
-        var c: array<vec2<i32>, 6>;
-        var s: array<vec3<f32>, 6>;
-#endif
         for (var k = 0u; k < rounds; k++) {
             let i = min(li + 256u * k, last);
             c[k] = (origin + vec2<i32>(i32(i % TILE), i32(i / TILE))) * 2;
@@ -374,7 +360,6 @@ fn main(
     workgroupBarrier();
     // The 2x2 means (MEANS_N: 613 < 3 * 256 of them; FIRST_BOX_SMALL: 181 < 256), then the
     // tile storage holds them.
-#ifdef FIRST_BOX_SMALL
     var m0 = vec3<f32>(0.0);
     if (li < MEANS_N) {
         m0 = grid_mean(li);
@@ -390,27 +375,6 @@ fn main(
     if (li >= OUT_SIDE * OUT_SIDE || any(x >= params.dst_size)) {
         return;
     }
-#else
-    let n2 = li + 512u;
-    let m0 = grid_mean(li);
-    let m1 = grid_mean(li + 256u);
-    var m2 = vec3<f32>(0.0);
-    if (n2 < MEANS_N) {
-        m2 = grid_mean(n2);
-    }
-    workgroupBarrier();
-    tile_st(li, m0);
-    tile_st(li + 256u, m1);
-    if (n2 < MEANS_N) {
-        tile_st(n2, m2);
-    }
-    workgroupBarrier();
-    let lp = lid.xy;
-    let x = wg.xy * OUT_SIDE + lp;
-    if (any(x >= params.dst_size)) {
-        return;
-    }
-#endif
     // The 13 taps at corner offsets in [-2, 2] around corner 2x+1 of the level below: even
     // offsets are aligned means, odd ones odd means.
     write_mip(x, taps13(lp));
@@ -425,27 +389,12 @@ fn main(
 // 68x36 tile: 612 aligned + 561 odd means (13.7 KiB), 4.6 per invocation where 32x8 take 2.5.
 const NA_X: u32 = 34u;
 const NO_X: u32 = 33u;
-#ifdef FIRST_TALL
-const ROWS: u32 = 16u;
-const NA_Y: u32 = 18u;
-const NO_Y: u32 = 17u;
-const NA: u32 = 612u;
-const MEANS: u32 = 1173u;
-#else
 const ROWS: u32 = 8u;
 const NA_Y: u32 = 10u;
 const NO_Y: u32 = 9u;
 const NA: u32 = 340u;
 const MEANS: u32 = 637u;
-#endif
-#ifdef GATHER_ONCE
-// GATHER_ONCE: the 68x20 tile texels themselves first (each gathered once: 3 textureGathers
-// per aligned 2x2 block), then the means from them into the same storage (15.9 KiB).
-const TILE_X: u32 = 68u;
-const TILE_LEN: u32 = 1360u;
-#else
 const TILE_LEN: u32 = MEANS;
-#endif
 var<workgroup> tile_r: array<f32, TILE_LEN>;
 var<workgroup> tile_g: array<f32, TILE_LEN>;
 var<workgroup> tile_b: array<f32, TILE_LEN>;
@@ -476,29 +425,6 @@ fn block_mean(t: vec2<i32>) -> vec3<f32> {
 #else
     // the 2x2 texels around the corner t + 1 (clamp-to-edge addressing clamps each texel)
     let uv = vec2<f32>(t + vec2<i32>(1)) * params.inv_src;
-#ifdef SANITIZE_BITS
-    // an Rgba16Float source (the gathers' only one): finite values lie within +-F16_MAX, so
-    // sanitize_glow is one bit test a value: non-negative and finite <=> bits <= F16_MAX's
-    // (negative values, NaN and +-Inf -> 0)
-    let lim = vec4<u32>(0x477fe000u);
-    let r0 = textureGather(0, src, samp, uv);
-    let g0 = textureGather(1, src, samp, uv);
-    let b0 = textureGather(2, src, samp, uv);
-    let r = select(vec4<f32>(0.0), r0, bitcast<vec4<u32>>(r0) <= lim);
-    let g = select(vec4<f32>(0.0), g0, bitcast<vec4<u32>>(g0) <= lim);
-    let b = select(vec4<f32>(0.0), b0, bitcast<vec4<u32>>(b0) <= lim);
-#ifdef THRESHOLD
-    let a = prefilter(vec3<f32>(r.x, g.x, b.x));
-    let bb = prefilter(vec3<f32>(r.y, g.y, b.y));
-    let c = prefilter(vec3<f32>(r.z, g.z, b.z));
-    let d = prefilter(vec3<f32>(r.w, g.w, b.w));
-#else
-    let a = vec3<f32>(r.x, g.x, b.x);
-    let bb = vec3<f32>(r.y, g.y, b.y);
-    let c = vec3<f32>(r.z, g.z, b.z);
-    let d = vec3<f32>(r.w, g.w, b.w);
-#endif
-#else
     let r = textureGather(0, src, samp, uv);
     let g = textureGather(1, src, samp, uv);
     let b = textureGather(2, src, samp, uv);
@@ -506,7 +432,6 @@ fn block_mean(t: vec2<i32>) -> vec3<f32> {
     let bb = glow_texel(vec4<f32>(r.y, g.y, b.y, 0.0));
     let c = glow_texel(vec4<f32>(r.z, g.z, b.z, 0.0));
     let d = glow_texel(vec4<f32>(r.w, g.w, b.w, 0.0));
-#endif
     return 0.25 * (a + bb + c + d);
 #endif
 }
@@ -518,36 +443,6 @@ fn fast_mean(t: vec2<i32>) -> vec3<f32> {
 }
 #endif
 
-#ifdef GATHER_ONCE
-/// Aligned block `n` (n < NA): its 4 texels gathered into the tile (sanitized, prefiltered),
-/// their mean returned (summed as block_mean sums a gather).
-fn gather_block(origin: vec2<i32>, n: u32) -> vec3<f32> {
-    let t = 2u * vec2<u32>(n % NA_X, n / NA_X);
-    let uv = vec2<f32>(origin + vec2<i32>(t) + vec2<i32>(1)) * params.inv_src;
-    let r = textureGather(0, src, samp, uv);
-    let g = textureGather(1, src, samp, uv);
-    let b = textureGather(2, src, samp, uv);
-    // gather order: (0, 1), (1, 1), (1, 0), (0, 0) relative to t
-    let bl = glow_texel(vec4<f32>(r.x, g.x, b.x, 0.0));
-    let br = glow_texel(vec4<f32>(r.y, g.y, b.y, 0.0));
-    let tr = glow_texel(vec4<f32>(r.z, g.z, b.z, 0.0));
-    let tl = glow_texel(vec4<f32>(r.w, g.w, b.w, 0.0));
-    let i = t.y * TILE_X + t.x;
-    tile_st(i, tl);
-    tile_st(i + 1u, tr);
-    tile_st(i + TILE_X, bl);
-    tile_st(i + TILE_X + 1u, br);
-    return 0.25 * (bl + br + tr + tl);
-}
-
-/// Odd mean `o` (o < NO_X * NO_Y, top-left tile texel 2B + 1) from the tile texels, summed in
-/// gather order as block_mean does.
-fn odd_mean(o: u32) -> vec3<f32> {
-    let t = 2u * vec2<u32>(o % NO_X, o / NO_X) + vec2<u32>(1u);
-    let i = t.y * TILE_X + t.x;
-    return 0.25 * (tile_ld(i + TILE_X) + tile_ld(i + TILE_X + 1u) + tile_ld(i + 1u) + tile_ld(i));
-}
-#endif
 
 /// Top-left tile texel of mean `n`: aligned (2A) for n < NA, odd (2B + 1) after.
 fn mean_corner(n: u32) -> vec2<i32> {
@@ -574,68 +469,6 @@ fn main(
 ) {
     // first tile texel of the tile (2 before the workgroup's 64x16)
     let origin = vec2<i32>(wg.xy) * vec2<i32>(64, 2 * i32(ROWS)) - vec2<i32>(2);
-#ifdef GATHER_ONCE
-    // The aligned blocks: their texels into the tile, their means kept (NA = 340 < 2 * 256).
-    let n1 = li + 256u;
-    let m0 = gather_block(origin, li);
-    var m1 = vec3<f32>(0.0);
-    if (n1 < NA) {
-        m1 = gather_block(origin, n1);
-    }
-    workgroupBarrier();
-    // The odd means (NO_X * NO_Y = 297 < 2 * 256) from the tile texels.
-    let o0 = odd_mean(li);
-    var o1 = vec3<f32>(0.0);
-    if (n1 < MEANS - NA) {
-        o1 = odd_mean(n1);
-    }
-    workgroupBarrier();
-    tile_st(li, m0);
-    if (n1 < NA) {
-        tile_st(n1, m1);
-    }
-    tile_st(NA + li, o0);
-    if (n1 < MEANS - NA) {
-        tile_st(NA + n1, o1);
-    }
-#else
-#ifdef UNROLL
-#ifdef FIRST_TALL
-    // all five means' gathers issued before any store (the fifth clamped to the last mean:
-    // MEANS = 1173 < 5 * 256)
-    let n4 = li + 1024u;
-#ifdef BILINEAR_MEANS
-    // the five samples issued before any check (a failed check gathers that block)
-    let c0 = origin + mean_corner(li);
-    let c1 = origin + mean_corner(li + 256u);
-    let c2 = origin + mean_corner(li + 512u);
-    let c3 = origin + mean_corner(li + 768u);
-    let c4 = origin + mean_corner(min(n4, MEANS - 1u));
-    let s0 = corner_sample(c0);
-    let s1 = corner_sample(c1);
-    let s2 = corner_sample(c2);
-    let s3 = corner_sample(c3);
-    let s4 = corner_sample(c4);
-    let m0 = checked_mean(s0, c0);
-    let m1 = checked_mean(s1, c1);
-    let m2 = checked_mean(s2, c2);
-    let m3 = checked_mean(s3, c3);
-    let m4 = checked_mean(s4, c4);
-#else
-    let m0 = block_mean(origin + mean_corner(li));
-    let m1 = block_mean(origin + mean_corner(li + 256u));
-    let m2 = block_mean(origin + mean_corner(li + 512u));
-    let m3 = block_mean(origin + mean_corner(li + 768u));
-    let m4 = block_mean(origin + mean_corner(min(n4, MEANS - 1u)));
-#endif
-    tile_st(li, m0);
-    tile_st(li + 256u, m1);
-    tile_st(li + 512u, m2);
-    tile_st(li + 768u, m3);
-    if (n4 < MEANS) {
-        tile_st(n4, m4);
-    }
-#else
     // all three means' gathers issued before any store (the third clamped to the last mean:
     // MEANS = 637 < 3 * 256)
     let n2 = li + 512u;
@@ -660,29 +493,12 @@ fn main(
     if (n2 < MEANS) {
         tile_st(n2, m2);
     }
-#endif
-#else
-    for (var n = li; n < MEANS; n += 256u) {
-#ifdef BILINEAR_MEANS
-        tile_st(n, fast_mean(origin + mean_corner(n)));
-#else
-        tile_st(n, block_mean(origin + mean_corner(n)));
-#endif
-    }
-#endif
-#endif
 #ifndef IN_PLACE
     // Fused copy: the target texels under the workgroup's 64x16 interior tile texels.
     copy_block(origin + vec2<i32>(2), vec2<i32>(64, 2 * i32(ROWS)), li);
 #endif
     workgroupBarrier();
     let x = wg.xy * vec2<u32>(32u, ROWS) + lid.xy;
-#ifdef FIRST_TALL
-    let x2 = x + vec2<u32>(0u, 8u);
-    if (all(x2 < params.dst_size)) {
-        write_mip(x2, taps13(lid.xy + vec2<u32>(0u, 8u)));
-    }
-#endif
     if (any(x >= params.dst_size)) {
         return;
     }
@@ -808,7 +624,7 @@ fn down13_tex(x: vec2<u32>) -> vec3<f32> {
 #ifndef PASS_UP
 #ifndef PASS_UP_CHAIN
 #ifndef PASS_COMPOSITE
-#ifdef MEANS_GRID
+#ifdef PASS_DOWN_PAIR
 const FINE_LEN: u32 = GRID_LEN;
 #else
 const FINE_LEN: u32 = FINE_W * FINE_W;
@@ -856,7 +672,7 @@ fn down6x6(o: u32) -> vec3<f32> {
 #endif
 #endif
 
-#ifdef MEANS_GRID
+#ifdef PASS_DOWN_PAIR
 // MEANS_GRID (PASS_DOWN_PAIR and PASS_TAIL with SMALL_TILE: FINE_W = 20): the fine region from
 // a grid of the 2x2 means of the level below it, one bilinear sample at a texel corner each,
 // where the 13 taps per texel take 13 samples: GA x GA "aligned" means (corner 2A + 1, A from
@@ -897,7 +713,6 @@ fn grid_mean(f0: vec2<i32>, n: u32) -> vec3<f32> {
 /// Fills fine[0..FINE_W^2) with the region from `f0` of the level of size `size` above `src`
 /// (each texel as down13_tex gives it), for the whole workgroup (ends with a barrier).
 fn fine_from_grid(f0: vec2<i32>, li: u32, size: vec2<u32>) {
-#ifdef UNROLL
     // all four samples issued before any store (the fourth clamped: GRID_LEN = 925 < 4 * 256)
     let n3 = li + 768u;
     let s0 = grid_mean(f0, li);
@@ -910,11 +725,6 @@ fn fine_from_grid(f0: vec2<i32>, li: u32, size: vec2<u32>) {
     if (n3 < GRID_LEN) {
         fine_st(n3, s3);
     }
-#else
-    for (var n = li; n < GRID_LEN; n += 256u) {
-        fine_st(n, grid_mean(f0, n));
-    }
-#endif
     workgroupBarrier();
     // FINE_W^2 = 400 texels: two per invocation at most
     let n1 = li + 256u;
@@ -948,12 +758,6 @@ const REG_LEN: u32 = 144u;
 #endif
 #ifdef PASS_UP_CHAIN
 const REG_LEN: u32 = 308u;
-#endif
-#ifdef PASS_TAIL_CHAIN
-const REG_LEN: u32 = 372u;
-#endif
-#ifdef PASS_TAIL_DEEP
-const REG_LEN: u32 = 36u;
 #endif
 var<workgroup> reg_r: array<f32, REG_LEN>;
 var<workgroup> reg_g: array<f32, REG_LEN>;
@@ -1006,17 +810,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
 // PASS_DOWN_PAIR and PASS_TAIL: OUT_TILE x OUT_TILE outputs per workgroup of 256 invocations (16; with
 // SMALL_TILE 8: four times the workgroups, each with less of its region per invocation).
 // (OUT_TILE is declared for every pass; only these two read it.)
-#ifdef SMALL_TILE
-#ifdef TAIL_TILE4
-// TAIL_TILE4 (the tail only): 4x4 outputs, the first level's 16x16 region one texel per
-// invocation
-const OUT_TILE: u32 = 4u;
-#else
 const OUT_TILE: u32 = 8u;
-#endif
-#else
-const OUT_TILE: u32 = 16u;
-#endif
 
 /// Output `n` (n < OUT_TILE^2) of the workgroup's tile, relative to the tile.
 fn tile_pos(n: u32) -> vec2<u32> {
@@ -1039,13 +833,13 @@ fn main(
     @builtin(local_invocation_index) li: u32,
 ) {
     let origin = vec2<i32>(wg.xy * (2u * OUT_TILE)) - vec2<i32>(2);
-#ifdef MEANS_GRID
+#ifdef PASS_DOWN_PAIR
     fine_from_grid(origin, li, params.dst_size);
 #endif
     for (var i = li; i < FINE_W * FINE_W; i += 256u) {
         let r = vec2<u32>(i % FINE_W, i / FINE_W);
         let c = origin + vec2<i32>(r);
-#ifdef MEANS_GRID
+#ifdef PASS_DOWN_PAIR
         let v = fine_ld(i);
 #else
         let v = down13_tex(clamp_to(c, params.dst_size));
@@ -1056,7 +850,7 @@ fn main(
             write_mip(vec2<u32>(c), v);
         }
     }
-#ifndef MEANS_GRID
+#ifndef PASS_DOWN_PAIR
     workgroupBarrier();
 #endif
     if (li >= OUT_TILE * OUT_TILE) {
@@ -1091,10 +885,9 @@ fn main(
 ) {
     let a = wg.xy * OUT_TILE;
     let f0 = vec2<i32>(a) - vec2<i32>(6);
-#ifdef MEANS_GRID
+#ifdef PASS_DOWN_PAIR
     fine_from_grid(f0, li, params.dst_size);
 #else
-#ifdef UNROLL
     // SMALL_TILE: FINE_W^2 = 400, both texels' samples issued before the stores (the second
     // clamped to the last texel)
     let i1 = li + 256u;
@@ -1104,11 +897,6 @@ fn main(
     if (i1 < FINE_W * FINE_W) {
         fine_st(i1, v1);
     }
-#else
-    for (var i = li; i < FINE_W * FINE_W; i += 256u) {
-        fine_st(i, down13_tex(clamp_to(f0 + tile_texel(i), params.dst_size)));
-    }
-#endif
     workgroupBarrier();
 #endif
     let o1 = next_origin(vec2<i32>(a));
@@ -1132,147 +920,7 @@ fn main(
 }
 #endif
 
-#ifdef PASS_TAIL_CHAIN
-// src: D_{t-1} (t = k + 3); add: D_k, add2: D_{k+1}, add3: D_{k+2} (= src's level); dst_size:
-// level k (U_k, written), aux_size, aux2_size: levels k+1, k+2, aux3_size: level t, aux4_size:
-// level t+1 = n. Regions under the 16x16 outputs: U_{k+1} 12x12 (reg from 0), U_{k+2} 10x10
-// (from 144), U_t 8x8 (from 244), D_{t+1} 8x8 (from 308), D_t 20x20 in fine_* (its D_{t+1}
-// footprint covers U_t's region).
-const FINE_W: u32 = 20u;
-@group(0) @binding(6) var add: texture_2d<f32>;
-@group(0) @binding(8) var add2: texture_2d<f32>;
-@group(0) @binding(9) var add3: texture_2d<f32>;
 
-@compute @workgroup_size(16, 16, 1)
-fn main(
-    @builtin(workgroup_id) wg: vec3<u32>,
-    @builtin(local_invocation_id) lid: vec3<u32>,
-    @builtin(local_invocation_index) li: u32,
-) {
-    let a = wg.xy * 16u;
-    let o1 = next_origin(vec2<i32>(a));
-    let o2 = next_origin(o1);
-    let o3 = next_origin(o2);
-    let o4 = next_origin(o3);
-    let f0 = 2 * o4 - vec2<i32>(2);
-    fine_from_grid(f0, li, params.aux3_size);
-    if (li < 64u) {
-        // D_{t+1}: its 6x6 texels of D_t start at 2 cx - 2
-        let cx = region_texel(li, 8u, o4, params.aux4_size);
-        let o = vec2<u32>(2 * vec2<i32>(cx) - vec2<i32>(2) - f0);
-        reg_st(308u + li, down6x6(o.y * FINE_W + o.x));
-    }
-    workgroupBarrier();
-    if (li < 64u) {
-        let cx = region_texel(li, 8u, o3, params.aux3_size);
-        let o = vec2<u32>(vec2<i32>(cx) - f0);
-        reg_st(244u + li, fine_ld(o.y * FINE_W + o.x) + tent_region(cx, o4, 8u, 308u));
-    }
-    workgroupBarrier();
-    if (li < 100u) {
-        let cx = region_texel(li, 10u, o2, params.aux2_size);
-        reg_st(144u + li, textureLoad(add3, vec2<i32>(cx), 0).rgb + tent_region(cx, o3, 8u, 244u));
-    }
-    workgroupBarrier();
-    if (li < 144u) {
-        let cx = region_texel(li, 12u, o1, params.aux_size);
-        reg_st(li, textureLoad(add2, vec2<i32>(cx), 0).rgb + tent_region(cx, o2, 10u, 144u));
-    }
-    workgroupBarrier();
-    let x = a + lid.xy;
-    if (any(x >= params.dst_size)) {
-        return;
-    }
-    let base = textureLoad(add, vec2<i32>(x), 0).rgb;
-    write_mip(x, base + tent_region(x, o1, 12u, 0u));
-}
-#endif
-
-#ifdef PASS_TAIL_DEEP
-// The tail one level deeper (PASS_TAIL with the level before it): from src = D_{t-2}, D_{t-1}
-// over 36x36 texels from 2 (a - 6) - 2 (each as PASS_DOWN; its own 8x8 texels written to
-// mip_out2), D_t over 16x16 from a - 6 (6x6 texels of D_{t-1} each, into the same storage at
-// row stride 36 once every invocation has its texel), D_{t+1} 6x6 from next_origin(a), then
-// U_t = D_t + tent3x3(D_{t+1}) for 4x4 outputs. dst_size: level t (U_t), aux_size: level
-// t+1 = n, aux2_size: level t-1. 15.6 KiB of workgroup storage.
-const FINE_W: u32 = 36u;
-#ifdef MIP_STORE_RG11B10
-@group(0) @binding(7) var mip_out2: texture_storage_2d<rg11b10ufloat, write>;
-#else
-@group(0) @binding(7) var mip_out2: texture_storage_2d<rgba16float, write>;
-#endif
-
-/// Texel `i` of the D_{t-1} region from `g0` (its coordinate clamped to the level).
-fn deep_texel(g0: vec2<i32>, i: u32) -> vec3<f32> {
-    let c = g0 + vec2<i32>(i32(i % FINE_W), i32(i / FINE_W));
-    return down13_tex(clamp_to(c, params.aux2_size));
-}
-
-/// Stores region texel `i` (value `v`), and into mip_out2 where it is one of the workgroup's
-/// own texels of D_{t-1} (2a .. 2a + 7: region 14..21).
-fn deep_store(g0: vec2<i32>, i: u32, v: vec3<f32>) {
-    fine_st(i, v);
-    let r = vec2<i32>(i32(i % FINE_W), i32(i / FINE_W));
-    let c = g0 + r;
-    let own = all(r >= vec2<i32>(14)) && all(r < vec2<i32>(22));
-    if (own && all(c < vec2<i32>(params.aux2_size))) {
-        textureStore(mip_out2, c, mip_texel(v));
-    }
-}
-
-@compute @workgroup_size(16, 16, 1)
-fn main(
-    @builtin(workgroup_id) wg: vec3<u32>,
-    @builtin(local_invocation_index) li: u32,
-) {
-    let a = wg.xy * 4u;
-    let f0 = vec2<i32>(a) - vec2<i32>(6);
-    let g0 = 2 * f0 - vec2<i32>(2);
-#ifdef UNROLL
-    // two texels' 26 samples issued before their stores (1296 = 5 * 256 + 16: the sixth
-    // texel clamped to the last, stored only when valid)
-    for (var i = li; i < 3u * 512u; i += 512u) {
-        let i1 = min(i + 256u, FINE_W * FINE_W - 1u);
-        let v0 = deep_texel(g0, i);
-        let v1 = deep_texel(g0, i1);
-        deep_store(g0, i, v0);
-        if (i + 256u < FINE_W * FINE_W) {
-            deep_store(g0, i1, v1);
-        }
-    }
-#else
-    for (var i = li; i < FINE_W * FINE_W; i += 256u) {
-        deep_store(g0, i, deep_texel(g0, i));
-    }
-#endif
-    workgroupBarrier();
-    // D_t, one texel per invocation: its 6x6 texels of D_{t-1} start at 2 x - 2
-    let x = clamp_to(f0 + vec2<i32>(i32(li % 16u), i32(li / 16u)), params.dst_size);
-    let o = vec2<u32>(2 * vec2<i32>(x) - vec2<i32>(2) - g0);
-    let d = down6x6(o.y * FINE_W + o.x);
-    workgroupBarrier();
-    fine_st((li / 16u) * FINE_W + li % 16u, d);
-    workgroupBarrier();
-    let o1 = next_origin(vec2<i32>(a));
-    if (li < 36u) {
-        // D_{t+1}: its 6x6 texels of D_t start at 2 cx - 2
-        let cx = region_texel(li, 6u, o1, params.aux_size);
-        let oc = vec2<u32>(2 * vec2<i32>(cx) - vec2<i32>(2) - f0);
-        reg_st(li, down6x6(oc.y * FINE_W + oc.x));
-    }
-    workgroupBarrier();
-    if (li >= 16u) {
-        return;
-    }
-    let t = vec2<u32>(li % 4u, li / 4u);
-    let xo = a + t;
-    if (any(xo >= params.dst_size)) {
-        return;
-    }
-    let dt = fine_ld((t.y + 6u) * FINE_W + t.x + 6u);
-    write_mip(xo, dt + tent_region(xo, o1, 6u, 0u));
-}
-#endif
 
 // ---------------------------------------------------------------- upsample
 // U of a level from the texture of the level above.
@@ -1281,8 +929,6 @@ fn main(
 #ifndef PASS_DOWN
 #ifndef PASS_DOWN_PAIR
 #ifndef PASS_TAIL
-#ifndef PASS_TAIL_CHAIN
-#ifndef PASS_TAIL_DEEP
 #ifndef PASS_COMPOSITE
 @group(0) @binding(2) var src: texture_2d<f32>;
 @group(0) @binding(5) var samp: sampler;
@@ -1296,20 +942,14 @@ fn d_at0(x: vec2<u32>) -> vec3<f32> {
 /// tent3x3 of `src` (the coarser level) at texel `x` of the finer level: the tent of 9
 /// bilinear samples at p + {-1, 0, 1}^2 as 4 bilinear samples (tent_pairs).
 fn up_tex(x: vec2<u32>) -> vec3<f32> {
-#ifdef TENT_2X
-    let t = tent_pairs_2x(x);
-#else
     let p = (vec2<f32>(x) + vec2<f32>(0.5)) * 0.5;
     let t = tent_pairs(p - vec2<f32>(0.5));
-#endif
     let s = params.inv_src;
     return t.w.z * (t.w.x * textureSampleLevel(src, samp, t.pos.xz * s, 0.0).rgb
         + t.w.y * textureSampleLevel(src, samp, t.pos.yz * s, 0.0).rgb)
         + t.w.w * (t.w.x * textureSampleLevel(src, samp, t.pos.xw * s, 0.0).rgb
         + t.w.y * textureSampleLevel(src, samp, t.pos.yw * s, 0.0).rgb);
 }
-#endif
-#endif
 #endif
 #endif
 #endif
@@ -1344,18 +984,6 @@ fn d_at2(x: vec2<u32>) -> vec3<f32> {
     return textureLoad(add3, vec2<i32>(x), 0).rgb;
 }
 #endif
-#ifdef UP_CHAIN4
-@group(0) @binding(9) var add3: texture_2d<f32>;
-@group(0) @binding(10) var add4: texture_2d<f32>;
-
-fn d_at2(x: vec2<u32>) -> vec3<f32> {
-    return textureLoad(add3, vec2<i32>(x), 0).rgb;
-}
-
-fn d_at3(x: vec2<u32>) -> vec3<f32> {
-    return textureLoad(add4, vec2<i32>(x), 0).rgb;
-}
-#endif
 
 @compute @workgroup_size(16, 16, 1)
 fn main(
@@ -1365,24 +993,6 @@ fn main(
 ) {
     let a = wg.xy * 16u;
     let o1 = next_origin(vec2<i32>(a));
-#ifdef UP_CHAIN4
-    let o2 = next_origin(o1);
-    let o3 = next_origin(o2);
-    if (li < 64u) {
-        let cx = region_texel(li, 8u, o3, params.aux3_size);
-        reg_st(244u + li, d_at3(cx) + up_tex(cx));
-    }
-    workgroupBarrier();
-    if (li < 100u) {
-        let cx = region_texel(li, 10u, o2, params.aux2_size);
-        reg_st(144u + li, d_at2(cx) + tent_region(cx, o3, 8u, 244u));
-    }
-    workgroupBarrier();
-    if (li < 144u) {
-        let cx = region_texel(li, 12u, o1, params.aux_size);
-        reg_st(li, d_at1(cx) + tent_region(cx, o2, 10u, 144u));
-    }
-#else
 #ifdef UP_CHAIN3
     let o2 = next_origin(o1);
     if (li < 100u) {
@@ -1399,7 +1009,6 @@ fn main(
         let cx = region_texel(li, 12u, o1, params.aux_size);
         reg_st(li, d_at1(cx) + up_tex(cx));
     }
-#endif
 #endif
     workgroupBarrier();
     let x = a + lid.xy;
@@ -1441,15 +1050,7 @@ fn level1_q(x: u32) -> f32 {
 /// The color at `x` as the composite passes it through.
 fn load_base(x: vec2<i32>) -> vec4<f32> {
 #ifdef IN_PLACE
-#ifdef SANITIZE_BITS
-    // an Rgba16Float color: its finite values lie within +-F16_MAX (sanitize_base's clamp
-    // keeps them), so only the non-finite ones go to 0
-    let v = textureLoad(out_tex, x);
-    let e = vec4<u32>(0x7f800000u);
-    return select(vec4<f32>(0.0), v, (bitcast<vec4<u32>>(v) & e) != e);
-#else
     return sanitize_base(textureLoad(out_tex, x));
-#endif
 #else
     return textureLoad(copy_in, x, 0);
 #endif
@@ -1482,92 +1083,12 @@ fn px_out(x: vec2<u32>) {
         return;
     }
     let base = load_base(vec2<i32>(x));
-#ifdef TENT_2X
-    let t = tent_pairs_2x(x);
-#else
     let t = tent_pairs(vec2<f32>(level1_q(x.x), level1_q(x.y)));
-#endif
     let bloom = t.w.z * (t.w.x * u1_at(t.pos.x, t.pos.z) + t.w.y * u1_at(t.pos.y, t.pos.z))
         + t.w.w * (t.w.x * u1_at(t.pos.x, t.pos.w) + t.w.y * u1_at(t.pos.y, t.pos.w));
     composite_store(x, base, bloom);
 }
 
-#ifdef COMPOSITE_BLOCK
-// COMPOSITE_BLOCK (f = 2, or FIRST_BOX with f = 4): one invocation per 4x4 pixels, from the
-// CB_N x CB_N texels of U_1 under them as point loads (clamped as clamp-to-edge), each pixel's
-// tent as its separable 4x4 texel weights: 36 (f = 2) or 25 (f = 4) loads for 16 pixels where
-// the per-pixel path takes 64 bilinear samples.
-#ifdef FIRST_BOX
-const CB_N: u32 = 5u;
-#else
-const CB_N: u32 = 6u;
-#endif
-
-/// Pixel k (0..3) of a block side: its first texel relative to the block's first (f = 2:
-/// 0, 1, 1, 2; f = 4: 0, 0, 1, 1).
-fn cb_first(k: u32) -> u32 {
-#ifdef FIRST_BOX
-    return k >> 1u;
-#else
-    return (k + 1u) >> 1u;
-#endif
-}
-
-/// Pixel k (0..3) of a block side: its tent_weights (fractions f = 2: 3/4, 1/4, 3/4, 1/4;
-/// f = 4: 5/8, 7/8, 1/8, 3/8).
-fn cb_weights(k: u32) -> vec4<f32> {
-#ifdef FIRST_BOX
-    return tent_weights(fract(f32(k) * 0.25 + 0.625));
-#else
-    return tent_weights(select(0.75, 0.25, (k & 1u) == 1u));
-#endif
-}
-
-fn cb_out(x: vec2<u32>, bloom: vec3<f32>) {
-    if (any(x >= params.dst_size)) {
-        return;
-    }
-    composite_store(x, load_base(vec2<i32>(x)), bloom);
-}
-
-@compute @workgroup_size(8, 8, 1)
-fn main(@builtin(global_invocation_id) id: vec3<u32>) {
-    let x0 = id.xy * 4u;
-    if (any(x0 >= params.dst_size)) {
-        return;
-    }
-    // the block's first texel: floor(q) - 1 of its first pixel
-#ifdef FIRST_BOX
-    let t0 = vec2<i32>(id.xy) - vec2<i32>(2);
-#else
-    let t0 = vec2<i32>(id.xy * 2u) - vec2<i32>(2);
-#endif
-    let last = vec2<i32>(params.src_size) - vec2<i32>(1);
-    // each row of texels filtered horizontally for the 4 pixel columns
-    var h: array<array<vec3<f32>, 4>, CB_N>;
-    for (var r = 0u; r < CB_N; r++) {
-        let ty = clamp(t0.y + i32(r), 0, last.y);
-        var t: array<vec3<f32>, CB_N>;
-        for (var c = 0u; c < CB_N; c++) {
-            t[c] = textureLoad(u1, vec2<i32>(clamp(t0.x + i32(c), 0, last.x), ty), 0).rgb;
-        }
-        for (var k = 0u; k < 4u; k++) {
-            let o = cb_first(k);
-            let w = cb_weights(k);
-            h[r][k] = w.x * t[o] + w.y * t[o + 1u] + w.z * t[o + 2u] + w.w * t[o + 3u];
-        }
-    }
-    for (var ky = 0u; ky < 4u; ky++) {
-        let o = cb_first(ky);
-        let w = cb_weights(ky);
-        for (var kx = 0u; kx < 4u; kx++) {
-            let bloom = w.x * h[o][kx] + w.y * h[o + 1u][kx] + w.z * h[o + 2u][kx]
-                + w.w * h[o + 3u][kx];
-            cb_out(x0 + vec2<u32>(kx, ky), bloom);
-        }
-    }
-}
-#endif
 
 #endif
 
@@ -1578,31 +1099,11 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
 #ifndef PASS_DOWN
 #ifndef PASS_DOWN_PAIR
 #ifndef PASS_TAIL
-#ifndef PASS_TAIL_CHAIN
-#ifndef PASS_TAIL_DEEP
 #ifndef PASS_UP_CHAIN
-#ifndef COMPOSITE_BLOCK
-#ifdef PX2
-@compute @workgroup_size(16, 16, 1)
-fn main(
-    @builtin(workgroup_id) wg: vec3<u32>,
-    @builtin(local_invocation_id) lid: vec3<u32>,
-) {
-    let p = wg.xy * 32u + lid.xy;
-    px_out(p);
-    px_out(p + vec2<u32>(16u, 0u));
-    px_out(p + vec2<u32>(0u, 16u));
-    px_out(p + vec2<u32>(16u, 16u));
-}
-#else
 @compute @workgroup_size(16, 16, 1)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     px_out(id.xy);
 }
-#endif
-#endif
-#endif
-#endif
 #endif
 #endif
 #endif

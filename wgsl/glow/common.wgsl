@@ -17,8 +17,6 @@ struct Params {
     first_factor: u32,
     aux_size: vec2<u32>,
     aux2_size: vec2<u32>,
-    aux3_size: vec2<u32>,
-    aux4_size: vec2<u32>,
 }
 
 fn finite0(x: f32) -> f32 {

@@ -12,19 +12,9 @@ use crate::node::{run_nodes, EffectNode, PrepareContext};
 use crate::shader::ShaderComposer;
 use crate::view::View;
 
-use super::node::{BloomFusion, GlowNode, BASE_FUSION, DEFAULT_FUSION};
+use super::node::GlowNode;
 use super::reference::{bloom_levels, composite, glow_term};
 use super::settings::{first_mip_factor, mip_sizes_max, Glow, GlowTier, MipFormat};
-
-/// The chain the `bloom_fusion` sweep and the `overhead` example's `six*` rows run:
-/// [`Glow::NATURAL`] with 6 levels from a halved target (no `max_mip_dimension`), the default
-/// until the 512 px first level.
-#[doc(hidden)]
-pub const SIX_HALVED: Glow = Glow {
-    mips: 6,
-    max_mip_dimension: None,
-    ..Glow::NATURAL
-};
 
 /// Rounds to the nearest f16 (what an Rgba16Float upload stores).
 pub(crate) fn quantize_f16(v: f32) -> f32 {
@@ -123,13 +113,12 @@ const STAGED_KNOB: &str = "bloom_mips_rg11b10_staged";
 fn time_glow(
     ctx: &HeadlessContext,
     composer: &mut ShaderComposer,
-    (glow, fusion, rg_store): (Glow, BloomFusion, bool),
+    (glow, rg_store): (Glow, bool),
     target: &Offscreen,
     scene: &Offscreen,
     cfg: &BenchConfig,
 ) -> Result<BTreeMap<String, TimingStats>> {
-    let mut node = GlowNode::new(glow)?;
-    node.set_fusion(fusion);
+    let node = GlowNode::new(glow)?;
     let mut nodes: Vec<Box<dyn EffectNode>> = vec![Box::new(node)];
     let mut timer = FrameTimer::new(&ctx.device, cfg.warmup, cfg.frames)?;
     let view = View::default();
@@ -165,14 +154,12 @@ fn time_glow(
 fn glow_only(
     ctx: &HeadlessContext,
     composer: &mut ShaderComposer,
-    (glow, fusion, rg_store): (Glow, BloomFusion, bool),
+    (glow, rg_store): (Glow, bool),
     black: &Offscreen,
     black_bytes: &[u8],
     source: &Offscreen,
 ) -> Result<Vec<[f32; 4]>> {
-    let mut node = GlowNode::new(glow)?;
-    node.set_fusion(fusion);
-    node.set_glow_source(Some(&source.color))?;
+    let node = GlowNode::new(glow)?.with_glow_source(Some(&source.color))?;
     let mut nodes: Vec<Box<dyn EffectNode>> = vec![Box::new(node)];
     write_color(ctx, black, black_bytes);
     let mut enc = ctx.device.create_command_encoder(&Default::default());
@@ -193,20 +180,15 @@ fn glow_only(
 
 /// Error-against-time sweep of the glow effect on [`bench_scene`] at `cfg.width × cfg.height`,
 /// Rgba16Float target. Knobs: `classic_taps` (radius 8), `classic_radius` (13 taps),
-/// `bloom_mips_rgba16f`, `bloom_mips_rg11b10` (the rest as [`Glow::NATURAL`] and
-/// [`DEFAULT_FUSION`]; quick: 5; Rg11b10 stored directly where
-/// [`HeadlessContext::rg11b10_storage`]), `bloom_mips_rg11b10_staged` = 3, 6 (quick: 6; the
-/// staging-buffer path, only on devices that have the direct one), `bloom_firefly_guard` =
-/// `off` (the default otherwise), and, full sweep only: `bloom_max_mip_dim` = 256, 512 (6
-/// levels under that first-level cap, `BASE_FUSION`: the fusion without `chain_u1`,
-/// `bilinear_means`, `first_box_small`); `512_m5`, `512_m4`: 5 or 4 levels; `_bilinear`:
-/// with `bilinear_means`; `_u1`: the up chain ending at `U_1` (`chain_u1`); `_cb`: with
-/// `composite_block`; `_fbs`: with `first_box_small`; `_tc`: with `tail_chain` (with `_u1`:
-/// the tail and `up3-1` in one dispatch); `512_m5_bilinear_u1_fbs` is the default.
-/// `bloom_fusion` (which levels share a dispatch, [`BloomFusion`]) on `SIX_HALVED` (6 levels
-/// from a halved target, the default chain before the 512 px first level); its `base…` rows
-/// vary `BASE_FUSION`. The row time is the node scope `glow` (every pass and copy); the error
-/// is that of the glow term alone against the f64 kernel (see `glow_only`).
+/// `bloom_mips_rgba16f`, `bloom_mips_rg11b10` (the rest as [`Glow::NATURAL`]; quick: 5;
+/// Rg11b10 stored directly where [`HeadlessContext::rg11b10_storage`]),
+/// `bloom_mips_rg11b10_staged` = 3, 6 (quick: 6; the staging-buffer path, only on devices that
+/// have the direct one), `bloom_firefly_guard` = `off` (the default otherwise), and, full sweep
+/// only: `bloom_max_mip_dim` = `256`, `512` (6 levels under that first-level cap), `512_m4` (4
+/// levels). The row time is the node scope `glow` (every pass and copy); the error is that of
+/// the glow term alone against the f64 kernel (see `glow_only`). (The fusion and per-pass
+/// variant rows, `bloom_fusion` and the `bloom_max_mip_dim` variants, were measured at commits
+/// where those variants still build, the last being `85532a6`: BENCHMARKS.md.)
 ///
 /// # Errors
 /// Node, profiler and device errors.
@@ -226,7 +208,7 @@ pub fn bench_glow(
     let source = Offscreen::new(&ctx.device, w, h, fmt, false);
     write_color(ctx, &source, &scene_bytes);
 
-    let mut settings: Vec<(String, String, Glow, BloomFusion)> = Vec::new();
+    let mut settings: Vec<(String, String, Glow)> = Vec::new();
     let classic = |taps: u32, radius: f32| Glow {
         taps,
         radius,
@@ -247,20 +229,10 @@ pub fn bench_glow(
         )
     };
     for &t in taps {
-        settings.push((
-            "classic_taps".into(),
-            t.to_string(),
-            classic(t, 8.0),
-            DEFAULT_FUSION,
-        ));
+        settings.push(("classic_taps".into(), t.to_string(), classic(t, 8.0)));
     }
     for &r in radii {
-        settings.push((
-            "classic_radius".into(),
-            r.to_string(),
-            classic(13, r),
-            DEFAULT_FUSION,
-        ));
+        settings.push(("classic_radius".into(), r.to_string(), classic(13, r)));
     }
     for f in [MipFormat::Rgba16Float, MipFormat::Rg11b10Ufloat] {
         for &m in mips {
@@ -268,7 +240,6 @@ pub fn bench_glow(
                 format!("bloom_mips_{}", f.name()),
                 m.to_string(),
                 bloom(m, f),
-                DEFAULT_FUSION,
             ));
         }
     }
@@ -277,168 +248,15 @@ pub fn bench_glow(
             firefly_guard: false,
             ..Glow::NATURAL
         };
-        settings.push((
-            "bloom_firefly_guard".into(),
-            "off".into(),
-            g,
-            DEFAULT_FUSION,
-        ));
-        // 6 levels under a first level of at most 256 or 512 texels a side, the fusion of
-        // before `bilinear_means`, `chain_u1` and `first_box_small` (BASE_FUSION)
-        for m in [256u32, 512] {
+        settings.push(("bloom_firefly_guard".into(), "off".into(), g));
+        // 6 levels under a first level of at most 256 or 512 texels a side, and 4 under 512
+        for (name, m, mips) in [("256", 256u32, 6), ("512", 512, 6), ("512_m4", 512, 4)] {
             let g = Glow {
                 max_mip_dimension: Some(m),
-                mips: 6,
-                ..Glow::NATURAL
-            };
-            settings.push(("bloom_max_mip_dim".into(), m.to_string(), g, BASE_FUSION));
-        }
-        // max 512 (f = 4 at 1920×1080) with FIRST_BOX's block means as bilinear samples
-        // (`bilinear_means`), and 5 or 4 levels (5 ends at the 6-level halved chain's last
-        // level size); `512_m5_bilinear_u1_fbs` is the default (DEFAULT_FUSION)
-        let bilinear = BASE_FUSION.with_bilinear_means(true);
-        // (and down1 on 8×8 outputs a workgroup: `first_box_small`)
-        let fbs = bilinear.with_first_box_small(true);
-        for (name, mips, fusion) in [
-            ("512_bilinear", 6, bilinear),
-            ("512_m5", 5, BASE_FUSION),
-            ("512_m5_bilinear", 5, bilinear),
-            ("512_m4_bilinear", 4, bilinear),
-            (
-                "512_m5_bilinear_u1",
-                5,
-                BloomFusion {
-                    chain_u1: true,
-                    ..bilinear
-                },
-            ),
-            ("512_m5_bilinear_cb", 5, bilinear.with_composite_block(true)),
-            ("512_m4_bilinear_cb", 4, bilinear.with_composite_block(true)),
-            (
-                "512_m5_bilinear_u1_cb",
-                5,
-                BloomFusion {
-                    chain_u1: true,
-                    ..bilinear.with_composite_block(true)
-                },
-            ),
-            ("512_m5_bilinear_fbs", 5, fbs),
-            (
-                "512_m5_bilinear_u1_fbs",
-                5,
-                BloomFusion {
-                    chain_u1: true,
-                    ..fbs
-                },
-            ),
-            (
-                "512_m4_bilinear_u1_fbs",
-                4,
-                BloomFusion {
-                    chain_u1: true,
-                    ..fbs
-                },
-            ),
-            (
-                "512_m5_bilinear_u1_tc_fbs",
-                5,
-                BloomFusion {
-                    chain_u1: true,
-                    ..fbs.with_tail_chain(true)
-                },
-            ),
-        ] {
-            let g = Glow {
-                max_mip_dimension: Some(512),
                 mips,
                 ..Glow::NATURAL
             };
-            settings.push(("bloom_max_mip_dim".into(), name.into(), g, fusion));
-        }
-        let f = BloomFusion::new;
-        // the per-pass variants on the 8x8 pairs + tail + up chains of 3 (`p8t8u3`)
-        let p = f(true, true, true, 3, false);
-        for (name, fusion) in [
-            ("none", BloomFusion::NONE),
-            ("all16", f(true, true, false, 4, true)),
-            ("all8", f(true, true, true, 4, true)),
-            ("tail8_up3", f(false, true, true, 3, false)),
-            ("tail8_up4u1", f(false, true, true, 4, true)),
-            ("pairs8_tail8_up3", p),
-            ("tail16_up3", f(false, true, false, 3, false)),
-            ("up4", f(false, false, false, 4, false)),
-            ("p8t8u3_gather1", p.with_passes(true, false, false)),
-            ("p8t8u3_grid", p.with_passes(false, true, false)),
-            ("p8t8u3_px2", p.with_passes(false, false, true)),
-            ("p8t8u3_passes", p.with_passes(true, true, true)),
-            (
-                "p8t8u3_passes_tailchain",
-                p.with_passes(true, true, true).with_tail_chain(true),
-            ),
-            (
-                "p8t8u3_gridpairs",
-                p.with_passes(false, true, false).with_tail_grid(false),
-            ),
-            ("base", BASE_FUSION),
-            ("base_tailgrid", BASE_FUSION.with_tail_grid(true)),
-            ("base_notailunroll", BASE_FUSION.with_tail_unroll(false)),
-            ("base_tall", BASE_FUSION.with_first_tall(true)),
-            (
-                "base_tall_notailunroll",
-                BASE_FUSION.with_first_tall(true).with_tail_unroll(false),
-            ),
-            ("base_tail4", BASE_FUSION.with_tail_tile4(true)),
-            ("base_deep", BASE_FUSION.with_deep_tail(true)),
-            (
-                "base_deep_notailunroll",
-                BASE_FUSION.with_deep_tail(true).with_tail_unroll(false),
-            ),
-            (
-                "base_deep_tall",
-                BASE_FUSION.with_deep_tail(true).with_first_tall(true),
-            ),
-            ("base_tent2x", BASE_FUSION.with_tent_2x(true)),
-            ("base_sanbits", BASE_FUSION.with_sanitize_bits(true)),
-            (
-                "base_deep_tall_tent2x_sanbits",
-                BASE_FUSION
-                    .with_deep_tail(true)
-                    .with_first_tall(true)
-                    .with_tent_2x(true)
-                    .with_sanitize_bits(true),
-            ),
-            (
-                "base_deep_tall_tent2x",
-                BASE_FUSION
-                    .with_deep_tail(true)
-                    .with_first_tall(true)
-                    .with_tent_2x(true),
-            ),
-            (
-                "base_tall_tail4",
-                BASE_FUSION.with_first_tall(true).with_tail_tile4(true),
-            ),
-            ("base_bilinear", BASE_FUSION.with_bilinear_means(true)),
-            (
-                "base_bilinear_tall",
-                BASE_FUSION.with_bilinear_means(true).with_first_tall(true),
-            ),
-            (
-                "base_bilinear_tent2x_sanbits",
-                BASE_FUSION
-                    .with_bilinear_means(true)
-                    .with_tent_2x(true)
-                    .with_sanitize_bits(true),
-            ),
-            ("base_cb", BASE_FUSION.with_composite_block(true)),
-            (
-                "base_bilinear_cb",
-                BASE_FUSION
-                    .with_bilinear_means(true)
-                    .with_composite_block(true),
-            ),
-        ] {
-            settings.push(("bloom_fusion".into(), name.into(), SIX_HALVED, fusion));
+            settings.push(("bloom_max_mip_dim".into(), name.into(), g));
         }
     }
     // the Rg11b10 chain through its staging buffer (what devices without Rg11b10 storage
@@ -450,7 +268,6 @@ pub fn bench_glow(
                 STAGED_KNOB.into(),
                 m.to_string(),
                 bloom(m, MipFormat::Rg11b10Ufloat),
-                DEFAULT_FUSION,
             ));
         }
     }
@@ -477,7 +294,7 @@ pub fn bench_glow(
     let mut refs: BTreeMap<RefKey, Arc<Vec<[f64; 4]>>> = BTreeMap::new();
 
     let mut composer = ShaderComposer::new()?;
-    for (knob, value, glow, fusion) in settings {
+    for (knob, value, glow) in settings {
         let factor = first_mip_factor(w, h, glow.max_mip_dimension);
         let rkey = match glow.tier {
             GlowTier::Classic => (0, glow.taps, glow.radius.to_bits(), false, 0),
@@ -523,8 +340,8 @@ pub fn bench_glow(
             })
             .clone();
         // Rg11b10 storage writes where the device has them, but not in the staged rows
-        let config = (glow, fusion, ctx.rg11b10_storage() && knob != STAGED_KNOB);
-        let is_default = glow == Glow::default() && fusion == DEFAULT_FUSION;
+        let config = (glow, ctx.rg11b10_storage() && knob != STAGED_KNOB);
+        let is_default = glow == Glow::default();
         let timing = time_glow(ctx, &mut composer, config, &target, &source, cfg)?;
         let output = glow_only(ctx, &mut composer, config, &black, &black_bytes, &source)?;
         emit(BenchCase {

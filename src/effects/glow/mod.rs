@@ -135,7 +135,9 @@
 //! glow alone), and every output value lies in `[-65504, 65504]`.
 
 mod bench;
+mod gpu;
 mod node;
+mod plan;
 pub mod reference;
 mod settings;
 mod stability;
@@ -144,10 +146,10 @@ use std::sync::Arc;
 
 use bevy_ecs::world::World;
 
-pub use bench::{bench_glow, bench_scene, SIX_HALVED};
-pub use node::{
-    classic_offsets, BloomFusion, BloomParams, ClassicParams, GlowNode, BASE_FUSION, DEFAULT_FUSION,
-};
+pub use bench::{bench_glow, bench_scene};
+pub use gpu::{BloomParams, ClassicParams};
+pub use node::GlowNode;
+pub use plan::classic_offsets;
 pub use settings::{
     first_mip_factor, mip_sizes, mip_sizes_max, Glow, GlowComposite, GlowTier, MipFormat, F16_MAX,
     MAX_MIPS, MAX_MIP_DIMENSION, MAX_TAPS,

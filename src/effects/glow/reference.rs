@@ -41,7 +41,7 @@
 //!   shift-invariant for f > 2 (its variance varies by ±f²/16 px² around the mean used above),
 //!   a ripple of period `f` that the measured bounds include.
 
-use super::node::classic_offsets;
+use super::plan::classic_offsets;
 use super::settings::{first_mip_factor, mip_sizes_max, Glow, GlowTier, F16_MAX};
 
 const F16: f64 = F16_MAX as f64;
