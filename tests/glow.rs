@@ -4,6 +4,7 @@
 
 use bevy_ecs::world::World;
 use sfumato::context::HeadlessContext;
+use sfumato::effects::glow::classic_offsets;
 use sfumato::effects::glow::reference::{bloom_sigmas_for, composite, glow_reference, glow_term};
 use sfumato::effects::glow::{
     bench_scene, first_mip_factor, mip_sizes, mip_sizes_max, render_glow, render_glow_in_place,
@@ -128,34 +129,120 @@ fn smooth(w: u32, h: u32) -> Vec<[f32; 4]> {
     v
 }
 
+/// The L2 norm (over pixels and the 3 colour channels) of a per-pixel bound on how far
+/// Classic's glow term `intensity · Σ_i w_i · max(bilinear(src, p + o_i), 0)` can move when
+/// every bilinear tap's 1D interpolation weights are off by at most `dw` (per axis) and its
+/// arithmetic rounds with a relative error of at most `eps` of the footprint's largest texel.
+///
+/// For one tap at texel coordinate `q` (footprint `t00, t10, t01, t11`, fractions `a`, `b`),
+/// weights `â = a + α`, `b̂ = b + β` with `|α|, |β| ≤ dw` change the value by
+/// `α·((1−b)(t10−t00) + b(t11−t01)) + β·((1−a)(t01−t00) + a(t11−t10)) + αβ·(t00−t10−t01+t11)`,
+/// so `|Δ| ≤ dw·(Dx + Dy) + dw²·|t00 − t10 − t01 + t11|` with `Dx`, `Dy` the largest
+/// differences along each axis; `max(·, 0)` is 1-Lipschitz and the taps add with weights `w_i`.
+fn classic_tap_error_norm(scene: &[[f32; 4]], w: u32, h: u32, g: &Glow, dw: f64, eps: f64) -> f64 {
+    let taps = classic_offsets(g.taps, f64::from(g.radius));
+    let texel = |x: i64, y: i64, c: usize| {
+        let (x, y) = (x.clamp(0, i64::from(w) - 1), y.clamp(0, i64::from(h) - 1));
+        f64::from(scene[(y * i64::from(w) + x) as usize][c]).max(0.0)
+    };
+    let mut sum2 = 0.0;
+    for y in 0..h {
+        for x in 0..w {
+            for c in 0..3 {
+                let mut bound = 0.0;
+                for t in &taps {
+                    let qx = f64::from(x) + 0.5 + t[0] - 0.5;
+                    let qy = f64::from(y) + 0.5 + t[1] - 0.5;
+                    let (i, j) = (qx.floor() as i64, qy.floor() as i64);
+                    let (t00, t10) = (texel(i, j, c), texel(i + 1, j, c));
+                    let (t01, t11) = (texel(i, j + 1, c), texel(i + 1, j + 1, c));
+                    let dx = (t10 - t00).abs().max((t11 - t01).abs());
+                    let dy = (t01 - t00).abs().max((t11 - t10).abs());
+                    let m = t00.max(t10).max(t01).max(t11);
+                    bound +=
+                        t[2] * (dw * (dx + dy) + dw * dw * (t00 - t10 - t01 + t11).abs() + eps * m);
+                }
+                sum2 += (f64::from(g.intensity) * bound).powi(2);
+            }
+        }
+    }
+    sum2.sqrt()
+}
+
+/// The L2 norm over pixels and the first `channels` channels.
+fn l2(r: &[[f64; 4]], channels: usize) -> f64 {
+    r.iter()
+        .flat_map(|p| p[..channels].iter().map(|v| v * v))
+        .sum::<f64>()
+        .sqrt()
+}
+
 #[test]
 fn classic_matches_the_same_taps_in_f64() {
     let ctx = ctx();
     let (w, h) = (96, 64);
     let scene = bench_scene(w, h);
-    for (format, taps, radius, bound) in [
-        // hardware bilinear from the Rgba16Float source; f16 output. lavapipe: 4.7e-4, 4.3e-4.
-        (F16, 13, 8.0, 1e-3),
-        (F16, 49, 20.0, 1e-3),
-        // manual bilinear (Rgba32Float is not filterable); f32 output. lavapipe: 3.6e-6, 4.9e-6.
-        (F32, 13, 8.0, 2e-5),
-        (F32, 5, 2.5, 2e-5),
+    // (format, taps, radius); lavapipe measured 4.7e-4, 4.3e-4 (F16), 3.6e-6, 4.9e-6 (F32); an
+    // NVIDIA H200 (Vulkan) 5.1e-3 for the first F16 row.
+    for (format, taps, radius) in [
+        (F16, 13, 8.0),
+        (F16, 49, 20.0),
+        (F32, 13, 8.0),
+        (F32, 5, 2.5),
     ] {
         let g = Glow {
             taps,
             radius,
             ..Glow::CLASSIC
         };
+        // Error analysis of the path, as a relative L2 bound (the metric is ‖out − ref‖ / ‖ref‖):
+        // - F16 (Rgba16Float source, hardware bilinear): the texture unit may quantise each
+        //   1D weight to 8 fractional bits (NVIDIA does; lavapipe uses f32), |Δw| ≤ 2⁻⁹ per
+        //   axis, giving ρ = ‖B(2⁻⁹)‖ / ‖ref‖ (classic_tap_error_norm); the f16 store rounds
+        //   each value by ≤ 2⁻¹¹ of itself (≤ 2⁻¹¹ (1 + ρ) of ‖ref‖); the f32 sum of `taps`
+        //   weighted taps adds ≤ (taps + 2)·2⁻²⁴ of the footprint maxima.
+        // - F32 (Rgba32Float, manual bilinear in the shader): the fractions come from
+        //   `p + 0.5 + o` in f32, |Δw| ≤ 2⁻²³ (max(w, h) + radius) (the position's rounding and
+        //   the offset's f64 → f32 rounding); three `mix` a tap round by ≤ 9·2⁻²⁴ of the
+        //   footprint maximum, the sum by (taps + 2)·2⁻²⁴; the f32 store by 2⁻²⁴.
+        let (dw, eps, store) = if format == F16 {
+            (
+                2f64.powi(-9),
+                f64::from(taps + 2) * 2f64.powi(-24),
+                2f64.powi(-11),
+            )
+        } else {
+            let pos = f64::from(w.max(h)) + f64::from(radius);
+            (
+                pos * 2f64.powi(-23),
+                f64::from(taps + 11) * 2f64.powi(-24),
+                2f64.powi(-24),
+            )
+        };
+        let e = classic_tap_error_norm(&scene, w, h, &g, dw, eps);
         let (out, r) = glow_only(&ctx, g, &scene, w, h, format);
+        let rho = e / l2(&r, 3);
+        let bound = rho + store * (1.0 + rho);
         let m = compare(&out, &r, w, 3);
-        println!("classic {format:?} taps {taps} r {radius}: glow-only {m:?}");
+        println!("classic {format:?} taps {taps} r {radius}: glow-only {m:?}, bound {bound:.2e}");
         assert_eq!(m.nan_count + m.inf_count, 0);
-        assert!(m.rel_rmse < bound, "{format:?} {taps} {radius}: {m:?}");
-        // the whole node (color as its own source, additive)
+        assert!(
+            m.rel_rmse < bound,
+            "{format:?} {taps} {radius}: {m:?} bound {bound}"
+        );
+        // the whole node (color as its own source, additive): the same absolute tap error over
+        // the larger reference, the store's rounding relative to the output (4 channels; the
+        // alpha passes through exactly)
         let (full, _) = render_glow(&ctx, g, &scene, None, w, h, format).unwrap();
         let rf = glow_reference(&scene, None, w, h, &g);
+        let rho_f = e / l2(&rf, 4);
+        let bound_f = rho_f + store * (1.0 + rho_f);
         let mf = compare(&full, &rf, w, 4);
-        assert!(mf.rel_rmse < bound, "full {format:?}: {mf:?}");
+        println!("classic {format:?} taps {taps} r {radius}: full {mf:?}, bound {bound_f:.2e}");
+        assert!(
+            mf.rel_rmse < bound_f,
+            "full {format:?}: {mf:?} bound {bound_f}"
+        );
     }
 }
 
@@ -826,7 +913,8 @@ fn bloom_max_mip_dimension_impulse_widths() {
         for &c in &centers {
             img[c] = [1.0, 1.0, 1.0, 1.0];
         }
-        let mut prev = 0.0;
+        // (variance, its error bound) of the mean-of-levels response of n − 1 levels
+        let (mut prev, mut prev_err) = (0.0, 0.0);
         for n in 1..=2u32 {
             let g = Glow {
                 intensity: 1.0,
@@ -847,19 +935,46 @@ fn bloom_max_mip_dimension_impulse_widths() {
             }
             // mean variance of n levels → variance of level n
             let sigma2 = f64::from(n) * var - f64::from(n - 1) * prev;
-            prev = var;
             let expect = bloom_sigmas_for(n as usize, f)[n as usize - 1].powi(2);
+            // Error bound of the measured variance `var` of this n-level response (1D: the
+            // target is one row, so only x positions matter; down1 loads the Rgba32Float
+            // source's texels and the downsamples sample at texel corners, fraction ½, exact
+            // in any fixed-point format):
+            // - every linear sample at a non-corner position (the composite's 4-sample tent of
+            //   U_1, whose texels are f px wide, and each up step's tent of level k + 1, texels
+            //   2^k·f px) may land up to 2⁻⁹ of a texel off (8-bit sample fractions, NVIDIA;
+            //   lavapipe is exact). A pixel's value is then the response sampled up to
+            //   ε = 2⁻⁹·f·(1 + 2 + … + 2^(n−1)) = 2⁻⁹·f·(2ⁿ − 1) px away. For a response of
+            //   variance v (σ = √v, near-Gaussian) a displacement ≤ ε moves Σd²O by
+            //   ≤ ε·Σd²|O'| ≈ 1.60·σ·ε of the mass and the mass by ≤ ε·Σ|O'| ≈ 0.80·ε/σ of
+            //   itself, so |Δv| ≤ 2.4·σ·ε.
+            // - each f16 store (D_1 .. D_n, U_1 .. U_(n−1): 2n − 1 of them) rounds every texel by
+            //   ≤ 2⁻¹¹ of itself, moving Σd²O and the mass by ≤ 2⁻¹¹ each: |Δv| ≤ 2·2⁻¹¹·v per
+            //   store.
+            // σ_n² = n·v_n − (n − 1)·v_(n−1), so its bound is n·Δv_n + (n − 1)·Δv_(n−1).
+            let eps = 2f64.powi(-9) * f64::from(f) * f64::from((1u32 << n) - 1);
+            let stores = f64::from(2 * n - 1);
+            let err = 2.4 * var.sqrt() * eps + stores * 2.0 * 2f64.powi(-11) * var;
+            let bound = f64::from(n) * err + f64::from(n - 1) * prev_err;
+            (prev, prev_err) = (var, err);
             println!(
-                "f {f} level {n}: σ² {sigma2:.4} (expect {expect}), mass {mass}, shift {shift}"
+                "f {f} level {n}: σ² {sigma2:.4} (expect {expect}, bound ±{bound:.3}), mass \
+                 {mass}, shift {shift}"
             );
-            // lavapipe: σ² 18.0000, 90.0000 (f = 4), 72.0000, 360.0000 (f = 8); mass 1, shift 0
+            // lavapipe: σ² 18.0000, 90.0000 (f = 4), 72.0000, 360.0000 (f = 8); mass 1, shift 0.
+            // NVIDIA H200: 90.14 for 90.
             assert!(
-                (sigma2 - expect).abs() < 1e-3 * expect,
-                "f {f} n {n}: {sigma2}"
+                (sigma2 - expect).abs() < bound,
+                "f {f} n {n}: {sigma2} (bound ±{bound})"
             );
+            // the mass moves by ≤ 0.80·ε/σ + 2⁻¹¹ a store, the centroid by ≤ ε + 2·2⁻¹¹·σ a
+            // store (same analysis)
+            let sigma = var.sqrt();
+            let mass_bound = 0.8 * eps / sigma + stores * 2f64.powi(-11);
+            let shift_bound = eps + stores * 2.0 * 2f64.powi(-11) * sigma;
             assert!(
-                (mass - 1.0).abs() < 1e-3 && shift.abs() < 1e-3,
-                "{mass} {shift}"
+                (mass - 1.0).abs() < mass_bound && shift.abs() < shift_bound,
+                "{mass} (±{mass_bound}) {shift} (±{shift_bound})"
             );
         }
     }
