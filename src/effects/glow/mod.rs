@@ -146,6 +146,7 @@
 mod bench;
 mod gpu;
 mod node;
+mod passes;
 mod plan;
 pub mod reference;
 mod settings;
