@@ -39,6 +39,11 @@ pub const COMMON_MODULES: &[(&str, &str, &str)] = &[
         include_str!("../wgsl/glow/common.wgsl"),
     ),
     (
+        "sfumato::bloom_chain",
+        "wgsl/glow/chain.wgsl",
+        include_str!("../wgsl/glow/chain.wgsl"),
+    ),
+    (
         "sfumato::remap",
         "wgsl/common/remap.wgsl",
         include_str!("../wgsl/common/remap.wgsl"),

@@ -7,7 +7,7 @@
 //              MANUAL_BILINEAR: the source is not filterable (rgba32float): four loads per tap,
 //              each texel sanitized. Otherwise a hardware bilinear sample per tap, sanitized.
 // Output format def: OUT_RGBA32F (copy and color), default rgba16float.
-// Params must stay in sync with `ClassicParams` in src/effects/glow/node.rs.
+// Params must stay in sync with `ClassicParams` in src/effects/glow/gpu.rs.
 #import sfumato::math::{is_finite_f32, F16_MAX}
 
 struct Params {

@@ -1,10 +1,10 @@
-// Pure helpers of the bloom shaders (bloom.wgsl): sanitizing, luma, the tent's
-// texel weights, clamped level coordinates and the regions of coarser levels.
+// Pure helpers of the bloom shaders (down_first, down, up, composite.wgsl): sanitizing, luma,
+// the tent's texel weights, clamped level coordinates and the regions of coarser levels.
 #define_import_path sfumato::bloom
 #import sfumato::math::{is_finite_f32, F16_MAX}
 
-/// The uniform of every bloom pass (bloom.wgsl). Must be kept in sync with
-/// `BloomParams` in src/effects/glow/node.rs (checked by the uniform-layout test).
+/// The uniform of every bloom pass (its binding: sfumato::bloom_chain). Must be kept in sync
+/// with `BloomParams` in src/effects/glow/gpu.rs (checked by the uniform-layout test).
 struct Params {
     src_size: vec2<u32>,
     dst_size: vec2<u32>,

@@ -206,7 +206,7 @@ impl GlowNode {
             label: Some("sfumato glow"),
             layout: None,
             module: &module,
-            entry_point: Some("main"),
+            entry_point: Some(spec.kernel.entry_point()),
             compilation_options: Default::default(),
             cache: None,
         });

@@ -8,13 +8,31 @@ use crate::shader::{ShaderDef, ShaderDefs};
 use super::gpu::{BloomParams, ClassicParams};
 use super::settings::{first_mip_factor, Glow, MAX_TAPS};
 
-/// The bloom shader (one file, a pass chosen by its `PASS_*` def).
-const BLOOM: (&str, &str) = (
-    "wgsl/glow/bloom.wgsl",
-    include_str!("../../../wgsl/glow/bloom.wgsl"),
+/// `(path, source)` of a kernel file.
+type Source = (&'static str, &'static str);
+
+/// `down_first`.
+const DOWN_FIRST: Source = (
+    "wgsl/glow/down_first.wgsl",
+    include_str!("../../../wgsl/glow/down_first.wgsl"),
 );
-/// The classic shader (`PASS_COPY`, `PASS_BLUR`).
-const CLASSIC: (&str, &str) = (
+/// `down`, `down_pair`, `tail`.
+const DOWN: Source = (
+    "wgsl/glow/down.wgsl",
+    include_str!("../../../wgsl/glow/down.wgsl"),
+);
+/// `up`, `up_chain`.
+const UP: Source = (
+    "wgsl/glow/up.wgsl",
+    include_str!("../../../wgsl/glow/up.wgsl"),
+);
+/// `composite`.
+const COMPOSITE: Source = (
+    "wgsl/glow/composite.wgsl",
+    include_str!("../../../wgsl/glow/composite.wgsl"),
+);
+/// Classic's `main` (`PASS_COPY`, `PASS_BLUR`).
+const CLASSIC: Source = (
     "wgsl/glow/classic.wgsl",
     include_str!("../../../wgsl/glow/classic.wgsl"),
 );
@@ -269,25 +287,41 @@ pub(crate) enum Kernel {
 
 impl Kernel {
     /// (path, source) of its shader file.
-    pub(crate) fn source(self) -> (&'static str, &'static str) {
+    pub(crate) fn source(self) -> Source {
         match self {
             Kernel::ClassicCopy | Kernel::ClassicBlur => CLASSIC,
-            _ => BLOOM,
+            Kernel::DownFirst => DOWN_FIRST,
+            Kernel::Down | Kernel::DownPair | Kernel::Tail => DOWN,
+            Kernel::Up | Kernel::UpChain2 | Kernel::UpChain3 => UP,
+            Kernel::Composite => COMPOSITE,
         }
     }
 
-    /// Its `PASS_*` def.
-    fn pass_def(self) -> &'static str {
+    /// Its entry point in that file.
+    pub(crate) fn entry_point(self) -> &'static str {
         match self {
-            Kernel::ClassicCopy => "PASS_COPY",
-            Kernel::ClassicBlur => "PASS_BLUR",
-            Kernel::DownFirst => "PASS_DOWN_FIRST",
-            Kernel::Down => "PASS_DOWN",
-            Kernel::DownPair => "PASS_DOWN_PAIR",
-            Kernel::Tail => "PASS_TAIL",
-            Kernel::Up => "PASS_UP",
-            Kernel::UpChain2 | Kernel::UpChain3 => "PASS_UP_CHAIN",
-            Kernel::Composite => "PASS_COMPOSITE",
+            Kernel::ClassicCopy | Kernel::ClassicBlur => "main",
+            Kernel::DownFirst => "down_first",
+            Kernel::Down => "down",
+            Kernel::DownPair => "down_pair",
+            Kernel::Tail => "tail",
+            Kernel::Up => "up",
+            Kernel::UpChain2 | Kernel::UpChain3 => "up_chain",
+            Kernel::Composite => "composite",
+        }
+    }
+
+    /// The def that selects its entry point in a file of several kernels.
+    fn pass_def(self) -> Option<&'static str> {
+        match self {
+            Kernel::ClassicCopy => Some("PASS_COPY"),
+            Kernel::ClassicBlur => Some("PASS_BLUR"),
+            Kernel::Down => Some("PASS_DOWN"),
+            Kernel::DownPair => Some("PASS_DOWN_PAIR"),
+            Kernel::Tail => Some("PASS_TAIL"),
+            Kernel::Up => Some("PASS_UP"),
+            Kernel::UpChain2 | Kernel::UpChain3 => Some("PASS_UP_CHAIN"),
+            Kernel::DownFirst | Kernel::Composite => None,
         }
     }
 }
@@ -339,8 +373,12 @@ impl PipelineSpec {
     /// The spec of `kernel` under `f`, keeping only what the kernel reads. `u0`: the dispatch
     /// stores `U_0` (Rgba16Float whatever the mip format).
     pub(crate) fn new(kernel: Kernel, f: Features, u0: bool) -> Self {
+        let reads_color = matches!(
+            kernel,
+            Kernel::ClassicCopy | Kernel::ClassicBlur | Kernel::DownFirst | Kernel::Composite
+        );
         let mut s = Features {
-            out_f32: f.out_f32,
+            out_f32: f.out_f32 && reads_color,
             separate_source: false,
             manual_bilinear: false,
             threshold: false,
@@ -385,31 +423,23 @@ impl PipelineSpec {
         Self::new(kernel, f, false)
     }
 
-    /// The shader defs of this pipeline (one `PASS_*` def and the features it reads).
+    /// The shader defs of this pipeline: the def of its entry point where its file holds
+    /// several, and the features it reads (the others are cleared by [`PipelineSpec::new`]).
     pub(crate) fn defs(&self) -> ShaderDefs {
         let f = self.features;
         let k = self.kernel;
-        let bloom = !matches!(k, Kernel::ClassicCopy | Kernel::ClassicBlur);
         let on = [
-            (k.pass_def(), true),
-            ("OUT_RGBA32F", f.out_f32),
-            // the copy is in the color's format
-            ("COPY_RGBA32F", f.out_f32),
-            ("MIP_OUT", bloom && k != Kernel::Composite),
-            // the 13 taps from shared-memory means
-            (
-                "MEANS_13",
-                matches!(k, Kernel::DownFirst | Kernel::DownPair),
-            ),
+            (k.pass_def().unwrap_or(""), k.pass_def().is_some()),
             ("UP_CHAIN3", k == Kernel::UpChain3),
+            ("OUT_RGBA32F", f.out_f32),
             ("SEPARATE_SOURCE", f.separate_source),
             ("MANUAL_BILINEAR", f.manual_bilinear),
             ("THRESHOLD", f.threshold),
             ("KARIS", f.karis),
             ("FIRST_BOX", f.first_box),
             ("IN_PLACE", f.in_place),
-            // down1's 2×2 means as checked bilinear samples: a filterable source and no soft
-            // knee (it acts per texel)
+            // down_first's 2×2 means as checked bilinear samples: a filterable source and no
+            // soft knee (it acts per texel)
             (
                 "BILINEAR_MEANS",
                 k == Kernel::DownFirst && !f.manual_bilinear && !f.threshold,
@@ -576,6 +606,7 @@ mod tests {
         f.karis = false;
         assert_eq!(PipelineSpec::new(Kernel::Down, f, false), a);
         let d = PipelineSpec::bloom_default(Kernel::DownFirst).defs();
+        assert!(!d.keys().any(|k| k.starts_with("PASS_")));
         assert!(d.contains_key("KARIS") && d.contains_key("BILINEAR_MEANS"));
         assert!(!PipelineSpec::bloom_default(Kernel::Composite)
             .defs()
