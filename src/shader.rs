@@ -34,6 +34,11 @@ pub const COMMON_MODULES: &[(&str, &str, &str)] = &[
         include_str!("../wgsl/common/math.wgsl"),
     ),
     (
+        "sfumato::tile",
+        "wgsl/common/tile.wgsl",
+        include_str!("../wgsl/common/tile.wgsl"),
+    ),
+    (
         "sfumato::bloom",
         "wgsl/glow/common.wgsl",
         include_str!("../wgsl/glow/common.wgsl"),

@@ -1,5 +1,5 @@
-// Pure helpers of the bloom shaders (down_first, down, up, composite.wgsl): sanitizing, luma,
-// the tent's texel weights, clamped level coordinates and the regions of coarser levels.
+// Pure helpers of the bloom shaders (down_first, down, up, composite.wgsl): sanitizing, luma
+// and the tent's texel weights. Tile and region coordinates: sfumato::tile.
 #define_import_path sfumato::bloom
 #import sfumato::math::{is_finite_f32, F16_MAX}
 
@@ -45,20 +45,4 @@ fn luma(c: vec3<f32>) -> f32 {
 fn tent_weights(fr: f32) -> vec4<f32> {
     let g = 1.0 - fr;
     return vec4<f32>(0.25 * g, 0.25 * fr + 0.5 * g, 0.5 * fr + 0.25 * g, 0.25 * fr);
-}
-
-/// Coordinate `c` of a level of size `size`, clamped to its extent (as clamp-to-edge).
-fn clamp_to(c: vec2<i32>, size: vec2<u32>) -> vec2<u32> {
-    return vec2<u32>(clamp(c, vec2<i32>(0), vec2<i32>(size) - vec2<i32>(1)));
-}
-
-/// Texel `n` (n < w^2) of the w x w region at `o` of a level of size `size`: its coordinate,
-/// clamped to the level.
-fn region_texel(n: u32, w: u32, o: vec2<i32>, size: vec2<u32>) -> vec2<u32> {
-    return clamp_to(o + vec2<i32>(i32(n % w), i32(n / w)), size);
-}
-
-/// The origin of the region of the next coarser level under a region from `o`.
-fn next_origin(o: vec2<i32>) -> vec2<i32> {
-    return ((2 * o - vec2<i32>(1)) >> vec2<u32>(2u)) - vec2<i32>(1);
 }

@@ -4,9 +4,8 @@
 // from the node's copy. FIRST_BOX: pixel x maps to level-1 coordinate (x + 0.5) / f (exact:
 // ldexp). The alpha channel passes through sanitized.
 #import sfumato::math::F16_MAX
-#import sfumato::bloom::{
-    sanitize_glow, sanitize_base, luma, tent_weights, clamp_to, region_texel, next_origin, Params,
-}
+#import sfumato::bloom::{sanitize_glow, sanitize_base, luma, tent_weights, Params}
+#import sfumato::tile::{clamp_to, region_texel, next_origin}
 #import sfumato::bloom_chain::{params, tent_pairs}
 
 // ---------------------------------------------------------------- composite

@@ -13,9 +13,8 @@
 // which is what the sampler's clamp-to-edge does for `down`; their intermediate levels stay f32.
 // Level stores: see sfumato::bloom_chain. Workgroup storage stays within 16 KiB.
 #import sfumato::math::F16_MAX
-#import sfumato::bloom::{
-    sanitize_glow, sanitize_base, luma, tent_weights, clamp_to, region_texel, next_origin, Params,
-}
+#import sfumato::bloom::{sanitize_glow, sanitize_base, luma, tent_weights, Params}
+#import sfumato::tile::{clamp_to, region_texel, next_origin}
 #import sfumato::bloom_chain::{params, tent_pairs, write_mip, mip_texel}
 
 // down_pair: the 13 taps from a grid of 2x2 means in shared memory, through `aligned` and

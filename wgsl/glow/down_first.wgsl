@@ -15,9 +15,8 @@
 // scaled by f/2, so level-1 texel X covers target texels fX..fX+f-1.
 // Level stores: see sfumato::bloom_chain. Workgroup storage stays within 16 KiB.
 #import sfumato::math::F16_MAX
-#import sfumato::bloom::{
-    sanitize_glow, sanitize_base, luma, tent_weights, clamp_to, region_texel, next_origin, Params,
-}
+#import sfumato::bloom::{sanitize_glow, sanitize_base, luma, tent_weights, Params}
+#import sfumato::tile::{clamp_to, region_texel, next_origin}
 #import sfumato::bloom_chain::{params, write_mip}
 
 #ifdef THRESHOLD

@@ -8,9 +8,8 @@
 //                              read from shared memory, then U_k.
 // Level stores: see sfumato::bloom_chain. Workgroup storage stays within 16 KiB.
 #import sfumato::math::F16_MAX
-#import sfumato::bloom::{
-    sanitize_glow, sanitize_base, luma, tent_weights, clamp_to, region_texel, next_origin, Params,
-}
+#import sfumato::bloom::{sanitize_glow, sanitize_base, luma, tent_weights, Params}
+#import sfumato::tile::{clamp_to, region_texel, next_origin}
 #import sfumato::bloom_chain::{params, tent_pairs, write_mip}
 
 // Regions of coarser levels under a 16x16 tile of outputs, one flat array per channel, and the

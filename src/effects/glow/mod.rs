@@ -7,8 +7,13 @@
 //! records no pass.
 //!
 //! Files: `settings.rs` (the public [`Glow`], presets, `validate`), `plan.rs` (pure CPU: the
-//! dispatches, workgroup counts, uniforms and one typed pipeline key per dispatch), `node.rs`
-//! (realises the plan), `gpu.rs` (the uniform structs, checked against the WGSL layout).
+//! dispatches, workgroup counts, uniforms and one typed pipeline key per dispatch, mapped to a
+//! few shader defs and one entry point), `node.rs` (realises the plan; `passes.rs` holds its
+//! textures and bind groups), `gpu.rs` (the uniform structs, checked against the WGSL layout).
+//! Shaders: `wgsl/glow/down_first.wgsl` (`down_first`), `down.wgsl` (`down`, `down_pair`,
+//! `tail`), `up.wgsl` (`up`, `up_chain`), `composite.wgsl` (`composite`), `classic.wgsl`; shared:
+//! `wgsl/glow/chain.wgsl` (the uniform binding, the tent, the level stores), `wgsl/glow/common.wgsl`
+//! (sanitizing, luma, tent weights) and `wgsl/common/tile.wgsl` (tile and region coordinates).
 //!
 //! # The glow source, and the order of the calls
 //! The source is part of the node: build it with `GlowNode::new(glow)?.with_glow_source(Some(&t))?`
