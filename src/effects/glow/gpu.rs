@@ -10,7 +10,7 @@ pub(crate) const SLOT: u64 = 256;
 /// `wgsl/glow/common.wgsl` (checked by a test against the size naga lays out).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Zeroable, bytemuck::Pod)]
-pub struct BloomParams {
+pub(crate) struct BloomParams {
     /// Size of the level read (texels).
     pub src_size: [u32; 2],
     /// Size of the level written (texels).
@@ -41,7 +41,7 @@ pub struct BloomParams {
 /// `wgsl/glow/classic.wgsl` (checked by a test against the size naga lays out).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, bytemuck::Zeroable, bytemuck::Pod)]
-pub struct ClassicParams {
+pub(crate) struct ClassicParams {
     /// Target size.
     pub size: [u32; 2],
     /// 1 / size.

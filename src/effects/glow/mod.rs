@@ -162,7 +162,6 @@ use std::sync::Arc;
 use bevy_ecs::world::World;
 
 pub use bench::{bench_glow, bench_scene};
-pub use gpu::{BloomParams, ClassicParams};
 pub use node::GlowNode;
 pub use plan::classic_offsets;
 pub use settings::{
