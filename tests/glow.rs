@@ -961,8 +961,8 @@ fn bloom_max_mip_dimension_impulse_widths() {
                 "f {f} level {n}: σ² {sigma2:.4} (expect {expect}, bound ±{bound:.3}), mass \
                  {mass}, shift {shift}"
             );
-            // lavapipe: σ² 18.0000, 90.0000 (f = 4), 72.0000, 360.0000 (f = 8); mass 1, shift 0.
-            // NVIDIA H200: 90.14 for 90.
+            // lavapipe (here and at 85532a6): σ² 18.0000, 90.0021 (f = 4), 72.0001, 360.0067
+            // (f = 8); mass ≥ 0.9996, |shift| ≤ 1.5e-4. NVIDIA H200 (85532a6): 90.14 for 90.
             assert!(
                 (sigma2 - expect).abs() < bound,
                 "f {f} n {n}: {sigma2} (bound ±{bound})"
