@@ -418,7 +418,10 @@ fn bevy_glow_brightens_around_emissive_and_prunes() {
     // A second camera with the same glow: a second node, no pipeline compiled again (one
     // pipeline cache per device, shared by every view).
     let compiled = s.pipelines_compiled;
-    assert!(compiled > 0, "glow's pipelines come from the shared cache: {s:?}");
+    assert!(
+        compiled > 0,
+        "glow's pipelines come from the shared cache: {s:?}"
+    );
     let second = h.second_camera();
     h.app.world_mut().entity_mut(second).insert(Glow::NATURAL);
     let _ = h.render();

@@ -7,9 +7,9 @@ use std::sync::Arc;
 use bevy_ecs::component::Component;
 
 use super::volume::{NoiseVolume, NoiseVolumeDesc};
+use crate::bind_cache::BindCache;
 use crate::error::{Error, Result};
 use crate::fullscreen::workgroups_2d;
-use crate::bind_cache::BindCache;
 use crate::node::{
     compute_pass, EffectNode, FrameTargets, NodeStats, PipelineCache, PipelineKey, PrepareContext,
     Slot,

@@ -4,7 +4,7 @@ pub mod bench;
 pub mod reference;
 pub mod stability;
 
-pub use bench::{bench_glow, bench_scene, SIX_HALVED};
+pub use bench::{bench_glow, bench_scene};
 pub use stability::{
     render_glow, render_glow_in_place, render_glow_with, stability_cases, RenderOptions,
 };
