@@ -52,7 +52,6 @@ pub struct FrameTargets<'a> {
     profiler: Option<&'a GpuProfiler>,
     parent: Option<&'a GpuProfilerQuery>,
     pass_timing: bool,
-    dispatch_timing: bool,
     color_read_write: bool,
     rg11b10_storage: bool,
 }
@@ -126,7 +125,6 @@ impl<'a> FrameTargets<'a> {
             profiler: None,
             parent: None,
             pass_timing: true,
-            dispatch_timing: false,
             color_read_write: false,
             rg11b10_storage: false,
         })
@@ -183,21 +181,6 @@ impl<'a> FrameTargets<'a> {
     pub fn with_pass_timing(mut self, on: bool) -> Self {
         self.pass_timing = on;
         self
-    }
-
-    /// Measurement only: timestamps around every dispatch inside a pass (needs
-    /// `TIMESTAMP_QUERY_INSIDE_PASSES`; nodes that record several dispatches in one pass time
-    /// each as `node/dispatch`). Default false. The timestamps serialise the dispatches.
-    #[doc(hidden)]
-    pub fn with_dispatch_timing(mut self, on: bool) -> Self {
-        self.dispatch_timing = on;
-        self
-    }
-
-    /// The profiler when dispatch timing is on (see [`FrameTargets::with_dispatch_timing`]).
-    #[doc(hidden)]
-    pub fn dispatch_profiler(&self) -> Option<&'a GpuProfiler> {
-        self.profiler.filter(|_| self.dispatch_timing)
     }
 
     /// The color view.

@@ -132,6 +132,7 @@ fn run(args: support::args::Args) -> Result<(), Box<dyn std::error::Error>> {
                 ms: median,
                 error: m.rel_rmse,
                 is_default: case.is_default,
+                scene: case.scene.clone(),
             });
             rows.push(BenchRow {
                 effect: case.effect.to_string(),

@@ -5,15 +5,16 @@
 //!
 //! Then fog rows: Classic and Integrated, the march with 1 and 4 lights and a 128³ instead of
 //! the default 64³ volume (the measurement probes that split the march and the composite
-//! were removed after `85532a6`; their figures are in BENCHMARKS.md). Last, the bloom's node time and each of
-//! its dispatches timed on its own.
+//! were removed after `85532a6`; their figures are in BENCHMARKS.md). Last, the bloom's node
+//! time (per-dispatch timestamps inside its pass were a measurement hatch of the product,
+//! removed after `85532a6`; those figures are in BENCHMARKS.md too).
 //!
 //! Each case runs with and without the [`ClockWarmer`] load in front of every frame (`warm` /
 //! `cold`): a GPU that idles between frames drops its clock.
 //!
 //! `cargo run --release --example overhead -- [--size WxH] [--effects glow,fog] [--quick]`
 //! (default 1920×1080, both effects). `--quick` runs only the bloom rows that choose its
-//! default ([`QUICK_GLOW`]: node time, each dispatch, the steady-state cost per node) and
+//! default ([`QUICK_GLOW`]: node time and the steady-state cost per node) and
 //! the two copy rows of the bandwidth floor, for a device lease with little time left.
 
 mod support;
@@ -112,8 +113,7 @@ type Warm<'w> = dyn FnMut(bool, bool, &mut wgpu::CommandEncoder) -> sfumato_lab:
 
 impl Rig<'_> {
     /// Times `nodes` over WARMUP + FRAMES pipelined frames (the clock warmer's load before each
-    /// frame when `hot`; per-pass timestamps when `per_pass`; timestamps around every dispatch
-    /// when `per_dispatch`, see `FrameTargets::with_dispatch_timing`).
+    /// frame when `hot`; per-pass timestamps when `per_pass`).
     fn time(
         &self,
         composer: &mut ShaderComposer,
@@ -121,7 +121,6 @@ impl Rig<'_> {
         warm: &mut Warm<'_>,
         hot: bool,
         per_pass: bool,
-        per_dispatch: bool,
     ) -> sfumato_lab::Result<BTreeMap<String, TimingStats>> {
         let ctx = self.ctx;
         let mut timer = GpuTimer::new(&ctx.device)?;
@@ -139,8 +138,7 @@ impl Rig<'_> {
                     .target
                     .targets()?
                     .with_profiler(timer.profiler())
-                    .with_pass_timing(per_pass)
-                    .with_dispatch_timing(per_dispatch);
+                    .with_pass_timing(per_pass);
                 let mut cx = PrepareContext {
                     device: &ctx.device,
                     queue: &ctx.queue,
@@ -574,7 +572,7 @@ fn main() -> sfumato_lab::Result<()> {
             // the input lives in `pristine`; each frame restores it with a GPU copy (no CPU
             // upload that would idle the GPU between frames)
             pristine.upload(&ctx.queue, input);
-            let stats = rig.time(&mut composer, &mut nodes, &mut warm, hot, per_pass, false)?;
+            let stats = rig.time(&mut composer, &mut nodes, &mut warm, hot, per_pass)?;
             print(&format!("{effect}_{name}"), &stats);
         }
     }
@@ -612,7 +610,7 @@ fn main() -> sfumato_lab::Result<()> {
         };
         let node = FogNode::new(fog, &street_lights(lights, DVec3::ZERO), volume)?;
         let mut nodes: Vec<Box<dyn EffectNode>> = vec![Box::new(node)];
-        let stats = rig.time(&mut composer, &mut nodes, &mut warm, true, true, false)?;
+        let stats = rig.time(&mut composer, &mut nodes, &mut warm, true, true)?;
         print(name, &stats);
     }
 
@@ -656,24 +654,10 @@ fn main() -> sfumato_lab::Result<()> {
         .into_iter()
         .filter(|(kind, ..)| want("glow") && keep(kind))
     {
-        for dispatch_timing in [false, true] {
-            let node = GlowNode::new(g)?;
-            let mut nodes: Vec<Box<dyn EffectNode>> = vec![Box::new(node)];
-            let stats = rig.time(
-                &mut composer,
-                &mut nodes,
-                &mut warm,
-                true,
-                false,
-                dispatch_timing,
-            )?;
-            let what = if dispatch_timing {
-                "dispatches"
-            } else {
-                "node"
-            };
-            print(&format!("glow_{kind}_{what}"), &stats);
-        }
+        let node = GlowNode::new(g)?;
+        let mut nodes: Vec<Box<dyn EffectNode>> = vec![Box::new(node)];
+        let stats = rig.time(&mut composer, &mut nodes, &mut warm, true, false)?;
+        print(&format!("glow_{kind}_node"), &stats);
     }
     // 5. the steady-state cost per node: `k` encodes of one node under one node scope
     // (`Repeat`), its time / k against k = 1, for the default bloom and the fastest copy
@@ -684,7 +668,7 @@ fn main() -> sfumato_lab::Result<()> {
         for k in [1u32, 20] {
             let node = GlowNode::new(g)?;
             let mut nodes: Vec<Box<dyn EffectNode>> = vec![Box::new(Repeat { inner: node, k })];
-            let stats = rig.time(&mut composer, &mut nodes, &mut warm, true, false, false)?;
+            let stats = rig.time(&mut composer, &mut nodes, &mut warm, true, false)?;
             print(&format!("glow_{kind}_x{k}_per_node"), &per_node(&stats, k));
         }
     }

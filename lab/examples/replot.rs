@@ -70,6 +70,8 @@ fn main() {
                 ms: f[ms].parse().unwrap_or(f64::NAN),
                 error: f[err].parse().unwrap_or(f64::NAN),
                 is_default,
+                // bench.csv has no scene column: one front per effect
+                scene: String::new(),
             });
     }
     for (effect, (title, points)) in plots {

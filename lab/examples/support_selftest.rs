@@ -247,6 +247,7 @@ fn test_plot(dir: &std::path::Path) {
         ms,
         error,
         is_default,
+        scene: String::new(),
     })
     .collect();
     // Without text first: no font has been registered yet at this point.

@@ -22,6 +22,9 @@ pub struct PlotPoint {
     pub error: f64,
     /// Whether this is the default configuration (drawn as a large red marker).
     pub is_default: bool,
+    /// The scene the error was measured on (e.g. `4 lights`): each scene gets its own Pareto
+    /// front (times and errors of different scenes do not compete). Empty: one scene.
+    pub scene: String,
 }
 
 /// Indices of the points not dominated in `(ms, error)` (both lower is
@@ -224,18 +227,32 @@ fn draw_plot(
         )
         .map_err(|e| err(&e))?;
 
-    let coords: Vec<(f64, f64)> = pts.iter().map(|p| (p.ms, p.error)).collect();
-    let front = pareto_front(&coords);
-    let front_series = chart
-        .draw_series(LineSeries::new(
-            front.iter().map(|&i| (x_of(pts[i].ms), y_of(pts[i].error))),
-            front_color.stroke_width(2),
-        ))
-        .map_err(|e| err(&e))?;
-    if with_text {
-        front_series.label("Pareto front").legend(move |(x, y)| {
-            PathElement::new(vec![(x, y), (x + 20, y)], front_color.stroke_width(2))
-        });
+    // one front per scene: a point only competes with the points of its own scene
+    let mut scenes: Vec<&str> = Vec::new();
+    for p in &pts {
+        if !scenes.contains(&p.scene.as_str()) {
+            scenes.push(p.scene.as_str());
+        }
+    }
+    for (si, scene) in scenes.iter().enumerate() {
+        let members: Vec<&&PlotPoint> = pts.iter().filter(|p| p.scene == *scene).collect();
+        let coords: Vec<(f64, f64)> = members.iter().map(|p| (p.ms, p.error)).collect();
+        let front = pareto_front(&coords);
+        let front_series = chart
+            .draw_series(LineSeries::new(
+                front
+                    .iter()
+                    .map(|&i| (x_of(members[i].ms), y_of(members[i].error))),
+                front_color.stroke_width(2),
+            ))
+            .map_err(|e| err(&e))?;
+        if with_text && si == 0 {
+            front_series
+                .label("Pareto front (one per scene)")
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], front_color.stroke_width(2))
+                });
+        }
     }
 
     let defaults: Vec<&&PlotPoint> = pts.iter().filter(|p| p.is_default).collect();

@@ -145,6 +145,7 @@ impl Bench<'_> {
         let (output, timing) = self.time(&mut node, warmup, frames, false, in_place)?;
         emit(BenchCase {
             effect: "fog",
+            scene: format!("{} lights", lights.len()),
             knob,
             value,
             is_default,

@@ -346,6 +346,7 @@ pub fn bench_glow(
         let output = glow_only(ctx, &mut composer, config, &black, &black_bytes, &source)?;
         emit(BenchCase {
             effect: "glow",
+            scene: "bench scene".into(),
             knob,
             value,
             is_default,

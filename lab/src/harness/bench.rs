@@ -55,6 +55,9 @@ pub struct BenchCase {
     pub value: String,
     /// Whether this is the effect's default setting (marked in plots).
     pub is_default: bool,
+    /// The scene the row is measured on (e.g. `4 lights`): plots draw one Pareto front per
+    /// effect and scene. Not a CSV column (the CSV contract is unchanged).
+    pub scene: String,
     /// Output read back after the timed frames.
     pub output: Vec<[f32; 4]>,
     /// The reference image (shared between the cases of one sweep).
@@ -263,6 +266,7 @@ pub fn bench_noise(
         let output = target.read(&ctx.device, &ctx.queue)?;
         emit(BenchCase {
             effect: "noise",
+            scene: "noise field".into(),
             knob,
             value,
             is_default: desc == Some(NoiseVolumeDesc::default()),

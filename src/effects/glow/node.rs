@@ -393,20 +393,9 @@ impl EffectNode for GlowNode {
         for pass in &plan.passes {
             compute_pass(encoder, targets, &pass.label, |cp| {
                 for d in &pass.dispatches {
-                    // measurement only: a timestamp pair around each dispatch
-                    let q = targets.dispatch_profiler().map(|p| {
-                        (
-                            p,
-                            p.begin_query(&d.label, cp)
-                                .with_parent(targets.parent_scope()),
-                        )
-                    });
                     cp.set_pipeline(&d.pipeline);
                     cp.set_bind_group(0, &d.bind, &[]);
                     cp.dispatch_workgroups(d.groups[0], d.groups[1], d.groups[2]);
-                    if let Some((p, q)) = q {
-                        p.end_query(cp, q);
-                    }
                 }
             });
             if let Some((up, level)) = pass.copy_to {
