@@ -1,7 +1,7 @@
-//! [`render_once`]: the one-frame headless render (upload, prepare, encode, submit, read back)
-//! that every test and tool uses instead of writing it by hand.
+//! [`render_once`]: the one-frame headless render (prepare, encode, submit, read back) that
+//! the lab's tests and tools use instead of writing it by hand.
 
-use sfumato::node::{run_nodes, EffectNode, PrepareContext};
+use sfumato::node::{check_inputs, encode_scoped, EffectNode, PrepareContext};
 use sfumato::shader::ShaderComposer;
 use sfumato::View;
 
@@ -9,28 +9,34 @@ use crate::context::HeadlessContext;
 use crate::error::Result;
 use crate::harness::Offscreen;
 
-/// One frame to render: the target (with its uploaded color and depth), the view and the
-/// composer. Build it, then call [`render_once`].
+/// One frame to render: the target (its color uploaded and its depth written beforehand), the
+/// view and the composer. Build it, then call [`render_once`].
 pub struct RenderOnce<'a> {
-    /// The offscreen target the nodes draw into (color uploaded, depth written beforehand).
+    /// The offscreen target the nodes draw into.
     pub target: &'a Offscreen,
     /// The frame's camera and clock.
     pub view: &'a View,
     /// The shader composer the nodes compile with.
     pub composer: &'a mut ShaderComposer,
+    /// Overrides the target's `read_write` declaration (`Some(false)`: the copy path). Default
+    /// `None`: as [`Offscreen::targets`] declares it.
+    pub in_place: Option<bool>,
 }
 
-/// Prepares and encodes `nodes` in order into one encoder against `frame.target`, submits,
-/// waits, checks the device's error log and reads the color back (linear, row-major).
+/// Checks, prepares and encodes `nodes` in order into one encoder against `frame.target`,
+/// submits, reads the color back (linear, row-major) and checks the device's error log.
 ///
 /// # Errors
 /// Node errors, device validation errors raised during the frame, readback errors.
 pub fn render_once(
     ctx: &HeadlessContext,
-    nodes: &mut [Box<dyn EffectNode>],
+    nodes: &mut [&mut dyn EffectNode],
     frame: RenderOnce<'_>,
 ) -> Result<Vec<[f32; 4]>> {
-    let targets = frame.target.targets()?;
+    let mut targets = frame.target.targets()?;
+    if let Some(on) = frame.in_place {
+        targets = targets.with_color_read_write(on && frame.target.read_write);
+    }
     let mut encoder = ctx
         .device
         .create_command_encoder(&wgpu::CommandEncoderDescriptor {
@@ -42,8 +48,15 @@ pub fn render_once(
         composer: frame.composer,
         view: frame.view,
     };
-    run_nodes(nodes, &mut cx, &mut encoder, &targets)?;
+    for n in nodes.iter_mut() {
+        check_inputs(n.label(), n.inputs(), &targets)?;
+        n.prepare(&mut cx, &targets)?;
+    }
+    for n in nodes.iter_mut() {
+        encode_scoped(&mut **n, &mut encoder, &targets)?;
+    }
     ctx.queue.submit([encoder.finish()]);
+    let out = frame.target.read(&ctx.device, &ctx.queue)?;
     ctx.check_errors()?;
-    frame.target.read(&ctx.device, &ctx.queue)
+    Ok(out)
 }

@@ -8,7 +8,7 @@ use sfumato::shader::ShaderComposer;
 use sfumato::View;
 use sfumato_lab::context::HeadlessContext;
 use sfumato_lab::harness::compare;
-use sfumato_lab::harness::stability::{probe_reference, render_once};
+use sfumato_lab::harness::stability::{probe_reference, render_node};
 use sfumato_lab::noise::reference::{noise4, texel_center};
 use sfumato_lab::readback::read_rgba;
 
@@ -194,7 +194,7 @@ fn probe_error(ctx: &HeadlessContext, vol: &Arc<NoiseVolume>, offset: [f32; 2], 
     };
     let node = NoiseProbeNode::new(p, Some(vol.clone())).unwrap();
     let (w, h) = (64, 64);
-    let out = render_once(ctx, &mut c, Box::new(node), w, h, &View::default()).unwrap();
+    let out = render_node(ctx, &mut c, Box::new(node), w, h, &View::default()).unwrap();
     let r = probe_reference(&p, w, h, f64::from(slice));
     let m = compare(&out, &r, w, 4);
     assert_eq!(m.nan_count + m.inf_count, 0);
@@ -238,7 +238,7 @@ fn alu_probe_matches_f64_at_odd_size() {
     };
     let node = NoiseProbeNode::new(p, None).unwrap();
     let (w, h) = (67, 45);
-    let out = render_once(&ctx, &mut c, Box::new(node), w, h, &View::default()).unwrap();
+    let out = render_node(&ctx, &mut c, Box::new(node), w, h, &View::default()).unwrap();
     let r = probe_reference(&p, w, h, 0.3);
     let m = compare(&out, &r, w, 4);
     assert_eq!(m.nan_count + m.inf_count, 0);

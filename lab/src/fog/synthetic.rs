@@ -8,9 +8,9 @@ use super::reference::{rel_from_clip, FrameInput};
 use crate::context::HeadlessContext;
 use crate::error::Result;
 use crate::harness::offscreen::Offscreen;
+use crate::render::{render_once, RenderOnce};
 use sfumato::effects::fog::FogLight;
 use sfumato::effects::fog::FogNode;
-use sfumato::node::{check_inputs, EffectNode, PrepareContext};
 use sfumato::shader::ShaderComposer;
 use sfumato::view::View;
 
@@ -253,23 +253,16 @@ pub fn render_path(
     let target = Offscreen::new(&ctx.device, frame.width, frame.height, format, true);
     target.upload(&ctx.queue, &frame.color);
     write_depth(ctx, composer, &target, &frame.depth)?;
-    let targets = target
-        .targets()?
-        .with_color_read_write(in_place && target.read_write);
-    check_inputs(node.label(), node.inputs(), &targets)?;
-    let mut enc = ctx.device.create_command_encoder(&Default::default());
-    let mut cx = PrepareContext {
-        device: &ctx.device,
-        queue: &ctx.queue,
-        composer,
-        view: &frame.view,
-    };
-    node.prepare(&mut cx, &targets)?;
-    node.encode(&mut enc, &targets)?;
-    ctx.queue.submit([enc.finish()]);
-    let out = target.read(&ctx.device, &ctx.queue)?;
-    ctx.check_errors()?;
-    Ok(out)
+    render_once(
+        ctx,
+        &mut [node],
+        RenderOnce {
+            target: &target,
+            view: &frame.view,
+            composer,
+            in_place: Some(in_place),
+        },
+    )
 }
 
 /// Writes `depth` into `target`'s depth texture ([`Offscreen::write_depth`]).

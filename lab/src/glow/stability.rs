@@ -6,7 +6,7 @@ use crate::error::Result;
 use crate::harness::metrics::compare;
 use crate::harness::offscreen::Offscreen;
 use crate::harness::stability::{CaseOutcome, CaseStatus, StabilityCase};
-use sfumato::node::{run_nodes, EffectNode, NodeStats, PrepareContext};
+use sfumato::node::{EffectNode, NodeStats};
 use sfumato::shader::ShaderComposer;
 use sfumato::view::View;
 
@@ -102,20 +102,17 @@ pub fn render_glow_with(
     });
     node.set_glow_source(src.as_ref().map(|t| &t.color))?;
     let mut composer = ShaderComposer::new()?;
-    let mut nodes: Vec<Box<dyn EffectNode>> = vec![Box::new(node)];
-    let mut enc = ctx.device.create_command_encoder(&Default::default());
-    let view = View::default();
-    let mut cx = PrepareContext {
-        device: &ctx.device,
-        queue: &ctx.queue,
-        composer: &mut composer,
-        view: &view,
-    };
-    run_nodes(&mut nodes, &mut cx, &mut enc, &target.targets()?)?;
-    ctx.queue.submit([enc.finish()]);
-    let out = target.read(&ctx.device, &ctx.queue)?;
-    ctx.check_errors()?;
-    Ok((out, nodes[0].stats()))
+    let out = crate::render::render_once(
+        ctx,
+        &mut [&mut node],
+        crate::render::RenderOnce {
+            target: &target,
+            view: &View::default(),
+            composer: &mut composer,
+            in_place: None,
+        },
+    )?;
+    Ok((out, node.stats()))
 }
 
 /// What the input holds, as a function of (x, y, width, height).

@@ -10,7 +10,7 @@ use crate::error::{Error, Result};
 use crate::harness::metrics::{compare, scan};
 use crate::harness::offscreen::Offscreen;
 use crate::noise::reference;
-use sfumato::node::{run_nodes, EffectNode, PrepareContext};
+use sfumato::node::EffectNode;
 use sfumato::noise::{NoiseProbe, NoiseProbeNode, NoiseSource, NoiseVolume, NoiseVolumeDesc};
 use sfumato::shader::ShaderComposer;
 use sfumato::view::View;
@@ -187,14 +187,15 @@ fn shared_cases() -> Vec<StabilityCase> {
     ]
 }
 
-/// Runs `node` once into a fresh `Rgba32Float` offscreen target and reads it back.
+/// Runs `node` once into a fresh `Rgba32Float` offscreen target ([`crate::render_once`]) and
+/// reads it back.
 ///
 /// # Errors
 /// Node, readback and device validation errors.
-pub fn render_once(
+pub fn render_node(
     ctx: &HeadlessContext,
     composer: &mut ShaderComposer,
-    node: Box<dyn EffectNode>,
+    mut node: Box<dyn EffectNode>,
     width: u32,
     height: u32,
     view: &View,
@@ -206,20 +207,16 @@ pub fn render_once(
         wgpu::TextureFormat::Rgba32Float,
         false,
     );
-    let targets = target.targets()?;
-    let mut nodes = [node];
-    let mut enc = ctx.device.create_command_encoder(&Default::default());
-    let mut cx = PrepareContext {
-        device: &ctx.device,
-        queue: &ctx.queue,
-        composer,
-        view,
-    };
-    run_nodes(&mut nodes, &mut cx, &mut enc, &targets)?;
-    ctx.queue.submit([enc.finish()]);
-    let out = target.read(&ctx.device, &ctx.queue)?;
-    ctx.check_errors()?;
-    Ok(out)
+    crate::render::render_once(
+        ctx,
+        &mut [&mut *node],
+        crate::render::RenderOnce {
+            target: &target,
+            view,
+            composer,
+            in_place: None,
+        },
+    )
 }
 
 /// The f64 reference image of a [`NoiseProbe`] in `Channels` layout at slice `z`.
@@ -262,7 +259,7 @@ fn noise_huge(ctx: &HeadlessContext, source: NoiseSource, at: f32) -> Result<Cas
         NoiseSource::Alu => None,
     };
     let node = NoiseProbeNode::new(p, vol)?;
-    let out = render_once(ctx, &mut composer, Box::new(node), 32, 32, &View::default())?;
+    let out = render_node(ctx, &mut composer, Box::new(node), 32, 32, &View::default())?;
     let s = scan(&out, 4);
     let below = (s.min_value < 0.0).then(|| format!("min {} below 0", s.min_value));
     Ok(CaseOutcome::judge(
@@ -287,7 +284,7 @@ fn noise_huge_time(ctx: &HeadlessContext, time: f64) -> Result<CaseOutcome> {
     };
     let node = NoiseProbeNode::new(p, None)?;
     let (w, h) = (32, 32);
-    let out = render_once(ctx, &mut composer, Box::new(node), w, h, &view)?;
+    let out = render_node(ctx, &mut composer, Box::new(node), w, h, &view)?;
     // Reference: the slice phase taken exactly in f64 (what View::phase does).
     let z = sfumato::view::wrap_time(time * f64::from(speed), 1.0);
     let r = probe_reference(&p, w, h, z);
