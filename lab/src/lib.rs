@@ -10,6 +10,7 @@
 #![warn(missing_docs)]
 
 pub mod context;
+pub mod effects;
 pub mod error;
 #[cfg(feature = "fog")]
 pub mod fog;

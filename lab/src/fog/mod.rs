@@ -11,6 +11,13 @@ use crate::error::Result;
 use crate::harness::bench::{BenchCase, BenchConfig};
 use crate::harness::stability::StabilityCase;
 
+/// Fog's entry in the lab's list ([`crate::effects::entries`]).
+pub const LAB: crate::effects::LabEffect = crate::effects::LabEffect {
+    name: "fog",
+    bench: bench_fog,
+    stability: stability_cases,
+};
+
 /// Stiff and extreme cases of the fog effect (see [`stability`]).
 pub fn stability_cases() -> Vec<StabilityCase> {
     stability::cases()

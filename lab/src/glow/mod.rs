@@ -8,3 +8,10 @@ pub use bench::{bench_glow, bench_scene};
 pub use stability::{
     render_glow, render_glow_in_place, render_glow_with, stability_cases, RenderOptions,
 };
+
+/// Glow's entry in the lab's list ([`crate::effects::entries`]).
+pub const LAB: crate::effects::LabEffect = crate::effects::LabEffect {
+    name: "glow",
+    bench: bench_glow,
+    stability: stability_cases,
+};

@@ -286,11 +286,7 @@ pub type BenchFn = fn(&HeadlessContext, &BenchConfig, &mut dyn FnMut(BenchCase))
 
 /// Every sweep compiled in: `(effect, sweep)`.
 pub fn sweeps() -> Vec<(&'static str, BenchFn)> {
-    #[allow(unused_mut)]
     let mut v: Vec<(&'static str, BenchFn)> = vec![("noise", bench_noise)];
-    #[cfg(feature = "fog")]
-    v.push(("fog", crate::fog::bench_fog));
-    #[cfg(feature = "glow")]
-    v.push(("glow", crate::glow::bench_glow));
+    v.extend(crate::effects::entries().iter().map(|e| (e.name, e.bench)));
     v
 }

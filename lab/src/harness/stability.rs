@@ -103,12 +103,10 @@ pub struct StabilityCase {
 
 /// Every case, shared modules first, then each compiled-in effect.
 pub fn cases() -> Vec<StabilityCase> {
-    #[allow(unused_mut)]
     let mut v = shared_cases();
-    #[cfg(feature = "fog")]
-    v.extend(crate::fog::stability_cases());
-    #[cfg(feature = "glow")]
-    v.extend(crate::glow::stability_cases());
+    for e in crate::effects::entries() {
+        v.extend((e.stability)());
+    }
     v
 }
 

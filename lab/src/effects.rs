@@ -1,0 +1,41 @@
+//! The lab's part of each effect (its bench sweep and stiff cases), in one list that a test
+//! checks against the product's registry (`sfumato::effects::registry`): an effect the product
+//! compiles in without a lab entry fails `every_registered_effect_has_a_lab_entry`.
+
+use crate::harness::bench::BenchFn;
+use crate::harness::stability::StabilityCase;
+
+/// One effect's measuring and verifying parts.
+#[derive(Clone, Copy)]
+pub struct LabEffect {
+    /// The effect's `sfumato::Effect::NAME`.
+    pub name: &'static str,
+    /// Its error-against-time sweep (`bench`, rows `effect=<name>`).
+    pub bench: BenchFn,
+    /// Its stiff and extreme cases (`stability` and `cargo test`).
+    pub stability: fn() -> Vec<StabilityCase>,
+}
+
+/// The lab entry of every effect compiled in: one line per effect folder of `lab/src/`.
+pub fn entries() -> Vec<LabEffect> {
+    vec![
+        #[cfg(feature = "fog")]
+        crate::fog::LAB,
+        #[cfg(feature = "glow")]
+        crate::glow::LAB,
+    ]
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn every_registered_effect_has_a_lab_entry() {
+        let lab: Vec<&str> = super::entries().iter().map(|e| e.name).collect();
+        for name in sfumato::effects::registry::names() {
+            // the noise probe is the shared noise volume's debug view: measured by the harness
+            if name != "noise_probe" {
+                assert!(lab.contains(&name), "{name} has no lab entry");
+            }
+        }
+    }
+}
