@@ -3,7 +3,7 @@
 
 use glam::camera::rh::proj::directx::perspective;
 use glam::camera::rh::view::look_at_mat4;
-use glam::{DVec3, Mat4, Vec3, Vec4};
+use glam::{DMat4, DVec3, Mat3, Mat4, Vec3, Vec4};
 
 /// Default period (seconds) that shader time wraps to: 2^12 s ≈ 68 min. Effects that scroll
 /// noise derive their offsets with [`View::phase`] instead, so they never see the wrap.
@@ -19,12 +19,17 @@ pub const DEFAULT_TIME_PERIOD: f64 = 4096.0;
 /// pixel's value is the one of its centre, and the f64 references use the same points.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct View {
-    /// World to view (camera) transform. Default: identity.
-    pub view_from_world: Mat4,
-    /// View to clip projection (wgpu depth convention, 0..1). Default: 60° perspective, aspect 1.
-    pub clip_from_view: Mat4,
-    /// Camera position in world space, f64 so huge worlds stay exact until upload. Default: origin.
+    /// The camera's rotation from world to view space (view space: +X right, +Y up, looking
+    /// down −Z; the transpose of the camera's orientation). Orthonormal. Default: identity.
+    /// With [`View::camera_position`] it is the camera, stored once: the world-to-view
+    /// transform is [`View::view_from_world`].
+    pub view_rotation: Mat3,
+    /// Camera position in world space, f64 so huge worlds stay exact until upload (nodes work
+    /// camera-relative). Default: origin.
     pub camera_position: DVec3,
+    /// View to clip projection (wgpu depth convention, 0..1; reverse-Z allowed, see
+    /// [`View::depth_grows_with_distance`]). Default: 60° perspective, aspect 1.
+    pub clip_from_view: Mat4,
     /// Viewport size in pixels (≥ 1 each). Default: 1×1.
     pub viewport: [u32; 2],
     /// Time since start in seconds, any finite value ≥ 0 (days are fine). Default: 0.
@@ -40,9 +45,9 @@ pub struct View {
 impl Default for View {
     fn default() -> Self {
         Self {
-            view_from_world: Mat4::IDENTITY,
-            clip_from_view: perspective(std::f32::consts::FRAC_PI_3, 1.0, 0.1, 1000.0),
+            view_rotation: Mat3::IDENTITY,
             camera_position: DVec3::ZERO,
+            clip_from_view: perspective(std::f32::consts::FRAC_PI_3, 1.0, 0.1, 1000.0),
             viewport: [1, 1],
             time: 0.0,
             delta_time: 1.0 / 60.0,
@@ -77,9 +82,9 @@ impl View {
     ) -> Self {
         let aspect = viewport[0].max(1) as f32 / viewport[1].max(1) as f32;
         Self {
-            view_from_world: look_at_mat4(eye, target, Vec3::Y),
-            clip_from_view: perspective(fov_y, aspect, near, far),
+            view_rotation: Mat3::from_mat4(look_at_mat4(eye, target, Vec3::Y)),
             camera_position: eye.as_dvec3(),
+            clip_from_view: perspective(fov_y, aspect, near, far),
             viewport,
             ..Self::default()
         }
@@ -89,6 +94,18 @@ impl View {
     /// in f64: the way effects scroll noise without losing precision at huge times.
     pub fn phase(&self, speed: f64) -> f32 {
         wrap_time(self.time * speed, 1.0) as f32
+    }
+
+    /// World to view, in f64: [`View::view_rotation`] after the translation by
+    /// −[`View::camera_position`].
+    pub fn view_from_world(&self) -> DMat4 {
+        DMat4::from_mat3(self.view_rotation.as_dmat3())
+            * DMat4::from_translation(-self.camera_position)
+    }
+
+    /// World to view without the translation: what nodes use with camera-relative positions.
+    pub fn view_from_world_relative(&self) -> DMat4 {
+        DMat4::from_mat3(self.view_rotation.as_dmat3())
     }
 
     /// The uv of pixel `(x, y)`'s centre: `((x + 0.5) / width, (y + 0.5) / height)`, y down (see
@@ -104,7 +121,7 @@ impl View {
     /// is non-finite.
     pub fn world_point(&self, x: u32, y: u32, depth: f64) -> DVec3 {
         let uv = self.pixel_uv(x, y);
-        let m = (self.clip_from_view.as_dmat4() * self.view_from_world.as_dmat4()).inverse();
+        let m = (self.clip_from_view.as_dmat4() * self.view_from_world()).inverse();
         let p = m * glam::DVec4::new(uv.x * 2.0 - 1.0, 1.0 - uv.y * 2.0, depth, 1.0);
         p.truncate() / p.w
     }
@@ -126,14 +143,15 @@ impl View {
 
     /// The uniform as uploaded to the GPU.
     pub fn uniform(&self) -> ViewUniform {
-        let clip_from_world = self.clip_from_view * self.view_from_world;
+        let view_from_world = self.view_from_world();
+        let clip_from_world = self.clip_from_view.as_dmat4() * view_from_world;
         let w = self.viewport[0].max(1) as f32;
         let h = self.viewport[1].max(1) as f32;
         ViewUniform {
-            view_from_world: self.view_from_world.to_cols_array_2d(),
-            clip_from_world: clip_from_world.to_cols_array_2d(),
-            world_from_view: self.view_from_world.inverse().to_cols_array_2d(),
-            world_from_clip: clip_from_world.inverse().to_cols_array_2d(),
+            view_from_world: view_from_world.as_mat4().to_cols_array_2d(),
+            clip_from_world: clip_from_world.as_mat4().to_cols_array_2d(),
+            world_from_view: view_from_world.inverse().as_mat4().to_cols_array_2d(),
+            world_from_clip: clip_from_world.inverse().as_mat4().to_cols_array_2d(),
             camera_position: self.camera_position.as_vec3().extend(1.0).to_array(),
             viewport: [w, h, 1.0 / w, 1.0 / h],
             time: Vec4::new(
@@ -196,6 +214,34 @@ mod tests {
             ..View::default()
         };
         assert!((year.phase(1.0) - 0.25).abs() < 1e-6);
+    }
+
+    #[test]
+    fn the_camera_is_stored_once() {
+        let (eye, target) = (Vec3::new(3.0, 2.0, -5.0), Vec3::new(-1.0, 0.5, 2.0));
+        let v = View::look_at(eye, target, 1.0, [16, 9], 0.1, 100.0);
+        // the rotation is glam's look-at rotation exactly; the translation follows the f64
+        // position (glam's f32 matrix rounds −R·eye: a few ulps of |eye| apart)
+        let glam_m = look_at_mat4(eye, target, Vec3::Y).as_dmat4();
+        let ours = v.view_from_world();
+        for c in 0..3 {
+            assert_eq!(ours.col(c), glam_m.col(c));
+        }
+        let dt = (ours.col(3) - glam_m.col(3)).truncate().length();
+        assert!(
+            dt <= 8.0 * f64::from(f32::EPSILON) * eye.length() as f64,
+            "{dt}"
+        );
+        // moving the camera moves only the translation, in f64
+        let mut far = v;
+        far.camera_position += DVec3::new(1e9, 0.0, 0.0);
+        let p = DVec3::new(1e9, 0.0, 0.0) + eye.as_dvec3() + DVec3::new(0.25, 0.0, 0.0);
+        let local = far.view_from_world().transform_point3(p);
+        let near = v
+            .view_from_world()
+            .transform_point3(eye.as_dvec3() + DVec3::new(0.25, 0.0, 0.0));
+        assert!((local - near).length() < 1e-6, "{local} {near}");
+        assert_eq!(v.view_from_world_relative().col(3), glam::DVec4::W);
     }
 
     #[test]

@@ -442,11 +442,11 @@ fn encode_effect<E: Effect>(
     });
     targets = targets.with_rg11b10_storage(rg11b10_storage);
 
-    let world_from_view = extracted.world_from_view.to_matrix();
+    // the camera's rotation (a camera's scale is not read) and its position
     let view = View {
-        view_from_world: world_from_view.inverse(),
-        clip_from_view: extracted.clip_from_view,
+        view_rotation: glam::Mat3::from_quat(extracted.world_from_view.rotation()).transpose(),
         camera_position: extracted.world_from_view.translation().as_dvec3(),
+        clip_from_view: extracted.clip_from_view,
         viewport: [main.width(), main.height()],
         time: clock.time,
         delta_time: clock.delta,

@@ -39,11 +39,10 @@ pub fn lights_relative(view: &View, lights: &[FogLight]) -> Vec<LightF64> {
 }
 
 /// Clip space → camera-relative world space, in f64: the inverse of
-/// `clip_from_view · view_from_world` with the translation of `view_from_world` removed.
+/// `clip_from_view · view_from_world` without the camera translation
+/// ([`sfumato::View::view_from_world_relative`]).
 pub fn rel_from_clip(view: &View) -> DMat4 {
-    let mut v = view.view_from_world.as_dmat4();
-    v.w_axis = DVec4::new(0.0, 0.0, 0.0, 1.0);
-    (view.clip_from_view.as_dmat4() * v).inverse()
+    (view.clip_from_view.as_dmat4() * view.view_from_world_relative()).inverse()
 }
 
 /// The camera-relative end point of the segment of the pixel at `uv` (in \[0,1\], y down) with

@@ -310,9 +310,7 @@ pub(crate) fn uniform(
 /// depth 0.5, which gives the ray's direction).
 fn ray_columns(view: &View, w: u32, h: u32) -> [[f32; 4]; 4] {
     // camera-relative: the view matrix without its translation
-    let mut v = view.view_from_world.as_dmat4();
-    v.w_axis = DVec4::new(0.0, 0.0, 0.0, 1.0);
-    let m = (view.clip_from_view.as_dmat4() * v).inverse();
+    let m = (view.clip_from_view.as_dmat4() * view.view_from_world_relative()).inverse();
     let (w, h) = (f64::from(w.max(1)), f64::from(h.max(1)));
     let f = |v: DVec4| v.as_vec4().to_array();
     [
