@@ -30,24 +30,44 @@ impl<K: PartialEq, V> BindCache<K, V> {
         key: K,
         build: impl FnOnce(&K) -> Result<V, E>,
     ) -> Result<&V, E> {
-        let hit = self
-            .entries
-            .iter()
-            .position(|e| e.as_ref().is_some_and(|(k, _)| *k == key));
-        match hit {
-            Some(0) => {}
-            Some(_) => self.entries.swap(0, 1),
-            None => {
-                let v = build(&key)?;
-                self.builds += 1;
-                self.entries.swap(0, 1);
-                self.entries[0] = Some((key, v));
-            }
+        if !self.touch(&key) {
+            let v = build(&key)?;
+            self.insert(key, v);
         }
         match &self.entries[0] {
             Some((_, v)) => Ok(v),
             None => unreachable!("entry 0 was just filled"),
         }
+    }
+
+    /// Makes `key`'s entry the most recent; false when neither entry has that key.
+    pub fn touch(&mut self, key: &K) -> bool {
+        match self
+            .entries
+            .iter()
+            .position(|e| e.as_ref().is_some_and(|(k, _)| k == key))
+        {
+            Some(0) => true,
+            Some(_) => {
+                self.entries.swap(0, 1);
+                true
+            }
+            None => false,
+        }
+    }
+
+    /// Stores `value` under `key` as the most recent entry, evicting the least recent one
+    /// (counted as a build). For values built outside a closure; see
+    /// [`BindCache::get_or_try_insert`].
+    pub fn insert(&mut self, key: K, value: V) {
+        self.builds += 1;
+        self.entries.swap(0, 1);
+        self.entries[0] = Some((key, value));
+    }
+
+    /// The most recently used key and value.
+    pub fn last_entry(&self) -> Option<(&K, &V)> {
+        self.entries[0].as_ref().map(|(k, v)| (k, v))
     }
 
     /// The value for `key` if cached.
@@ -101,6 +121,12 @@ mod tests {
         let failed = c.get_or_try_insert(7, |_| Err::<u32, &str>("no"));
         assert_eq!(failed, Err("no"));
         assert_eq!(c.get(&2), Some(&20));
+        // touch and insert: the same two-entry order
+        assert!(c.touch(&1) && !c.touch(&0));
+        c.insert(5, 50);
+        assert_eq!(c.last_entry(), Some((&5, &50)));
+        assert_eq!(c.get(&1), Some(&10));
+        assert_eq!(c.get(&2), None);
         c.clear();
         assert_eq!(c.last(), None);
     }

@@ -7,11 +7,12 @@ use crate::node::{compute_pass, EffectNode, FrameTargets, NodeStats, PrepareCont
 use crate::shader::ShaderComposer;
 
 use super::gpu::{BloomParams, SLOT};
-use super::passes::{bind_passes, not_prepared, Plan, PlanKey, PlannedPass, ResKey, Resources};
+use super::passes::{bind_passes, not_prepared, PlanKey, PlannedPass, ResKey, Resources};
 use super::plan::{self, Kernel, PipelineSpec};
 use super::settings::{
     mip_sizes_into, mip_sizes_max, Glow, GlowTier, MipFormat, MAX_MIPS, MAX_TAPS,
 };
+use crate::bind_cache::BindCache;
 
 /// A separate glow source (e.g. emissive only), see [`GlowNode::with_glow_source`].
 struct GlowSource {
@@ -22,9 +23,6 @@ struct GlowSource {
 
 /// Classic's tap offsets and weights as the uniform holds them.
 type TapTable = [[f32; 4]; MAX_TAPS as usize];
-
-/// Plans kept for the last this many color views (Bevy alternates two main textures).
-const PLANS_KEPT: usize = 2;
 
 /// The glow node. Reads the host's HDR color (and optionally a separate glow source) and writes
 /// the color with glow added, from compute passes: the color target must be `Rgba16Float` or
@@ -45,8 +43,8 @@ pub struct GlowNode {
     pipelines: HashMap<PipelineSpec, wgpu::ComputePipeline>,
     sampler: Option<wgpu::Sampler>,
     res: Option<Resources>,
-    /// Plans of the last [`PLANS_KEPT`] color views (same resources), most recent last.
-    plans: Vec<Plan>,
+    /// Plans (passes and bind groups) of the last two color views (same resources).
+    plans: BindCache<PlanKey, Vec<PlannedPass>>,
     plan_builds: u64,
     uniform_bytes: Vec<u8>,
     /// Classic's tap table and the (taps, radius bits) it was built for.
@@ -68,7 +66,7 @@ impl GlowNode {
             pipelines: HashMap::new(),
             sampler: None,
             res: None,
-            plans: Vec::with_capacity(PLANS_KEPT),
+            plans: BindCache::default(),
             plan_builds: 0,
             uniform_bytes: Vec::new(),
             classic_table: None,
@@ -180,7 +178,7 @@ impl GlowNode {
 
     fn current(&self) -> impl Iterator<Item = &PlannedPass> {
         let plan = self.plans.last().filter(|_| self.params.is_active());
-        plan.into_iter().flat_map(|p| p.passes.iter())
+        plan.into_iter().flatten()
     }
 
     fn ensure_resources(&mut self, device: &wgpu::Device, key: ResKey) {
@@ -208,7 +206,7 @@ impl GlowNode {
     }
 
     /// Builds the passes and bind groups for `key` (this frame's color view) and keeps them as
-    /// the most recent plan, dropping the oldest beyond [`PLANS_KEPT`].
+    /// the most recent plan (the cache keeps two).
     fn build_plan(&mut self, cx: &mut PrepareContext<'_>, key: PlanKey) -> Result<()> {
         let device = cx.device;
         let sampler = self
@@ -242,10 +240,7 @@ impl GlowNode {
             .collect::<Result<Vec<_>>>()?;
         let res = self.res.as_ref().ok_or_else(not_prepared)?;
         let passes = bind_passes(device, res, &key, &sampler, &steps, &pipes)?;
-        if self.plans.len() >= PLANS_KEPT {
-            self.plans.remove(0);
-        }
-        self.plans.push(Plan { key, passes });
+        self.plans.insert(key, passes);
         self.plan_builds += 1;
         Ok(())
     }
@@ -351,23 +346,12 @@ impl EffectNode for GlowNode {
             targets.rg11b10_storage(),
         );
         let source = self.source.as_ref().map(|s| &s.view);
-        let hit = self.plans.iter().position(|plan| {
-            plan.key.color == *targets.color()
-                && plan.key.source.as_ref() == source
-                && plan.key.features == features
-        });
-        if let Some(i) = hit {
-            // most recent last, so the other entry is the one evicted next
-            if i + 1 != self.plans.len() {
-                let plan = self.plans.remove(i);
-                self.plans.push(plan);
-            }
-        } else {
-            let key = PlanKey {
-                color: targets.color().clone(),
-                source: source.cloned(),
-                features,
-            };
+        let key = PlanKey {
+            color: targets.color().clone(),
+            source: source.cloned(),
+            features,
+        };
+        if !self.plans.touch(&key) {
             self.build_plan(cx, key)?;
         }
         self.write_uniforms(cx.queue, size);
@@ -382,15 +366,15 @@ impl EffectNode for GlowNode {
         if !self.params.is_active() {
             return Ok(());
         }
-        let plan = self.plans.last().ok_or_else(not_prepared)?;
-        if plan.key.color != *targets.color() {
+        let (key, passes) = self.plans.last_entry().ok_or_else(not_prepared)?;
+        if key.color != *targets.color() {
             return Err(Error::TargetsChanged {
                 node: "glow",
                 what: "color view",
             });
         }
         let res = self.res.as_ref().ok_or_else(not_prepared)?;
-        for pass in &plan.passes {
+        for pass in passes {
             compute_pass(encoder, targets, &pass.label, |cp| {
                 for d in &pass.dispatches {
                     cp.set_pipeline(&d.pipeline);
@@ -407,7 +391,7 @@ impl EffectNode for GlowNode {
 
     fn stats(&self) -> NodeStats {
         let passes = if self.params.is_active() {
-            self.plans.last().map_or(0, |p| p.passes.len() as u32)
+            self.plans.last().map_or(0, |p| p.len() as u32)
         } else {
             0
         };

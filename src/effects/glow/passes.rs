@@ -56,15 +56,11 @@ pub(super) struct PlannedPass {
 }
 
 /// What the bind groups depend on besides the textures. Compared every frame without allocating.
+#[derive(Clone, PartialEq)]
 pub(super) struct PlanKey {
     pub(super) color: wgpu::TextureView,
     pub(super) source: Option<wgpu::TextureView>,
     pub(super) features: Features,
-}
-
-pub(super) struct Plan {
-    pub(super) key: PlanKey,
-    pub(super) passes: Vec<PlannedPass>,
 }
 
 impl Resources {
