@@ -1,9 +1,10 @@
-//! The lab's part of each effect (its bench sweep and stiff cases), in one list that a test
+//! The lab's part of each effect (its bench sweep, stiff cases and showcase frame), in one list that a test
 //! checks against the product's registry (`sfumato::effects::registry`): an effect the product
 //! compiles in without a lab entry fails `every_registered_effect_has_a_lab_entry`.
 
 use crate::harness::bench::BenchFn;
 use crate::harness::stability::StabilityCase;
+use crate::showcase::ShowcaseFn;
 
 /// One effect's measuring and verifying parts.
 #[derive(Clone, Copy)]
@@ -14,6 +15,8 @@ pub struct LabEffect {
     pub bench: BenchFn,
     /// Its stiff and extreme cases (`stability` and `cargo test`).
     pub stability: fn() -> Vec<StabilityCase>,
+    /// Its showcase frame (the `showcase` example; tiers side by side).
+    pub showcase: ShowcaseFn,
 }
 
 /// The lab entry of every effect compiled in: one line per effect folder of `lab/src/`.

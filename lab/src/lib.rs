@@ -20,6 +20,7 @@ pub mod harness;
 pub mod noise;
 pub mod readback;
 pub mod render;
+pub mod showcase;
 
 pub use context::HeadlessContext;
 pub use error::{Error, Result};

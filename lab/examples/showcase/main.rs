@@ -8,35 +8,13 @@
 #[path = "../support/mod.rs"]
 mod support;
 
-#[cfg(feature = "fog")]
-mod fog;
-#[cfg(feature = "glow")]
-mod glow;
-mod noise;
-
-use std::collections::BTreeMap;
 use std::path::PathBuf;
 
 use sfumato_lab::context::HeadlessContext;
-use sfumato_lab::harness::{scan, TimingStats};
+use sfumato_lab::harness::scan;
+use sfumato_lab::showcase::ShowcaseFn;
 use support::image::{compose_grid, to_srgb8, write_png, Panel};
 use support::table::fmt_num;
-
-/// One effect's rendered frame.
-pub struct ShowcaseImage {
-    /// Effect name, also the PNG name.
-    pub name: &'static str,
-    /// Width in pixels.
-    pub width: u32,
-    /// Height in pixels.
-    pub height: u32,
-    /// Linear HDR pixels, row-major.
-    pub hdr: Vec<[f32; 4]>,
-    /// GPU time per scope path.
-    pub timings: BTreeMap<String, TimingStats>,
-}
-
-type RenderFn = fn(&HeadlessContext, u32, u32, f64) -> sfumato_lab::Result<ShowcaseImage>;
 
 const USAGE: &str = "usage: showcase [--size WxH] [--time T] [--frames N] [--out DIR]
   --size WxH   image size (default 1280x720)
@@ -66,12 +44,9 @@ fn run(args: support::args::Args) -> Result<(), Box<dyn std::error::Error>> {
         "showcase: {} at {w}x{h}, {frames} frame(s) from t = {t0}",
         ctx.adapter_line()
     );
-    #[allow(unused_mut)]
-    let mut effects: Vec<RenderFn> = vec![noise::render];
-    #[cfg(feature = "fog")]
-    effects.push(fog::render);
-    #[cfg(feature = "glow")]
-    effects.push(glow::render);
+    // the shared noise volume first, then every effect of the registry (its lab entry)
+    let mut effects: Vec<ShowcaseFn> = vec![sfumato_lab::noise::showcase::render];
+    effects.extend(sfumato_lab::effects::entries().iter().map(|e| e.showcase));
 
     let mut report = String::from("node,gpu_ms,nan_count,inf_count,max_value\n");
     let mut panels = Vec::new();

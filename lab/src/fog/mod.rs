@@ -3,6 +3,7 @@
 
 pub mod bench;
 pub mod reference;
+pub mod showcase;
 pub mod stability;
 pub mod synthetic;
 
@@ -16,6 +17,7 @@ pub const LAB: crate::effects::LabEffect = crate::effects::LabEffect {
     name: "fog",
     bench: bench_fog,
     stability: stability_cases,
+    showcase: showcase::render,
 };
 
 /// Stiff and extreme cases of the fog effect (see [`stability`]).

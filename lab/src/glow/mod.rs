@@ -2,6 +2,7 @@
 
 pub mod bench;
 pub mod reference;
+pub mod showcase;
 pub mod stability;
 
 pub use bench::{bench_glow, bench_scene};
@@ -14,4 +15,5 @@ pub const LAB: crate::effects::LabEffect = crate::effects::LabEffect {
     name: "glow",
     bench: bench_glow,
     stability: stability_cases,
+    showcase: showcase::render,
 };

@@ -3,17 +3,17 @@
 //! Classic (the seed), Integrated (the exact integral), Marched (noise medium, morphing with
 //! time).
 
+use crate::context::HeadlessContext;
+use crate::fog::synthetic::{street_lights, write_depth, Projection, SyntheticFrame};
+use crate::harness::bench::{time_nodes, BenchConfig};
+use crate::harness::Offscreen;
 use glam::{DVec3, Vec3};
 use sfumato::effects::fog::{Attenuation, Fog, FogLight, FogNode, FogTier};
 use sfumato::node::{run_nodes, PrepareContext};
 use sfumato::shader::ShaderComposer;
 use sfumato::EffectNode;
-use sfumato_lab::context::HeadlessContext;
-use sfumato_lab::fog::synthetic::{street_lights, write_depth, Projection, SyntheticFrame};
-use sfumato_lab::harness::bench::{time_nodes, BenchConfig};
-use sfumato_lab::harness::Offscreen;
 
-use super::ShowcaseImage;
+use crate::showcase::ShowcaseImage;
 
 /// The showcase's lights: the street's lamps with tighter coronas, a bright lava glow, and a
 /// few colored lights down the street.
@@ -59,7 +59,7 @@ pub fn render(
     width: u32,
     height: u32,
     time: f64,
-) -> sfumato_lab::Result<ShowcaseImage> {
+) -> crate::Result<ShowcaseImage> {
     let pw = (width / 3).max(1);
     let mut frame = SyntheticFrame::street(pw, height, DVec3::ZERO, Projection::ReverseInfinite);
     frame.view.time = time;

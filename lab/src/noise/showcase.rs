@@ -3,14 +3,14 @@
 
 use std::sync::Arc;
 
+use crate::context::HeadlessContext;
+use crate::harness::bench::{time_nodes, BenchConfig};
+use crate::harness::Offscreen;
 use sfumato::noise::{NoiseProbe, NoiseProbeNode, NoiseVolume, NoiseVolumeDesc, ProbeLayout};
 use sfumato::shader::ShaderComposer;
 use sfumato::{EffectNode, View};
-use sfumato_lab::context::HeadlessContext;
-use sfumato_lab::harness::bench::{time_nodes, BenchConfig};
-use sfumato_lab::harness::Offscreen;
 
-use super::ShowcaseImage;
+use crate::showcase::ShowcaseImage;
 
 /// Renders the four channels as a 2×2 grid of grayscale slices (one tile high each) at
 /// z = 0.05·time.
@@ -19,7 +19,7 @@ pub fn render(
     width: u32,
     height: u32,
     time: f64,
-) -> sfumato_lab::Result<ShowcaseImage> {
+) -> crate::Result<ShowcaseImage> {
     let mut composer = ShaderComposer::new()?;
     let desc = NoiseVolumeDesc::default();
     let volume = Arc::new(NoiseVolume::new(

@@ -6,13 +6,13 @@
 
 use std::collections::BTreeMap;
 
+use crate::context::HeadlessContext;
+use crate::harness::bench::{time_nodes, BenchConfig};
+use crate::harness::Offscreen;
 use sfumato::effects::glow::{Glow, GlowNode};
 use sfumato::node::{run_nodes, EffectNode, PrepareContext};
 use sfumato::shader::ShaderComposer;
 use sfumato::View;
-use sfumato_lab::context::HeadlessContext;
-use sfumato_lab::harness::bench::{time_nodes, BenchConfig};
-use sfumato_lab::harness::Offscreen;
 
 /// The coin scene at `w × h`: (full color, specular-only glow source).
 fn coin(w: u32, h: u32, time: f64) -> (Vec<[f32; 4]>, Vec<[f32; 4]>) {
@@ -67,7 +67,7 @@ fn coin(w: u32, h: u32, time: f64) -> (Vec<[f32; 4]>, Vec<[f32; 4]>) {
 }
 
 /// GPU time per scope.
-type Timings = BTreeMap<String, sfumato_lab::harness::TimingStats>;
+type Timings = BTreeMap<String, crate::harness::TimingStats>;
 
 /// Runs `node` on `scene` at `w × h`: timed frames, then one clean frame whose output is kept.
 fn run(
@@ -76,7 +76,7 @@ fn run(
     scene: &[[f32; 4]],
     w: u32,
     h: u32,
-) -> sfumato_lab::Result<(Vec<[f32; 4]>, Timings)> {
+) -> crate::Result<(Vec<[f32; 4]>, Timings)> {
     let target = Offscreen::new(&ctx.device, w, h, wgpu::TextureFormat::Rgba16Float, false);
     let mut composer = ShaderComposer::new()?;
     let mut nodes: Vec<Box<dyn EffectNode>> = vec![Box::new(node)];
@@ -115,7 +115,7 @@ pub fn render(
     width: u32,
     height: u32,
     time: f64,
-) -> sfumato_lab::Result<super::ShowcaseImage> {
+) -> crate::Result<crate::showcase::ShowcaseImage> {
     let (wl, wr) = ((width / 2).max(1), (width - width / 2).max(1));
     let h = height.max(1);
 
@@ -149,7 +149,7 @@ pub fn render(
     for (k, v) in t_right {
         timings.insert(format!("bloom:{k}"), v);
     }
-    Ok(super::ShowcaseImage {
+    Ok(crate::showcase::ShowcaseImage {
         name: "glow",
         width,
         height: h,
