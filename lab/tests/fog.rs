@@ -20,6 +20,7 @@ use sfumato_lab::fog::synthetic::{
 };
 use sfumato_lab::harness::stability::CaseStatus;
 use sfumato_lab::harness::{compare, ErrorMetrics, Offscreen};
+use sfumato_lab::{render_once, RenderOnce};
 
 const W: u32 = 48;
 const H: u32 = 32;
@@ -859,19 +860,13 @@ fn multisampled_depth_matches_single_sample() {
             .write_depth(&ctx.device, &ctx.queue, &mut c, &frame.depth)
             .unwrap();
         let mut node = FogNode::new(Fog::INTEGRATED, &lights, None).unwrap();
-        let targets = target.targets().unwrap();
-        let mut enc = ctx.device.create_command_encoder(&Default::default());
-        let mut cx = sfumato::node::PrepareContext {
-            device: &ctx.device,
-            queue: &ctx.queue,
-            composer: &mut c,
+        let once = RenderOnce {
+            target: &target,
             view: &frame.view,
+            composer: &mut c,
+            in_place: None,
         };
-        node.prepare(&mut cx, &targets).unwrap();
-        node.encode(&mut enc, &targets).unwrap();
-        ctx.queue.submit([enc.finish()]);
-        outs.push(target.read(&ctx.device, &ctx.queue).unwrap());
-        ctx.check_errors().unwrap();
+        outs.push(render_once(&ctx, &mut [&mut node], once).unwrap());
     }
     let m = compare(
         &outs[1],

@@ -16,6 +16,7 @@ use sfumato_lab::glow::{
     bench_scene, render_glow, render_glow_in_place, render_glow_with, RenderOptions,
 };
 use sfumato_lab::harness::{compare, Offscreen};
+use sfumato_lab::{render_once, RenderOnce};
 
 const F16: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 const F32: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
@@ -1164,21 +1165,13 @@ fn node_frame(
     pixels: &[[f32; 4]],
 ) -> Vec<[f32; 4]> {
     target.upload(&ctx.queue, pixels);
-    let view = View::default();
-    let mut cx = PrepareContext {
-        device: &ctx.device,
-        queue: &ctx.queue,
+    let frame = RenderOnce {
+        target,
+        view: &View::default(),
         composer,
-        view: &view,
+        in_place: None,
     };
-    let targets = target.targets().unwrap();
-    node.prepare(&mut cx, &targets).unwrap();
-    let mut enc = ctx.device.create_command_encoder(&Default::default());
-    node.encode(&mut enc, &targets).unwrap();
-    ctx.queue.submit([enc.finish()]);
-    let out = target.read(&ctx.device, &ctx.queue).unwrap();
-    ctx.check_errors().unwrap();
-    out
+    render_once(ctx, &mut [node], frame).unwrap()
 }
 
 /// The default Bloom records one compute pass `bloom` holding its dispatches (fused: 7 for 6
