@@ -228,7 +228,7 @@ impl<'a> FrameTargets<'a> {
 
 /// Whether `format` can be bound as a `read_write` storage texture on `device` (created from
 /// `adapter`): the device must have [`wgpu::Features::TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES`]
-/// (Bevy requests it by default; [`crate::context::HeadlessContext`] does where the adapter has
+/// (Bevy requests it by default; `sfumato_lab::HeadlessContext` does where the adapter has
 /// it) and the adapter must report [`wgpu::TextureFormatFeatureFlags::STORAGE_READ_WRITE`] and
 /// [`wgpu::TextureUsages::STORAGE_BINDING`] for the format. Pass the result to
 /// [`FrameTargets::with_color_read_write`].

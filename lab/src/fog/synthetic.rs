@@ -268,7 +268,7 @@ pub fn render_path(
 /// Writes `depth` into `target`'s depth texture ([`Offscreen::write_depth`]).
 ///
 /// # Errors
-/// [`crate::Error::Shader`] if the writer fails to compose.
+/// [`sfumato::Error::Shader`] if the writer fails to compose.
 pub fn write_depth(
     ctx: &HeadlessContext,
     composer: &mut ShaderComposer,

@@ -25,7 +25,7 @@ pub struct Offscreen {
     pub read_write: bool,
     /// Whether [`Offscreen::targets`] declares `Rg11b10Ufloat` storage writes
     /// ([`FrameTargets::with_rg11b10_storage`]). Default false (the device alone cannot tell;
-    /// set it from [`HeadlessContext::rg11b10_storage`]).
+    /// set it from [`crate::HeadlessContext::rg11b10_storage`]).
     pub rg11b10_storage: bool,
 }
 
@@ -108,7 +108,7 @@ impl Offscreen {
     /// Frame targets over this offscreen target.
     ///
     /// # Errors
-    /// [`crate::Error::InvalidTargetSize`] for a 0 width or height.
+    /// [`sfumato::Error::InvalidTargetSize`] for a 0 width or height.
     pub fn targets(&self) -> Result<FrameTargets<'_>> {
         let t = FrameTargets::new(
             &self.color_view,
@@ -156,7 +156,7 @@ impl Offscreen {
     /// without a depth texture.
     ///
     /// # Errors
-    /// [`crate::Error::Shader`] if the writer fails to compose.
+    /// [`sfumato::Error::Shader`] if the writer fails to compose.
     pub fn write_depth(
         &self,
         device: &wgpu::Device,

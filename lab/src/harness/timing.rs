@@ -70,7 +70,7 @@ impl GpuTimer {
         })
     }
 
-    /// The profiler, to pass in [`crate::FrameTargets::with_profiler`].
+    /// The profiler, to pass in [`sfumato::FrameTargets::with_profiler`].
     pub fn profiler(&self) -> &GpuProfiler {
         &self.profiler
     }

@@ -48,7 +48,7 @@
 //! # In place, or through a copy of the color
 //! The composite reads and writes the color. Where the host declares that the color may be
 //! bound `read_write` ([`FrameTargets::with_color_read_write`]; the Bevy plugin and
-//! [`Offscreen`](crate::harness::Offscreen) set it where the device can), Bloom composites in
+//! `sfumato_lab::harness::Offscreen` set it where the device can), Bloom composites in
 //! place: each invocation loads its own pixel and stores the result, and the node owns no
 //! full-resolution texture. Otherwise the composite reads the original color from a node-owned
 //! copy (the host's format, sanitized) that `down1` writes while it loads the target (one extra

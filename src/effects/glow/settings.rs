@@ -103,7 +103,7 @@ pub struct Glow {
     pub softness: f32,
     /// Bloom: mip levels of the chain, in `[1, 16]`; clamped at run time to the levels the target
     /// size allows (every level ≥ 1×1, see [`mip_sizes`]). Level `k` blurs with
-    /// σ ≈ 2.12·2^(k−1) px (see [`crate::effects::glow::reference::bloom_sigmas`]; × f/2 with
+    /// σ ≈ 2.12·2^(k−1) px (see `sfumato_lab::glow::reference::bloom_sigmas`; × f/2 with
     /// [`Glow::max_mip_dimension`]). Default 5 (with the default `max_mip_dimension` of 512 at
     /// 1920×1080 the widest level is the same σ ≈ 78 px as 6 levels from a halved target).
     pub mips: u32,
