@@ -243,6 +243,47 @@ fn alu_probe_matches_f64_at_odd_size() {
     let m = compare(&out, &r, w, 4);
     assert_eq!(m.nan_count + m.inf_count, 0);
     eprintln!("ALU vs f64: {m:?}");
-    assert!(m.max_abs < 2e-6, "ALU vs f64 max abs {}", m.max_abs);
-    assert!(m.rel_rmse < 1e-6, "rel rmse {}", m.rel_rmse);
+    // Error analysis (the bound must hold on any conforming adapter, not one driver's figure):
+    // - the coordinate u = uv·scale + offset is f32 on both sides, but the GPU may fuse the
+    //   multiply-add (one rounding where the reference mirrors two) and WGSL allows 2.5 ulp for
+    //   the division uv = (x + 0.5)/w: |δu| ≤ 1.5·ulp(|u|max) + |scale|·2.5·ulp(1);
+    // - the noise moves by at most G·|δu|, G the largest |∂f/∂ux| + |∂f/∂uy| of any channel
+    //   over the image, measured here on the f64 reference (central differences);
+    // - evaluating the four octaves in f32: ≈ 30 rounded operations per octave on values ≤ 1,
+    //   E ≤ 4·32·2⁻²⁴.
+    // lavapipe measures 3.4e-7 max abs, 9.2e-8 rel RMSE; an NVIDIA H200 (85532a6) 6.1e-6.
+    let ulp = |x: f64| 2f64.powi(x.abs().max(f64::MIN_POSITIVE).log2().floor() as i32 - 23);
+    let u_max =
+        f64::from(p.offset[0].abs() + p.scale[0]).max(f64::from(p.offset[1].abs() + p.scale[1]));
+    let s_max = f64::from(p.scale[0].max(p.scale[1]));
+    let du = 1.5 * ulp(u_max) + s_max * 2.5 * ulp(1.0);
+    let d = 1e-4;
+    let mut g = 0.0f64;
+    for y in 0..h {
+        for x in 0..w {
+            let ux = f64::from(((x as f32 + 0.5) / w as f32) * p.scale[0] + p.offset[0]);
+            let uy = f64::from(((y as f32 + 0.5) / h as f32) * p.scale[1] + p.offset[1]);
+            let at = |dx: f64, dy: f64| noise4(DVec3::new(ux + dx, uy + dy, 0.3));
+            let (xp, xm, yp, ym) = (at(d, 0.0), at(-d, 0.0), at(0.0, d), at(0.0, -d));
+            for c in 0..4 {
+                g = g.max(((xp[c] - xm[c]).abs() + (yp[c] - ym[c]).abs()) / (2.0 * d));
+            }
+        }
+    }
+    let bound = g * du + 128.0 * 2f64.powi(-24);
+    let rms_ref = (r.iter().flatten().map(|v| v * v).sum::<f64>() / (r.len() * 4) as f64).sqrt();
+    eprintln!("G = {g:.2}, |δu| ≤ {du:.2e}: max abs bound {bound:.2e}");
+    assert!(
+        m.max_abs < bound,
+        "ALU vs f64 max abs {} ≥ {bound}",
+        m.max_abs
+    );
+    assert!(
+        m.rel_rmse < bound / rms_ref,
+        "rel rmse {} ≥ {}",
+        m.rel_rmse,
+        bound / rms_ref
+    );
+    // and the bound still tells a wrong coordinate: half a pixel off moves the noise by ~G/2w
+    assert!(bound < 0.5 * g * f64::from(p.scale[0]) / f64::from(w));
 }
