@@ -35,7 +35,7 @@ impl Host {
     }
 
     /// An Rgba16Float frame of `width × height` filled with `pixels` (row-major linear RGBA),
-    /// with the usages sfumato's compute nodes need.
+    /// with the usages sfumato's compute nodes need (and the host's own render passes).
     pub fn hdr_frame(&self, width: u32, height: u32, pixels: &[[f32; 4]]) -> wgpu::Texture {
         let frame = self.device.create_texture(&wgpu::TextureDescriptor {
             label: Some("host frame"),
@@ -48,10 +48,7 @@ impl Host {
             sample_count: 1,
             dimension: wgpu::TextureDimension::D2,
             format: wgpu::TextureFormat::Rgba16Float,
-            usage: wgpu::TextureUsages::STORAGE_BINDING
-                | wgpu::TextureUsages::TEXTURE_BINDING
-                | wgpu::TextureUsages::COPY_SRC
-                | wgpu::TextureUsages::COPY_DST,
+            usage: sfumato::node::COLOR_USAGES | wgpu::TextureUsages::RENDER_ATTACHMENT,
             view_formats: &[],
         });
         let bytes: Vec<u8> = pixels
