@@ -47,6 +47,7 @@ pub struct FrameTargets<'a> {
     color: &'a wgpu::TextureView,
     color_format: wgpu::TextureFormat,
     depth: Option<&'a wgpu::TextureView>,
+    environment: Option<&'a wgpu::TextureView>,
     width: u32,
     height: u32,
     profiler: Option<&'a GpuProfiler>,
@@ -61,6 +62,7 @@ impl std::fmt::Debug for FrameTargets<'_> {
         f.debug_struct("FrameTargets")
             .field("color_format", &self.color_format)
             .field("depth", &self.depth.is_some())
+            .field("environment", &self.environment.is_some())
             .field("width", &self.width)
             .field("height", &self.height)
             .field("profiler", &self.profiler.is_some())
@@ -120,6 +122,7 @@ impl<'a> FrameTargets<'a> {
             color,
             color_format,
             depth: None,
+            environment: None,
             width,
             height,
             profiler: None,
@@ -169,6 +172,16 @@ impl<'a> FrameTargets<'a> {
         self
     }
 
+    /// Gives the nodes an environment cubemap ([`Slot::EnvironmentCubemap`]; water reflects it):
+    /// a [`wgpu::TextureViewDimension::Cube`] view of a 6-layer filterable float texture
+    /// (`Rgba16Float` recommended) with `TEXTURE_BINDING`. Default none: consumers fall back to
+    /// what their settings say (water: its constant sky colour). A producer in the same
+    /// [`crate::Scene`] or Bevy view (the sky) replaces it for the nodes after it.
+    pub fn with_environment(mut self, environment: &'a wgpu::TextureView) -> Self {
+        self.environment = Some(environment);
+        self
+    }
+
     /// Times every node and pass with this profiler (GPU timestamp scopes). Default: none.
     pub fn with_profiler(mut self, profiler: &'a GpuProfiler) -> Self {
         self.profiler = Some(profiler);
@@ -194,6 +207,10 @@ impl<'a> FrameTargets<'a> {
     /// The depth view, if the host gave one.
     pub fn depth(&self) -> Option<&'a wgpu::TextureView> {
         self.depth
+    }
+    /// The environment cubemap, if the host or a producer node gave one.
+    pub fn environment(&self) -> Option<&'a wgpu::TextureView> {
+        self.environment
     }
     /// Width in pixels (≥ 1).
     pub fn width(&self) -> u32 {
@@ -405,6 +422,20 @@ pub trait EffectNode {
     ) -> Result<()>;
     /// What the node has created and records per frame.
     fn stats(&self) -> NodeStats;
+    /// A resource this node produced in its last `prepare`, for the nodes after it in the same
+    /// view ([`Slot::EnvironmentCubemap`]: a cube view, handed on through
+    /// [`FrameTargets::with_environment`]). Default: none.
+    fn output(&self, slot: Slot) -> Option<wgpu::TextureView> {
+        let _ = slot;
+        None
+    }
+    /// Tells the node which slots the other nodes of its view read, before `prepare` (the
+    /// [`crate::Scene`] and the Bevy plugin call it whenever that set may have changed). A
+    /// producer creates an optional output only when it is consumed (the sky's cubemap only
+    /// with a consumer or a host request). Default: ignored.
+    fn set_consumed(&mut self, slots: &[Slot]) {
+        let _ = slots;
+    }
 }
 
 /// Checks that `targets` provide everything in `inputs` that lives in the frame.
@@ -452,12 +483,76 @@ pub fn run_nodes(
     encoder: &mut wgpu::CommandEncoder,
     targets: &FrameTargets<'_>,
 ) -> Result<()> {
-    for n in nodes.iter_mut() {
-        check_inputs(n.label(), n.inputs(), targets)?;
-        n.prepare(cx, targets)?;
+    struct Boxed<'n>(&'n mut [Box<dyn EffectNode>]);
+    impl NodeList for Boxed<'_> {
+        fn len(&self) -> usize {
+            self.0.len()
+        }
+        fn get(&mut self, i: usize) -> &mut dyn EffectNode {
+            self.0[i].as_mut()
+        }
     }
-    for n in nodes.iter_mut() {
-        encode_scoped(n.as_mut(), encoder, targets)?;
+    run_ordered(&mut Boxed(nodes), cx, encoder, targets)
+}
+
+/// Nodes in run order, reached one at a time (a [`crate::Scene`] keeps them per effect).
+pub(crate) trait NodeList {
+    fn len(&self) -> usize;
+    fn get(&mut self, i: usize) -> &mut dyn EffectNode;
+}
+
+/// The slots read by the nodes of `list`, each once (at most one of each [`Slot`]).
+fn consumed(list: &mut dyn NodeList) -> ([Slot; 8], usize) {
+    let mut out = [Slot::HdrColor; 8];
+    let mut n = 0;
+    for i in 0..list.len() {
+        for s in list.get(i).inputs() {
+            if !out[..n].contains(s) && n < out.len() {
+                out[n] = *s;
+                n += 1;
+            }
+        }
+    }
+    (out, n)
+}
+
+/// Prepares every node of `list` in order, then encodes them: tells each node which slots the
+/// view's nodes read ([`EffectNode::set_consumed`]) and hands an environment cubemap a node
+/// produced ([`EffectNode::output`]) to the nodes after it that read
+/// [`Slot::EnvironmentCubemap`] (in place of the host's, if any).
+pub(crate) fn run_ordered(
+    list: &mut dyn NodeList,
+    cx: &mut PrepareContext<'_>,
+    encoder: &mut wgpu::CommandEncoder,
+    targets: &FrameTargets<'_>,
+) -> Result<()> {
+    let (slots, n) = consumed(list);
+    let mut produced: Option<wgpu::TextureView> = None;
+    // the environment each node was prepared with (encode must see the same targets)
+    let mut given: Vec<Option<wgpu::TextureView>> = Vec::with_capacity(list.len());
+    for i in 0..list.len() {
+        let node = list.get(i);
+        node.set_consumed(&slots[..n]);
+        let env = node
+            .inputs()
+            .contains(&Slot::EnvironmentCubemap)
+            .then(|| produced.clone())
+            .flatten();
+        let t = env
+            .as_ref()
+            .map_or(*targets, |v| targets.with_environment(v));
+        check_inputs(node.label(), node.inputs(), &t)?;
+        node.prepare(cx, &t)?;
+        if let Some(v) = node.output(Slot::EnvironmentCubemap) {
+            produced = Some(v);
+        }
+        given.push(env);
+    }
+    for (i, env) in given.iter().enumerate() {
+        let t = env
+            .as_ref()
+            .map_or(*targets, |v| targets.with_environment(v));
+        encode_scoped(list.get(i), encoder, &t)?;
     }
     Ok(())
 }

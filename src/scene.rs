@@ -19,7 +19,9 @@ use bevy_ecs::world::World;
 use crate::effects::registry::{self, Visitor};
 use crate::effects::{Effect, Stage};
 use crate::error::Result;
-use crate::node::{check_inputs, EffectNode, FrameTargets, NodeStats, PrepareContext, Slot};
+use crate::node::{
+    run_ordered, EffectNode, FrameTargets, NodeList, NodeStats, PrepareContext, Slot,
+};
 use crate::noise::{NoiseVolume, NoiseVolumeDesc};
 use crate::shader::ShaderComposer;
 use crate::view::View;
@@ -277,7 +279,10 @@ impl Scene {
     }
 
     /// Prepares every node in run order, then encodes them into `encoder`, each inside a
-    /// timing scope named by its label when the targets carry a profiler.
+    /// timing scope named by its label when the targets carry a profiler. A resource a node
+    /// produces (the sky's environment cubemap) goes to the nodes after it that read it, in
+    /// place of one the host put in `targets`; each node learns which slots the scene's nodes
+    /// read ([`EffectNode::set_consumed`]), so a producer makes only what is consumed.
     ///
     /// # Errors
     /// The first node error; nothing is encoded if any `prepare` fails.
@@ -289,22 +294,30 @@ impl Scene {
         encoder: &mut wgpu::CommandEncoder,
         targets: &FrameTargets<'_>,
     ) -> Result<()> {
+        struct Ordered<'s> {
+            entries: &'s mut [Box<dyn Entry>],
+            order: &'s [(usize, usize)],
+        }
+        impl NodeList for Ordered<'_> {
+            fn len(&self) -> usize {
+                self.order.len()
+            }
+            fn get(&mut self, i: usize) -> &mut dyn EffectNode {
+                let (e, v) = self.order[i];
+                self.entries[e].node_mut(v)
+            }
+        }
         let mut cx = PrepareContext {
             device,
             queue,
             composer: &mut self.composer,
             view,
         };
-        for &(e, v) in &self.order {
-            let n = self.entries[e].node_mut(v);
-            check_inputs(n.label(), n.inputs(), targets)?;
-            n.prepare(&mut cx, targets)?;
-        }
-        for &(e, v) in &self.order {
-            let n = self.entries[e].node_mut(v);
-            crate::node::encode_scoped(n, encoder, targets)?;
-        }
-        Ok(())
+        let mut list = Ordered {
+            entries: &mut self.entries,
+            order: &self.order,
+        };
+        run_ordered(&mut list, &mut cx, encoder, targets)
     }
 }
 

@@ -292,3 +292,212 @@ fn frame_targets_check_the_host_texture() {
     ));
     assert!(FrameTargets::new(&t.color_view, t.color.format(), 8, 6).is_ok());
 }
+
+/// A producer of [`Slot::EnvironmentCubemap`] that makes its cubemap only when consumed, and a
+/// consumer that records the environment it was prepared and encoded with.
+mod handoff {
+    use std::sync::{Arc, Mutex};
+
+    use sfumato::node::PrepareContext;
+    use sfumato::{EffectNode, FrameTargets, NodeStats, Result, Slot};
+
+    #[derive(Default)]
+    pub struct Log {
+        pub producer_consumed: Vec<Slot>,
+        pub made: usize,
+        pub prepared_with: Option<Option<wgpu::Texture>>,
+        pub encoded_with: Option<Option<wgpu::Texture>>,
+    }
+
+    pub struct Producer {
+        pub log: Arc<Mutex<Log>>,
+        pub wanted: bool,
+        pub cube: Option<(wgpu::Texture, wgpu::TextureView)>,
+    }
+
+    impl EffectNode for Producer {
+        fn label(&self) -> &'static str {
+            "producer"
+        }
+        fn inputs(&self) -> &'static [Slot] {
+            &[Slot::HdrColor]
+        }
+        fn outputs(&self) -> &'static [Slot] {
+            &[Slot::EnvironmentCubemap]
+        }
+        fn set_consumed(&mut self, slots: &[Slot]) {
+            self.wanted = slots.contains(&Slot::EnvironmentCubemap);
+            self.log.lock().unwrap().producer_consumed = slots.to_vec();
+        }
+        fn prepare(&mut self, cx: &mut PrepareContext<'_>, _: &FrameTargets<'_>) -> Result<()> {
+            if self.wanted && self.cube.is_none() {
+                let t = cx.device.create_texture(&wgpu::TextureDescriptor {
+                    label: Some("test cube"),
+                    size: wgpu::Extent3d {
+                        width: 1,
+                        height: 1,
+                        depth_or_array_layers: 6,
+                    },
+                    mip_level_count: 1,
+                    sample_count: 1,
+                    dimension: wgpu::TextureDimension::D2,
+                    format: wgpu::TextureFormat::Rgba16Float,
+                    usage: wgpu::TextureUsages::TEXTURE_BINDING,
+                    view_formats: &[],
+                });
+                let v = t.create_view(&wgpu::TextureViewDescriptor {
+                    dimension: Some(wgpu::TextureViewDimension::Cube),
+                    ..Default::default()
+                });
+                self.cube = Some((t, v));
+                self.log.lock().unwrap().made += 1;
+            }
+            Ok(())
+        }
+        fn encode(&mut self, _: &mut wgpu::CommandEncoder, _: &FrameTargets<'_>) -> Result<()> {
+            Ok(())
+        }
+        fn stats(&self) -> NodeStats {
+            NodeStats::default()
+        }
+        fn output(&self, slot: Slot) -> Option<wgpu::TextureView> {
+            (slot == Slot::EnvironmentCubemap)
+                .then(|| self.cube.as_ref().map(|(_, v)| v.clone()))
+                .flatten()
+        }
+    }
+
+    pub struct Consumer {
+        pub log: Arc<Mutex<Log>>,
+    }
+
+    impl EffectNode for Consumer {
+        fn label(&self) -> &'static str {
+            "consumer"
+        }
+        fn inputs(&self) -> &'static [Slot] {
+            &[Slot::HdrColor, Slot::EnvironmentCubemap]
+        }
+        fn outputs(&self) -> &'static [Slot] {
+            &[Slot::HdrColor]
+        }
+        fn prepare(&mut self, _: &mut PrepareContext<'_>, t: &FrameTargets<'_>) -> Result<()> {
+            self.log.lock().unwrap().prepared_with =
+                Some(t.environment().map(|v| v.texture().clone()));
+            Ok(())
+        }
+        fn encode(&mut self, _: &mut wgpu::CommandEncoder, t: &FrameTargets<'_>) -> Result<()> {
+            self.log.lock().unwrap().encoded_with =
+                Some(t.environment().map(|v| v.texture().clone()));
+            Ok(())
+        }
+        fn stats(&self) -> NodeStats {
+            NodeStats::default()
+        }
+    }
+}
+
+#[test]
+fn a_produced_environment_reaches_later_consumers_and_is_made_only_when_consumed() {
+    use handoff::{Consumer, Log, Producer};
+    use std::sync::{Arc, Mutex};
+    let ctx = ctx();
+    let target = Offscreen::new(&ctx.device, 4, 4, wgpu::TextureFormat::Rgba16Float, false);
+    let mut composer = sfumato::shader::ShaderComposer::new().unwrap();
+    let view = View::default();
+    let run = |nodes: &mut [Box<dyn sfumato::EffectNode>],
+               composer: &mut sfumato::shader::ShaderComposer,
+               host: Option<&wgpu::TextureView>| {
+        let mut enc = ctx.device.create_command_encoder(&Default::default());
+        let mut cx = sfumato::node::PrepareContext {
+            device: &ctx.device,
+            queue: &ctx.queue,
+            composer,
+            view: &view,
+        };
+        let t = target.targets().unwrap();
+        let t = match host {
+            Some(h) => t.with_environment(h),
+            None => t,
+        };
+        sfumato::node::run_nodes(nodes, &mut cx, &mut enc, &t).unwrap();
+        ctx.queue.submit([enc.finish()]);
+    };
+    let producer = |log: &Arc<Mutex<Log>>| -> Box<dyn sfumato::EffectNode> {
+        Box::new(Producer {
+            log: log.clone(),
+            wanted: false,
+            cube: None,
+        })
+    };
+
+    // no consumer: the producer hears nobody reads the cubemap and makes none
+    let log = Arc::new(Mutex::new(Log::default()));
+    run(&mut [producer(&log)], &mut composer, None);
+    assert_eq!(log.lock().unwrap().made, 0);
+    assert_eq!(
+        log.lock().unwrap().producer_consumed,
+        vec![sfumato::Slot::HdrColor]
+    );
+
+    // producer then consumer: the consumer is prepared and encoded with the producer's cubemap,
+    // made once over two frames
+    let log = Arc::new(Mutex::new(Log::default()));
+    let mut nodes = [
+        producer(&log),
+        Box::new(Consumer { log: log.clone() }) as Box<_>,
+    ];
+    run(&mut nodes, &mut composer, None);
+    run(&mut nodes, &mut composer, None);
+    {
+        let l = log.lock().unwrap();
+        assert_eq!(l.made, 1);
+        assert!(l
+            .producer_consumed
+            .contains(&sfumato::Slot::EnvironmentCubemap));
+        let prepared = l
+            .prepared_with
+            .clone()
+            .unwrap()
+            .expect("environment handed on");
+        assert_eq!(Some(&prepared), l.encoded_with.clone().unwrap().as_ref());
+    }
+    let made = nodes[0].output(sfumato::Slot::EnvironmentCubemap).unwrap();
+    assert_eq!(
+        log.lock().unwrap().prepared_with.clone().unwrap().as_ref(),
+        Some(made.texture())
+    );
+
+    // the host's cubemap alone reaches the consumer; a consumer before the producer keeps it
+    let host_tex = ctx.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("host cube"),
+        size: wgpu::Extent3d {
+            width: 2,
+            height: 2,
+            depth_or_array_layers: 6,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: wgpu::TextureFormat::Rgba16Float,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING,
+        view_formats: &[],
+    });
+    let host_view = host_tex.create_view(&wgpu::TextureViewDescriptor {
+        dimension: Some(wgpu::TextureViewDimension::Cube),
+        ..Default::default()
+    });
+    let log = Arc::new(Mutex::new(Log::default()));
+    let mut nodes = [
+        Box::new(Consumer { log: log.clone() }) as Box<_>,
+        producer(&log),
+    ];
+    run(&mut nodes, &mut composer, Some(&host_view));
+    let l = log.lock().unwrap();
+    assert_eq!(l.prepared_with.clone().unwrap().as_ref(), Some(&host_tex));
+    assert_eq!(l.encoded_with.clone().unwrap().as_ref(), Some(&host_tex));
+    assert_eq!(
+        l.made, 1,
+        "the consumer reads it, so the producer makes it for later nodes"
+    );
+}

@@ -274,8 +274,12 @@ fn configure_view_usages<E: Effect>(
     }
 }
 
-fn request_noise<E: Effect>(mut cx: ResMut<SfumatoRenderContext>, views: Query<&Extracted<E>>) {
-    for Extracted(settings) in &views {
+fn request_noise<E: Effect>(
+    mut cx: ResMut<SfumatoRenderContext>,
+    views: Query<(Entity, &Extracted<E>)>,
+) {
+    for (entity, Extracted(settings)) in &views {
+        cx.reads(entity, settings.reads());
         if let Some(desc) = settings.noise_request() {
             cx.request(desc);
         }
@@ -454,6 +458,19 @@ fn encode_effect<E: Effect>(
         ..View::default()
     };
 
+    // an environment cubemap made by a producer earlier in this view (the sky)
+    let reads_environment = state
+        .settings
+        .as_ref()
+        .is_some_and(|s| s.reads().contains(&Slot::EnvironmentCubemap));
+    let environment = reads_environment
+        .then(|| cx.view_environment.get(&entity).cloned())
+        .flatten();
+    if let Some(env) = &environment {
+        targets = targets.with_environment(env);
+    }
+    let consumed = cx.view_reads.get(&entity).cloned().unwrap_or_default();
+    let cx = &mut *cx;
     let composer = match cx.composer() {
         Ok(c) => c,
         Err(e) => {
@@ -465,6 +482,7 @@ fn encode_effect<E: Effect>(
     let Some(node) = state.node.as_mut() else {
         return;
     };
+    node.set_consumed(&consumed);
     let prepared = {
         let mut pcx = PrepareContext {
             device: device.wgpu_device(),
@@ -477,6 +495,9 @@ fn encode_effect<E: Effect>(
     if let Err(e) = prepared {
         state.fail(entity, e.to_string());
         return;
+    }
+    if let Some(env) = node.output(Slot::EnvironmentCubemap) {
+        cx.view_environment.insert(entity, env);
     }
 
     let diagnostics = ctx.diagnostic_recorder();

@@ -15,6 +15,7 @@ use bevy_time::Time;
 
 use super::stats::SfumatoStats;
 use crate::effects::Effect;
+use crate::node::Slot;
 use crate::noise::{NoiseVolume, NoiseVolumeDesc};
 use crate::shader::ShaderComposer;
 
@@ -32,6 +33,12 @@ pub(crate) struct SfumatoRenderContext {
     /// The merged request of this frame (filled by the effects' request systems).
     pub(crate) request: Option<NoiseVolumeDesc>,
     noise_failed: Option<NoiseVolumeDesc>,
+    /// The slots each view's effects read this frame (filled by the request systems), for
+    /// [`crate::node::EffectNode::set_consumed`].
+    pub(crate) view_reads: HashMap<Entity, Vec<Slot>>,
+    /// The environment cubemap a producer (the sky) made for each view this frame, handed to
+    /// the effects after it that read [`Slot::EnvironmentCubemap`].
+    pub(crate) view_environment: HashMap<Entity, wgpu::TextureView>,
 }
 
 impl SfumatoRenderContext {
@@ -54,6 +61,16 @@ impl SfumatoRenderContext {
             (Some(c), _) => Ok(c),
             (None, Some(e)) => Err(e.clone()),
             (None, None) => Err("sfumato: no shader composer".to_string()),
+        }
+    }
+
+    /// Records that `view` has an effect reading `slots`.
+    pub(crate) fn reads(&mut self, view: Entity, slots: &[Slot]) {
+        let v = self.view_reads.entry(view).or_default();
+        for s in slots {
+            if !v.contains(s) {
+                v.push(*s);
+            }
         }
     }
 
@@ -188,7 +205,11 @@ impl<E: Effect> Default for EffectViews<E> {
 }
 
 /// Writes the noise volume's share of the stats.
-pub(crate) fn record_noise_stats(cx: Res<SfumatoRenderContext>, stats: Res<SfumatoStats>) {
+/// Also forgets this frame's per-view slot reads and produced resources (the next frame's
+/// request and pass systems fill them again).
+pub(crate) fn record_noise_stats(mut cx: ResMut<SfumatoRenderContext>, stats: Res<SfumatoStats>) {
+    cx.view_reads.clear();
+    cx.view_environment.clear();
     let mut s = stats.lock();
     s.noise_volume = cx.noise.is_some();
     s.noise_bytes = cx.noise.as_ref().map_or(0, |n| n.bytes());
