@@ -49,6 +49,11 @@ pub const COMMON_MODULES: &[(&str, &str, &str)] = &[
         include_str!("../wgsl/glow/chain.wgsl"),
     ),
     (
+        "sfumato::bloom_region",
+        "wgsl/glow/region.wgsl",
+        include_str!("../wgsl/glow/region.wgsl"),
+    ),
+    (
         "sfumato::remap",
         "wgsl/common/remap.wgsl",
         include_str!("../wgsl/common/remap.wgsl"),
