@@ -21,6 +21,8 @@ pub mod noise;
 pub mod readback;
 pub mod render;
 pub mod showcase;
+#[cfg(feature = "water")]
+pub mod water;
 
 pub use context::HeadlessContext;
 pub use error::{Error, Result};

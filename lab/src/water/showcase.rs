@@ -1,0 +1,163 @@
+//! Water: Classic (the seed) and Ocean side by side over the synthetic sea frame (a sea floor
+//! seen through shallow water, a pillar), reflecting a small gradient-sky cubemap the showcase
+//! creates (the procedural sky's cubemap when that effect renders before it). With `--frames`
+//! the waves move and the foam breaks (the Ocean's foam accumulates over the frames).
+
+use glam::DVec3;
+
+use super::frame::{render, Scenery, WaterFrame};
+use super::stability::sea_case;
+use crate::context::HeadlessContext;
+use crate::showcase::ShowcaseImage;
+use sfumato::effects::water::{Water, WaterNode, WaterTier};
+use sfumato::shader::ShaderComposer;
+
+/// A 16² cubemap of a sunset gradient (warm horizon, blue zenith, dark below), Rgba16Float.
+pub fn sunset_cubemap(ctx: &HeadlessContext) -> (wgpu::Texture, wgpu::TextureView) {
+    let size = 16u32;
+    let t = ctx.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("water showcase sky"),
+        size: wgpu::Extent3d {
+            width: size,
+            height: size,
+            depth_or_array_layers: 6,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: wgpu::TextureFormat::Rgba16Float,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+        view_formats: &[],
+    });
+    for face in 0..6u32 {
+        let mut data = Vec::with_capacity((size * size * 4) as usize);
+        for y in 0..size {
+            for x in 0..size {
+                let (s, tt) = (
+                    (f64::from(x) + 0.5) / f64::from(size) * 2.0 - 1.0,
+                    (f64::from(y) + 0.5) / f64::from(size) * 2.0 - 1.0,
+                );
+                // Vulkan cube face orientation
+                let d = match face {
+                    0 => DVec3::new(1.0, -tt, -s),
+                    1 => DVec3::new(-1.0, -tt, s),
+                    2 => DVec3::new(s, 1.0, tt),
+                    3 => DVec3::new(s, -1.0, -tt),
+                    4 => DVec3::new(s, -tt, 1.0),
+                    _ => DVec3::new(-s, -tt, -1.0),
+                }
+                .normalize();
+                let h = d.y.max(0.0);
+                let horizon = DVec3::new(1.6, 0.7, 0.35);
+                let zenith = DVec3::new(0.15, 0.3, 0.7);
+                let sun = DVec3::new(0.3, 0.12, -1.0).normalize();
+                let glow = d.dot(sun).max(0.0).powi(32) * 6.0;
+                let c = if d.y < 0.0 {
+                    horizon * 0.3
+                } else {
+                    horizon.lerp(zenith, h.powf(0.5)) + DVec3::new(1.0, 0.6, 0.3) * glow
+                };
+                for v in [c.x, c.y, c.z, 1.0] {
+                    data.push(crate::readback::f32_to_f16(v as f32));
+                }
+            }
+        }
+        ctx.queue.write_texture(
+            wgpu::TexelCopyTextureInfo {
+                texture: &t,
+                mip_level: 0,
+                origin: wgpu::Origin3d {
+                    x: 0,
+                    y: 0,
+                    z: face,
+                },
+                aspect: wgpu::TextureAspect::All,
+            },
+            bytemuck::cast_slice(&data),
+            wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(size * 8),
+                rows_per_image: Some(size),
+            },
+            wgpu::Extent3d {
+                width: size,
+                height: size,
+                depth_or_array_layers: 1,
+            },
+        );
+    }
+    let v = t.create_view(&wgpu::TextureViewDescriptor {
+        dimension: Some(wgpu::TextureViewDimension::Cube),
+        ..Default::default()
+    });
+    (t, v)
+}
+
+/// Renders Classic (left) and Ocean (right), each `width/2` wide, at `time`.
+///
+/// # Errors
+/// Node and device errors.
+pub fn render_frame(
+    ctx: &HeadlessContext,
+    width: u32,
+    height: u32,
+    time: f64,
+) -> crate::Result<ShowcaseImage> {
+    let pw = (width / 2).max(1);
+    let (_sky, env) = sunset_cubemap(ctx);
+    let mut hdr = vec![[0.0f32, 0.0, 0.0, 1.0]; (width * height) as usize];
+    let mut composer = ShaderComposer::new()?;
+    for (panel, tier) in [WaterTier::Classic, WaterTier::Ocean]
+        .into_iter()
+        .enumerate()
+    {
+        let water = match tier {
+            WaterTier::Classic => Water::CLASSIC,
+            WaterTier::Ocean => Water::CHOPPY,
+        };
+        let mut case = sea_case(water, pw, height);
+        case.frame = WaterFrame::new(
+            pw,
+            height,
+            DVec3::new(0.0, 4.0, 0.0),
+            DVec3::new(0.0, 1.0, -30.0),
+            std::f32::consts::FRAC_PI_3,
+            Scenery::default(),
+        );
+        case.frame.view.time = time;
+        let vol = match water.volume_request() {
+            Some(d) => Some(std::sync::Arc::new(sfumato::noise::NoiseVolume::new(
+                &ctx.device,
+                &ctx.queue,
+                &mut composer,
+                d,
+            )?)),
+            None => None,
+        };
+        let mut node = WaterNode::new(water, &case.planes, vol)?;
+        let img = render(
+            ctx,
+            &mut composer,
+            &mut node,
+            &case.frame,
+            wgpu::TextureFormat::Rgba16Float,
+            true,
+            Some(&env),
+        )?;
+        let x0 = panel as u32 * pw;
+        for y in 0..height {
+            for x in 0..pw {
+                if x0 + x < width {
+                    hdr[(y * width + x0 + x) as usize] = img[(y * pw + x) as usize];
+                }
+            }
+        }
+    }
+    Ok(ShowcaseImage {
+        name: "water",
+        width,
+        height,
+        hdr,
+        timings: Default::default(),
+    })
+}
