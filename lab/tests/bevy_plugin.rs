@@ -585,3 +585,63 @@ fn bevy_f16_helpers_round_trip() {
     }
     assert!(f16_to_f32(0x7e00).is_nan());
 }
+
+/// Water as a camera component: a plane entity 1 unit below the camera (its transform places
+/// it) fills the lower half of the view; Classic with ALU noise and `b = 1` reflects exactly
+/// the constant sky colour (no environment cubemap in this view), the upper half keeps the
+/// clear colour; removing the component removes everything it created.
+#[cfg(feature = "water")]
+#[test]
+fn bevy_water_draws_the_plane_and_prunes() {
+    use sfumato::effects::water::{Water, WaterPlane};
+    let _serial = serial();
+    let mut h = Harness::new();
+    h.camera().remove::<DrawSquare>();
+    let base = h.render();
+    assert_nothing_created(&h.stats(), "no sfumato component");
+    let plane = h
+        .app
+        .world_mut()
+        .spawn((WaterPlane::DEFAULT, Transform::from_xyz(0.0, -1.0, 0.0)))
+        .id();
+    let water = Water {
+        noise_source: sfumato::noise::NoiseSource::Alu,
+        normal_scale: 0.0,
+        b: 1.0,
+        ..Water::CLASSIC
+    };
+    h.camera().insert(water);
+    let img = h.render();
+    assert_finite(&img, "water");
+    let s = h.stats();
+    let w = s.effect("water").expect("water stats");
+    assert_eq!((w.views, w.nodes), (1, 1), "{w:?}");
+    assert!(w.error.is_none() && w.node.pipelines > 0, "{w:?}");
+    assert!(!s.noise_volume, "ALU noise: no volume {s:?}");
+    let c = SIZE / 2;
+    let low = at(&img, c, SIZE - 4);
+    let sky = water.sky_color;
+    for ch in 0..3 {
+        assert!(
+            (low[ch] - sky[ch]).abs() < 2e-3,
+            "water pixel {low:?} vs sky colour {sky}"
+        );
+    }
+    assert_eq!(
+        at(&img, c, 4),
+        at(&base, c, 4),
+        "above the horizon nothing changes"
+    );
+    // Moving the plane above the camera: the water now fills the upper half.
+    h.app
+        .world_mut()
+        .entity_mut(plane)
+        .insert(Transform::from_xyz(0.0, 1.0, 0.0));
+    let img = h.render();
+    let high = at(&img, c, 4);
+    assert!((high[2] - sky[2]).abs() < 2e-3, "plane above: {high:?}");
+    h.camera().remove::<Water>();
+    let img = h.render();
+    assert_finite(&img, "water removed");
+    assert_nothing_created(&h.stats(), "water removed");
+}

@@ -1,7 +1,8 @@
 //! Water: Classic (the seed) and Ocean side by side over the synthetic sea frame (a sea floor
 //! seen through shallow water, a pillar), reflecting a small gradient-sky cubemap the showcase
-//! creates (the procedural sky's cubemap when that effect renders before it). With `--frames`
-//! the waves move and the foam breaks (the Ocean's foam accumulates over the frames).
+//! creates (the host's sky pixels are painted with the same gradient). With `--frames` the
+//! waves move (each frame is rendered at its own time by a fresh node, so the foam shown is
+//! the foam of the frame's folds; it accumulates over the frames of one node).
 
 use glam::DVec3;
 
@@ -11,6 +12,20 @@ use crate::context::HeadlessContext;
 use crate::showcase::ShowcaseImage;
 use sfumato::effects::water::{Water, WaterNode, WaterTier};
 use sfumato::shader::ShaderComposer;
+
+/// The sunset sky in direction `d` (unit): a warm horizon, a blue zenith, a sun glow, dark
+/// below the horizon.
+pub fn sunset(d: DVec3) -> DVec3 {
+    let horizon = DVec3::new(1.6, 0.7, 0.35);
+    let zenith = DVec3::new(0.15, 0.3, 0.7);
+    let sun = DVec3::new(0.3, 0.12, -1.0).normalize();
+    let glow = d.dot(sun).max(0.0).powi(32) * 6.0;
+    if d.y < 0.0 {
+        horizon * 0.3
+    } else {
+        horizon.lerp(zenith, d.y.powf(0.5)) + DVec3::new(1.0, 0.6, 0.3) * glow
+    }
+}
 
 /// A 16² cubemap of a sunset gradient (warm horizon, blue zenith, dark below), Rgba16Float.
 pub fn sunset_cubemap(ctx: &HeadlessContext) -> (wgpu::Texture, wgpu::TextureView) {
@@ -47,16 +62,7 @@ pub fn sunset_cubemap(ctx: &HeadlessContext) -> (wgpu::Texture, wgpu::TextureVie
                     _ => DVec3::new(-s, -tt, -1.0),
                 }
                 .normalize();
-                let h = d.y.max(0.0);
-                let horizon = DVec3::new(1.6, 0.7, 0.35);
-                let zenith = DVec3::new(0.15, 0.3, 0.7);
-                let sun = DVec3::new(0.3, 0.12, -1.0).normalize();
-                let glow = d.dot(sun).max(0.0).powi(32) * 6.0;
-                let c = if d.y < 0.0 {
-                    horizon * 0.3
-                } else {
-                    horizon.lerp(zenith, h.powf(0.5)) + DVec3::new(1.0, 0.6, 0.3) * glow
-                };
+                let c = sunset(d);
                 for v in [c.x, c.y, c.z, 1.0] {
                     data.push(crate::readback::f32_to_f16(v as f32));
                 }
@@ -125,6 +131,20 @@ pub fn render_frame(
             Scenery::default(),
         );
         case.frame.view.time = time;
+        // a sea to the horizon, and the host's sky pixels painted with the same sunset
+        case.planes = vec![sfumato::effects::water::WaterPlane::new(
+            glam::Vec3::ZERO,
+            glam::Vec2::splat(2e4),
+        )];
+        for y in 0..height {
+            for x in 0..pw {
+                let i = (y * pw + x) as usize;
+                if case.frame.depth[i] == 0.0 {
+                    let c = sunset(super::frame::pixel_dir(&case.frame.view, x, y));
+                    case.frame.color[i] = [c.x as f32, c.y as f32, c.z as f32, 1.0];
+                }
+            }
+        }
         let vol = match water.volume_request() {
             Some(d) => Some(std::sync::Arc::new(sfumato::noise::NoiseVolume::new(
                 &ctx.device,
