@@ -404,3 +404,78 @@ fn classic_reference_is_not_trivial() {
         .fold((f64::MAX, f64::MIN), |(l, h), v| (l.min(*v), h.max(*v)));
     assert!(hi - lo > 0.05, "{lo}..{hi}");
 }
+
+/// Relative RMS difference of the colour channels.
+fn rel_rms(a: &[[f32; 4]], b: &[[f32; 4]]) -> f64 {
+    let (mut e, mut n) = (0.0f64, 0.0f64);
+    for (p, q) in a.iter().zip(b) {
+        for c in 0..3 {
+            e += (f64::from(p[c]) - f64::from(q[c])).powi(2);
+            n += f64::from(q[c]).powi(2);
+        }
+    }
+    (e / n.max(1e-30)).sqrt()
+}
+
+#[test]
+fn fewer_cascades_leave_out_the_finer_bands() {
+    // cascade c's waves do not depend on the cascade count, so the image with all three is
+    // the reference of the others: dropping the finest band costs less than dropping two
+    let ctx = ctx();
+    let render_with = |cascades| {
+        let water = Water {
+            fft_size: 32,
+            cascades,
+            ..Water::CALM_SEA
+        };
+        render_case(&ctx, &sea_case(water, W, H), true).unwrap()
+    };
+    let three = render_with(3);
+    let (e1, e2) = (
+        rel_rms(&render_with(1), &three),
+        rel_rms(&render_with(2), &three),
+    );
+    eprintln!("ocean rel RMS against 3 cascades: 1 cascade {e1:.4}, 2 cascades {e2:.4}");
+    assert!(e1 > e2 && e2 > 1e-4, "{e1} {e2}");
+}
+
+#[test]
+fn scene_runs_water_from_the_world_and_prunes_it() {
+    use bevy_ecs::world::World;
+    let ctx = ctx();
+    let case = sea_case(classic_alu(), W, H);
+    let mut world = World::new();
+    let cam = world.spawn(case.water).id();
+    world.spawn(case.planes[0]);
+    let mut scene = sfumato::Scene::build(&mut world, &ctx.device, &ctx.queue).unwrap();
+    let target = sfumato_lab::harness::Offscreen::new(&ctx.device, W, H, F32, true);
+    let mut composer = ShaderComposer::new().unwrap();
+    target.upload(&ctx.queue, &case.frame.color);
+    target
+        .write_depth(&ctx.device, &ctx.queue, &mut composer, &case.frame.depth)
+        .unwrap();
+    let mut enc = ctx.device.create_command_encoder(&Default::default());
+    let targets = target.targets().unwrap();
+    scene
+        .render(
+            &ctx.device,
+            &ctx.queue,
+            &case.frame.view,
+            &mut enc,
+            &targets,
+        )
+        .unwrap();
+    ctx.queue.submit([enc.finish()]);
+    let out = target.read(&ctx.device, &ctx.queue).unwrap();
+    let direct = render_case(&ctx, &case, true).unwrap();
+    assert_eq!(out, direct, "the scene's water is the node's water");
+    assert!(scene.stats().passes_per_frame >= 1);
+    world.entity_mut(cam).remove::<Water>();
+    scene.update(&mut world, &ctx.device, &ctx.queue).unwrap();
+    let s = scene.stats();
+    assert_eq!(
+        (s.pipelines, s.gpu_bytes, s.passes_per_frame),
+        (0, 0, 0),
+        "{s:?}"
+    );
+}

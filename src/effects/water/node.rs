@@ -411,9 +411,9 @@ impl EffectNode for WaterNode {
             .plan
             .as_ref()
             .ok_or(Error::NotPrepared { node: LABEL })?;
-        let Some(rect) = p.rect else {
+        if p.rect.is_none() {
             return Ok(());
-        };
+        }
         let depth = targets.depth().ok_or_else(|| missing(Slot::Depth))?;
         let t = &p.target;
         if t.in_place != targets.color_read_write()
@@ -467,7 +467,6 @@ impl EffectNode for WaterNode {
         }
         let surface = get(&p.surface)?;
         let [x, y, z] = p.surface_dispatch;
-        let _ = rect;
         compute_pass(encoder, targets, self.params.tier.name(), |pass| {
             pass.set_pipeline(&surface.pipeline);
             pass.set_bind_group(0, group, &[]);

@@ -183,7 +183,8 @@ pub struct Water {
     /// Scale of the normal's horizontal components, in \[0, 1e4\]. Classic: the noise minus 0.5
     /// (in \[−0.5, 0.5\]) times this; when they exceed a unit vector (`x² + z² > 1`) the vertical
     /// component is 0 (`√max(0, 1 − x² − z²)`) and the normal is renormalised. Ocean: the
-    /// slopes are multiplied by it (1 = the physical slope). Default 0.5 (Classic presets) / 1.
+    /// slopes are multiplied by it (1 = the physical slope). Default 1 ([`Water::CLASSIC`]: 0.5,
+    /// [`Water::POOL`]: 0.25).
     pub normal_scale: f32,
     /// Wind (and Classic wave) direction in the xz plane, normalised on use; not both 0.
     /// Each |component| ≤ 1e3. Default (1, 0) (+x, the seed's direction).
