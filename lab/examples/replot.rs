@@ -1,7 +1,8 @@
 //! Redraws the bench plots from a `bench.csv` (e.g. one measured on a machine without fonts):
 //! `cargo run --example replot -- --out DIR` reads `DIR/bench.csv` and writes `DIR/<effect>.png`.
 //! The default setting of each effect is the row whose knob/value `bench` marks default
-//! (noise: `volume_rgba8 128`; other effects: their `DEFAULT_ROW` below).
+//! (noise: `volume_rgba8 128`, glow: `bloom_mips_rgba16f 5` (`Glow::NATURAL`), fog:
+//! `integrated_lights 4`; a new effect adds its row to `DEFAULT_ROWS`).
 
 mod support;
 
@@ -13,7 +14,7 @@ use support::plot::{plot_error_vs_time, PlotPoint};
 /// (effect, knob, value) of each effect's default row.
 const DEFAULT_ROWS: &[(&str, &str, &str)] = &[
     ("noise", "volume_rgba8", "128"),
-    ("glow", "bloom_fusion", "default"),
+    ("glow", "bloom_mips_rgba16f", "5"),
     ("fog", "integrated_lights", "4"),
 ];
 
