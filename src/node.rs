@@ -1,7 +1,9 @@
 //! The node contract: what every effect implements so a host can run it in its own frame.
 
+use std::borrow::BorrowMut;
 use std::collections::HashMap;
 use std::fmt;
+use std::marker::PhantomData;
 
 use wgpu_profiler::{GpuProfiler, GpuProfilerQuery};
 
@@ -474,25 +476,29 @@ pub fn check_inputs(node: &'static str, inputs: &[Slot], targets: &FrameTargets<
 
 /// Runs `nodes` in order for hosts without a render graph: prepares all, then encodes all into
 /// `encoder`, each inside a timing scope named by its label when the targets carry a profiler.
+/// Boxed nodes (`Box<dyn EffectNode>`) and borrowed ones (`&mut dyn EffectNode`) both work. As
+/// in [`crate::Scene::render`], a resource a node produces (the sky's environment cubemap) goes
+/// to the later nodes that read it, and each node learns which slots the list reads
+/// ([`EffectNode::set_consumed`]).
 ///
 /// # Errors
 /// The first error a node returns; nothing is encoded if any `prepare` fails.
-pub fn run_nodes(
-    nodes: &mut [Box<dyn EffectNode>],
+pub fn run_nodes<'n, N: BorrowMut<dyn EffectNode + 'n>>(
+    nodes: &mut [N],
     cx: &mut PrepareContext<'_>,
     encoder: &mut wgpu::CommandEncoder,
     targets: &FrameTargets<'_>,
 ) -> Result<()> {
-    struct Boxed<'n>(&'n mut [Box<dyn EffectNode>]);
-    impl NodeList for Boxed<'_> {
+    struct Slice<'s, 'n, N>(&'s mut [N], PhantomData<&'n ()>);
+    impl<'n, N: BorrowMut<dyn EffectNode + 'n>> NodeList for Slice<'_, 'n, N> {
         fn len(&self) -> usize {
             self.0.len()
         }
         fn get(&mut self, i: usize) -> &mut dyn EffectNode {
-            self.0[i].as_mut()
+            self.0[i].borrow_mut()
         }
     }
-    run_ordered(&mut Boxed(nodes), cx, encoder, targets)
+    run_ordered(&mut Slice(nodes, PhantomData), cx, encoder, targets)
 }
 
 /// Nodes in run order, reached one at a time (a [`crate::Scene`] keeps them per effect).

@@ -1,7 +1,7 @@
 //! [`render_once`]: the one-frame headless render (prepare, encode, submit, read back) that
 //! the lab's tests and tools use instead of writing it by hand.
 
-use sfumato::node::{check_inputs, encode_scoped, EffectNode, PrepareContext};
+use sfumato::node::{run_nodes, EffectNode, PrepareContext};
 use sfumato::shader::ShaderComposer;
 use sfumato::View;
 
@@ -23,7 +23,8 @@ pub struct RenderOnce<'a> {
     pub in_place: Option<bool>,
 }
 
-/// Checks, prepares and encodes `nodes` in order into one encoder against `frame.target`,
+/// Checks, prepares and encodes `nodes` in order into one encoder against `frame.target`
+/// ([`sfumato::node::run_nodes`]: a produced environment cubemap reaches the later nodes),
 /// submits, reads the color back (linear, row-major) and checks the device's error log.
 ///
 /// # Errors
@@ -48,13 +49,7 @@ pub fn render_once(
         composer: frame.composer,
         view: frame.view,
     };
-    for n in nodes.iter_mut() {
-        check_inputs(n.label(), n.inputs(), &targets)?;
-        n.prepare(&mut cx, &targets)?;
-    }
-    for n in nodes.iter_mut() {
-        encode_scoped(&mut **n, &mut encoder, &targets)?;
-    }
+    run_nodes(nodes, &mut cx, &mut encoder, &targets)?;
     ctx.queue.submit([encoder.finish()]);
     let out = frame.target.read(&ctx.device, &ctx.queue)?;
     ctx.check_errors()?;
