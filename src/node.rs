@@ -587,7 +587,10 @@ pub fn encode_scoped(
 }
 
 /// A single-sample 2D texture of one mip level and its default view (node-owned resources).
-#[cfg_attr(not(any(feature = "fog", feature = "glow")), allow(dead_code))]
+#[cfg_attr(
+    not(any(feature = "fog", feature = "glow", feature = "flash")),
+    allow(dead_code)
+)]
 pub(crate) fn texture_2d(
     device: &wgpu::Device,
     label: &str,

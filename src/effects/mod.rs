@@ -11,6 +11,8 @@ use crate::error::Result;
 use crate::node::{EffectNode, Slot};
 use crate::noise::{NoiseVolume, NoiseVolumeDesc};
 
+#[cfg(feature = "flash")]
+pub mod flash;
 #[cfg(feature = "fog")]
 pub mod fog;
 #[cfg(feature = "glow")]

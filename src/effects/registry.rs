@@ -14,6 +14,8 @@ pub fn for_each(v: &mut impl Visitor) {
     v.visit::<crate::noise::NoiseProbe>();
     #[cfg(feature = "fog")]
     v.visit::<crate::effects::fog::Fog>();
+    #[cfg(feature = "flash")]
+    v.visit::<crate::effects::flash::Flash>();
     #[cfg(feature = "glow")]
     v.visit::<crate::effects::glow::Glow>();
 }
