@@ -24,6 +24,8 @@ pub fn entries() -> Vec<LabEffect> {
     vec![
         #[cfg(feature = "fog")]
         crate::fog::LAB,
+        #[cfg(feature = "flash")]
+        crate::flash::LAB,
         #[cfg(feature = "glow")]
         crate::glow::LAB,
     ]

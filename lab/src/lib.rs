@@ -12,6 +12,8 @@
 pub mod context;
 pub mod effects;
 pub mod error;
+#[cfg(feature = "flash")]
+pub mod flash;
 #[cfg(feature = "fog")]
 pub mod fog;
 #[cfg(feature = "glow")]
