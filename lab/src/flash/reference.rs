@@ -190,6 +190,19 @@ pub fn beam_space(
     py: u32,
     host_depth: f64,
 ) -> Option<(f64, f64, f64)> {
+    beam_space_within(view, beam, px, py, host_depth, 1.0)
+}
+
+/// [`beam_space`] with the ribbon's ends at `|x| ≤ x_limit` (1 is the effect's; the stiff case
+/// at x = ±1 accepts either side of the cut).
+pub fn beam_space_within(
+    view: &View,
+    beam: &FlashBeam,
+    px: u32,
+    py: u32,
+    host_depth: f64,
+    x_limit: f64,
+) -> Option<(f64, f64, f64)> {
     let cam = view.camera_position;
     let a = beam.a.as_dvec3() - cam;
     let u = beam.b.as_dvec3() - beam.a.as_dvec3();
@@ -208,7 +221,7 @@ pub fn beam_space(
     let n = u.cross(v).normalize();
     let x = 2.0 * sc - 1.0;
     let y = (qt - ps).dot(n) / f64::from(beam.width);
-    if x.abs() > 1.0 || y.abs() > 1.0 {
+    if x.abs() > x_limit || y.abs() > 1.0 {
         return None;
     }
     let c = clip_from_rel(view) * qt.extend(1.0);
@@ -233,6 +246,18 @@ pub fn beam_space(
 
 /// The light the flash adds to pixel `(px, py)` (rgb), before the final clamp.
 pub fn pixel(p: &Flash, beams: &[FlashBeam], frame: &Frame, px: u32, py: u32) -> [f64; 3] {
+    pixel_within(p, beams, frame, px, py, 1.0)
+}
+
+/// [`pixel`] with the ribbon's ends at `|x| ≤ x_limit`.
+pub fn pixel_within(
+    p: &Flash,
+    beams: &[FlashBeam],
+    frame: &Frame,
+    px: u32,
+    py: u32,
+    x_limit: f64,
+) -> [f64; 3] {
     let view = &frame.view;
     let c = Consts {
         phase: wrap_time(view.time * f64::from(p.noise_speed), 1.0),
@@ -244,7 +269,7 @@ pub fn pixel(p: &Flash, beams: &[FlashBeam], frame: &Frame, px: u32, py: u32) ->
         if beam.a == beam.b {
             continue;
         }
-        let Some((x, y, pix)) = beam_space(view, beam, px, py, host) else {
+        let Some((x, y, pix)) = beam_space_within(view, beam, px, py, host, x_limit) else {
             continue;
         };
         let seed = p.seed.wrapping_add(beam.seed);
@@ -263,10 +288,15 @@ pub fn pixel(p: &Flash, beams: &[FlashBeam], frame: &Frame, px: u32, py: u32) ->
 /// The whole image over a black host color (alpha 1), clamped to `[0, 65504]` as the node
 /// writes it.
 pub fn image(p: &Flash, beams: &[FlashBeam], frame: &Frame) -> Vec<[f64; 4]> {
+    image_within(p, beams, frame, 1.0)
+}
+
+/// [`image`] with the ribbon's ends at `|x| ≤ x_limit`.
+pub fn image_within(p: &Flash, beams: &[FlashBeam], frame: &Frame, x_limit: f64) -> Vec<[f64; 4]> {
     let mut img = Vec::with_capacity((frame.width * frame.height) as usize);
     for y in 0..frame.height {
         for x in 0..frame.width {
-            let l = pixel(p, beams, frame, x, y);
+            let l = pixel_within(p, beams, frame, x, y, x_limit);
             img.push([l[0].min(65504.0), l[1].min(65504.0), l[2].min(65504.0), 1.0]);
         }
     }
