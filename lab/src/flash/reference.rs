@@ -203,10 +203,21 @@ pub fn beam_space_within(
     host_depth: f64,
     x_limit: f64,
 ) -> Option<(f64, f64, f64)> {
+    on_beam(view, beam, ray(view, px, py), host_depth, x_limit)
+}
+
+/// The beam space of the ray `(o, v)` (camera-relative point, unit direction away from the
+/// camera).
+fn on_beam(
+    view: &View,
+    beam: &FlashBeam,
+    (o, v): (DVec3, DVec3),
+    host_depth: f64,
+    x_limit: f64,
+) -> Option<(f64, f64, f64)> {
     let cam = view.camera_position;
     let a = beam.a.as_dvec3() - cam;
     let u = beam.b.as_dvec3() - beam.a.as_dvec3();
-    let (o, v) = ray(view, px, py);
     let w0 = a - o;
     let (aa, b, cc) = (u.dot(u), u.dot(v), v.dot(v));
     let (d, e) = (u.dot(w0), v.dot(w0));
@@ -265,11 +276,12 @@ pub fn pixel_within(
     };
     let host = f64::from(frame.depth[(py * frame.width + px) as usize]);
     let mut out = [0.0; 3];
+    let r = ray(view, px, py);
     for beam in beams {
         if beam.a == beam.b {
             continue;
         }
-        let Some((x, y, pix)) = beam_space_within(view, beam, px, py, host, x_limit) else {
+        let Some((x, y, pix)) = on_beam(view, beam, r, host, x_limit) else {
             continue;
         };
         let seed = p.seed.wrapping_add(beam.seed);

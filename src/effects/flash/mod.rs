@@ -66,7 +66,7 @@ pub mod settings;
 
 pub use gpu::TILE;
 pub use node::FlashNode;
-pub use plan::strike;
+pub use plan::{strike, touched_tiles};
 pub use settings::{
     validate_beams, Flash, FlashBeam, FlashTier, COLOR_MAX, FALLOFF_MAX, MAX_BEAMS, MAX_BOLTS,
     MAX_BRANCHES, MAX_TILE_ENTRIES, POSITION_MAX, WIDTH_RANGE,

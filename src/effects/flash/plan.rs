@@ -408,6 +408,24 @@ pub(crate) fn bin(
     Ok(())
 }
 
+/// How many 16×16 tiles of a `width × height` target `beams` touch under `view` (what the
+/// node dispatches: one workgroup each; 0 records nothing). Allocates; for estimates and
+/// tools, not for the frame.
+///
+/// # Errors
+/// As the node's `prepare` ([`Error::InvalidParameter`] past [`MAX_TILE_ENTRIES`]).
+pub fn touched_tiles(
+    beams: &[FlashBeam],
+    params: &Flash,
+    view: &View,
+    width: u32,
+    height: u32,
+) -> Result<usize> {
+    let mut b = Binning::default();
+    bin(beams, params, view, width, height, &mut b)?;
+    Ok(b.tiles.len())
+}
+
 /// Workgroups of the dispatch over `tiles` touched tiles (rows of
 /// [`super::gpu::DISPATCH_ROW`]).
 pub(crate) fn dispatch(tiles: u32) -> [u32; 3] {
