@@ -585,3 +585,92 @@ fn bevy_f16_helpers_round_trip() {
     }
     assert!(f16_to_f32(0x7e00).is_nan());
 }
+
+#[test]
+fn bevy_flash_draws_beams_from_entity_transforms_and_prunes() {
+    use sfumato::effects::flash::{Flash, FlashBeam};
+    use sfumato::noise::NoiseSource;
+    let _serial = serial();
+    let mut h = Harness::new();
+    h.camera().remove::<DrawSquare>();
+    let base = h.render();
+    assert_finite(&base, "baseline");
+    assert_nothing_created(&h.stats(), "no sfumato component");
+
+    // A beam 5 units in front of the camera (Bevy cameras look down -Z), across the centre;
+    // its entity's transform places it, `FlashBeam::a`/`b` are local. Depth is cleared to
+    // reverse-Z 0 (sky): the beam passes the depth test everywhere.
+    let beam = h
+        .app
+        .world_mut()
+        .spawn((
+            FlashBeam {
+                width: 0.3,
+                ..FlashBeam::new(
+                    glam::Vec3::new(-1.5, 0.0, 0.0),
+                    glam::Vec3::new(1.5, 0.0, 0.0),
+                )
+            },
+            Transform::from_xyz(0.0, 0.0, -5.0),
+        ))
+        .id();
+    h.camera().insert(Flash {
+        noise: NoiseSource::Alu,
+        ..Flash::CLASSIC
+    });
+    let img = h.render();
+    assert_finite(&img, "flash");
+    let s = h.stats();
+    let f = s.effect("flash").expect("flash stats");
+    assert_eq!((f.views, f.nodes), (1, 1), "{f:?}");
+    assert!(f.error.is_none() && f.node.pipelines > 0, "{f:?}");
+    assert!(!s.noise_volume, "ALU noise reads no volume: {s:?}");
+    let c = SIZE / 2;
+    // the Classic glow + ambient bow on the beam's axis near its middle is ≥ 0.5 × colour
+    let centre = luma(at(&img, c, c));
+    let above = luma(at(&img, c, c - 40));
+    println!(
+        "flash: centre {:.4} -> {centre:.4}, 40 px above {above:.4}",
+        luma(at(&base, c, c))
+    );
+    assert!(
+        centre > luma(at(&base, c, c)) + 0.1,
+        "the beam lights the centre: {centre}"
+    );
+    assert!(
+        above < 1e-3 + luma(at(&base, c, c - 40)),
+        "nothing 40 px above: {above}"
+    );
+
+    // Moving the entity moves the beam (beams are gathered every frame).
+    h.app
+        .world_mut()
+        .entity_mut(beam)
+        .insert(Transform::from_xyz(0.0, 1.0, -5.0));
+    let moved = h.render();
+    assert_finite(&moved, "moved beam");
+    // y = 1 at distance 5 under Bevy's 45° fov: 64 px · 1/(5 tan 22.5°) ≈ 31 px above
+    let up = luma(at(&moved, c, c - 31));
+    let mid = luma(at(&moved, c, c + 10));
+    assert!(
+        up > mid + 0.1,
+        "the beam follows its entity up: {up} vs {mid}"
+    );
+
+    // The volume tier of Bolt asks for the noise volume, MSAA depth is read at sample 0.
+    h.camera().insert((Msaa::Sample4, Flash::ARC));
+    let img = h.render();
+    assert_finite(&img, "bolt msaa");
+    let s = h.stats();
+    assert!(s.noise_volume, "bolt reads the noise volume: {s:?}");
+    assert!(
+        s.effect("flash")
+            .is_some_and(|f| f.nodes == 1 && f.error.is_none()),
+        "{s:?}"
+    );
+
+    h.camera().insert(Msaa::Off).remove::<Flash>();
+    let img = h.render();
+    assert_finite(&img, "flash removed");
+    assert_nothing_created(&h.stats(), "flash removed");
+}

@@ -188,7 +188,9 @@ fn shade_classic(beam: Beam, x: f32, y: f32) -> f32 {
 fn shade_bolt(beam: Beam, x: f32, y: f32, pix: f32) -> f32 {
     let r = max(params.core_width, CORE_MIN_PIXELS * pix);
     let bow = 1.0 - x * x;
-    var acc = params.ambient * bow * (1.0 - abs(y));
+    // a softer bow than the seed's: (1 - |y|)^2, so the haze fades into the ribbon's edge
+    let edge = 1.0 - abs(y);
+    var acc = params.ambient * bow * edge * edge;
     let hs = pcg_hash(params.strike + pcg_hash(beam.seed));
     for (var j = 0u; j < params.bolts; j++) {
         let hj = pcg_hash(j + hs);

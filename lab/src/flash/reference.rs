@@ -141,7 +141,7 @@ fn bolt(p: &Flash, seed: u32, x: f64, y: f64, pix: f64, c: &Consts) -> f64 {
     let bow = 1.0 - x * x;
     let ns = f64::from(p.noise_scale);
     let g = f64::from(p.falloff);
-    let mut acc = f64::from(p.ambient) * bow * (1.0 - y.abs());
+    let mut acc = f64::from(p.ambient) * bow * (1.0 - y.abs()).powi(2);
     let hs = pcg_hash(c.strike.wrapping_add(pcg_hash(seed)));
     for j in 0..p.bolts {
         let hj = pcg_hash(j.wrapping_add(hs));
@@ -222,7 +222,7 @@ fn on_beam(
     let (aa, b, cc) = (u.dot(u), u.dot(v), v.dot(v));
     let (d, e) = (u.dot(w0), v.dot(w0));
     let den = aa * cc - b * b;
-    if !(den > 1e-12 * aa * cc) {
+    if den.is_nan() || den <= 1e-12 * aa * cc {
         return None;
     }
     let sc = (b * e - cc * d) / den;
@@ -238,7 +238,7 @@ fn on_beam(
     let c = clip_from_rel(view) * qt.extend(1.0);
     let grows = view.depth_grows_with_distance();
     let in_front = if grows { c.z >= 0.0 } else { c.z <= c.w };
-    if !in_front || !(c.w > 0.0) {
+    if !in_front || c.w.is_nan() || c.w <= 0.0 {
         return None;
     }
     let depth = c.z / c.w;

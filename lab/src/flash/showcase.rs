@@ -104,10 +104,6 @@ fn panel(
     };
     let mut nodes: Vec<Box<dyn EffectNode>> =
         vec![Box::new(FlashNode::new(params, &beams(), volume)?)];
-    #[cfg(feature = "glow")]
-    nodes.push(Box::new(sfumato::effects::glow::GlowNode::new(
-        sfumato::effects::glow::Glow::NATURAL,
-    )?));
     let cfg = BenchConfig {
         width: w,
         height: h,
@@ -117,7 +113,13 @@ fn panel(
     };
     target.upload(&ctx.queue, &color);
     let timings = time_nodes(ctx, &mut composer, &mut nodes, &target, &frame.view, &cfg)?;
-    // the timed frames add light again and again: the kept frame starts from the scene
+    // the timed frames add light again and again: the kept frame starts from the scene, and
+    // (feature `glow`) goes through the glow node after the flash (untimed here: lavapipe
+    // crashed in a debug-label push when both ran under the profiler; glow's own panel times it)
+    #[cfg(feature = "glow")]
+    nodes.push(Box::new(sfumato::effects::glow::GlowNode::new(
+        sfumato::effects::glow::Glow::NATURAL,
+    )?));
     target.upload(&ctx.queue, &color);
     let mut enc = ctx.device.create_command_encoder(&Default::default());
     let mut cx = PrepareContext {
@@ -148,6 +150,7 @@ pub fn render(
     let classic = Flash {
         intensity: 1.5,
         falloff: 0.2,
+        ambient: 0.35,
         ..Flash::CLASSIC
     };
     let bolt = Flash {

@@ -36,8 +36,8 @@
 //!   point, so a far bolt never aliases below 1.5 pixels). Each bolt forks
 //!   [`Flash::branches`] branches: from `x0` in \[−0.7, 0.7\] in one direction for a length
 //!   in \[0.15, 0.5\] (x units), `y = b_j(x0) + slope·t + ½t(2n(…) − 1)` (`t` from the fork,
-//!   slope in ±1.5), a core `2·(1 − t/len)·core` that fades to its tip. Plus the ambient
-//!   bow. The exact hashes are in `wgsl/flash/flash.wgsl`; `sfumato_lab::flash::reference`
+//!   slope in ±1.5), a core `2·(1 − t/len)·core` that fades to its tip. Plus a softer
+//!   ambient bow `ambient_weight·(1 − x²)(1 − |y|)²` that fades into the ribbon's edge. The exact hashes are in `wgsl/flash/flash.wgsl`; `sfumato_lab::flash::reference`
 //!   restates every formula in f64.
 //!
 //! Outputs are finite and bounded: Classic adds at most `rgb·(1 + ambient)` per beam, Bolt

@@ -309,7 +309,7 @@ pub(crate) fn beam_gpu(beam: &FlashBeam, params: &Flash, camera: DVec3) -> Optio
     let a = beam.a.as_dvec3() - camera;
     let d = beam.b.as_dvec3() - beam.a.as_dvec3();
     let len = d.length();
-    if !(len > 0.0) || !len.is_finite() {
+    if len.is_nan() || len <= 0.0 || !len.is_finite() {
         return None;
     }
     let rgb = beam.tint * params.color * params.intensity;

@@ -66,8 +66,9 @@ pub struct Flash {
     /// The seed's glow falloff exponent `g` in `(1 − d^g)²`, in \[0, [`FALLOFF_MAX`]\]: small
     /// is a thin beam, large a wide one (0 draws no glow: `d⁰ = 1`). Default 0.25.
     pub falloff: f32,
-    /// Weight of the ambient bow `(1 − x²)(1 − |y|)`, in \[0, [`COLOR_MAX`]\]. Default 0.3
-    /// (1 in [`Flash::CLASSIC`], as the seed).
+    /// Weight of the ambient bow (Classic: the seed's `(1 − x²)(1 − |y|)`; Bolt:
+    /// `(1 − x²)(1 − |y|)²`), in \[0, [`COLOR_MAX`]\]. Default 0.3 (1 in [`Flash::CLASSIC`], as
+    /// the seed).
     pub ambient: f32,
     /// Noise tiles along the beam (x from −1 to 1 covers this many tiles), in \[1e-4, 1e4\].
     /// Default 1.
@@ -133,6 +134,7 @@ impl Flash {
         strike_rate: 20.0,
         flicker: 0.7,
         noise_scale: 1.5,
+        ambient: 0.2,
         ..Self::ARC
     };
     /// A storm bolt: one bright white-blue bolt with four branches, slow strikes, strong
