@@ -203,3 +203,108 @@ fn cost_scales_with_covered_tiles_and_warm_frames_allocate_nothing() {
     assert!((1..=4).contains(&n_small), "{n_small}");
     assert!((16..=80).contains(&n_wide), "{n_wide}");
 }
+
+/// NaN and huge host colors: the touched tiles' pixels are read with NaN → 0 and clamped to
+/// 65504, so everything the node writes is finite; pixels of untouched tiles are not written
+/// (they keep the host's values).
+#[test]
+fn nan_host_color_is_sanitized_where_written() {
+    let ctx = ctx();
+    let mut c = ShaderComposer::new().unwrap();
+    let frame = Frame::new(48, 32, false, false);
+    let beam = FlashBeam {
+        width: 0.2,
+        ..FlashBeam::new(Vec3::new(-0.5, 0.0, 0.0), Vec3::new(0.5, 0.0, 0.0))
+    };
+    let mut node = FlashNode::new(alu(Flash::ARC), &[beam], None).unwrap();
+    let t = target(&ctx, &mut c, &frame, wgpu::TextureFormat::Rgba32Float).unwrap();
+    let host: Vec<[f32; 4]> = (0..48 * 32)
+        .map(|i| match i % 3 {
+            0 => [f32::NAN, 1.0, 2.0, 1.0],
+            1 => [f32::INFINITY, 0.5, 0.0, f32::NAN],
+            _ => [0.1, 0.1, 0.1, 1.0],
+        })
+        .collect();
+    t.upload(&ctx.queue, &host);
+    let out = render_once(
+        &ctx,
+        &mut [&mut node],
+        RenderOnce {
+            target: &t,
+            view: &frame.view,
+            composer: &mut c,
+            in_place: None,
+        },
+    )
+    .unwrap();
+    let tiles = node.touched_tiles();
+    assert!(tiles > 0);
+    // the beam is in the middle: its tile row, columns 1 and 2 of the 3×2 tiles, is written
+    let (mut written, mut kept) = (0, 0);
+    for (i, (o, h)) in out.iter().zip(&host).enumerate() {
+        let (x, y) = (i as u32 % 48, i as u32 / 48);
+        let changed = o.iter().zip(h).any(|(a, b)| a.to_bits() != b.to_bits());
+        if changed {
+            written += 1;
+            assert!(
+                o.iter().all(|v| v.is_finite() && *v <= 65504.0),
+                "({x}, {y}): {o:?}"
+            );
+        } else {
+            kept += 1;
+        }
+    }
+    assert!(
+        written > 0 && written <= tiles as usize * 256,
+        "{written} written, {tiles} tiles"
+    );
+    assert!(kept > 0, "pixels outside the touched tiles are not written");
+}
+
+/// Through `sfumato::Scene`: beams are gathered from the world's `FlashBeam` entities at each
+/// update, the Bolt tier with the volume asks for the shared noise volume (64³ R8), ALU noise
+/// does not, and the image matches the node run by hand.
+#[test]
+fn scene_gathers_beams_and_the_volume_follows_the_noise_source() {
+    use bevy_ecs::world::World;
+    use sfumato::Scene;
+    let ctx = ctx();
+    let mut world = World::new();
+    let cam = world.spawn(alu(Flash::CLASSIC)).id();
+    let mut scene = Scene::build(&mut world, &ctx.device, &ctx.queue).unwrap();
+    assert_eq!(scene.node_mut::<Flash>(cam).unwrap().beams().len(), 0);
+    for b in reference::beams() {
+        world.spawn(b);
+    }
+    scene.update(&mut world, &ctx.device, &ctx.queue).unwrap();
+    assert_eq!(scene.node_mut::<Flash>(cam).unwrap().beams().len(), 3);
+    assert!(scene.noise_volume().is_none(), "ALU noise reads no volume");
+    *world.get_mut::<Flash>(cam).unwrap() = Flash::ARC;
+    scene.update(&mut world, &ctx.device, &ctx.queue).unwrap();
+    let v = scene.noise_volume().expect("the Bolt tier's volume");
+    assert_eq!(
+        (v.desc().size, v.desc().format),
+        (64, sfumato::noise::NoiseFormat::R8Unorm)
+    );
+
+    let frame = Frame::new(W, H, false, true);
+    let mut c = ShaderComposer::new().unwrap();
+    let t = target(&ctx, &mut c, &frame, wgpu::TextureFormat::Rgba32Float).unwrap();
+    let mut enc = ctx.device.create_command_encoder(&Default::default());
+    scene
+        .render(
+            &ctx.device,
+            &ctx.queue,
+            &frame.view,
+            &mut enc,
+            &t.targets().unwrap(),
+        )
+        .unwrap();
+    ctx.queue.submit([enc.finish()]);
+    let out = t.read(&ctx.device, &ctx.queue).unwrap();
+    let by_hand = render(&ctx, &mut c, Flash::ARC, &reference::beams(), &frame, None).unwrap();
+    assert_eq!(
+        out, by_hand,
+        "the scene's node draws what the node draws by hand"
+    );
+}
