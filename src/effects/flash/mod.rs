@@ -59,6 +59,7 @@
 //! as `flash/copy`). The noise volume only with [`crate::noise::NoiseSource::Volume`] (default
 //! 64³ R8: channel r alone is read).
 
+mod bindings;
 mod gpu;
 pub mod node;
 mod plan;

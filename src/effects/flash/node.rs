@@ -5,6 +5,7 @@
 
 use std::sync::Arc;
 
+use super::bindings::{bind_group, BindKey, BindResources, Grow};
 use super::gpu::{BeamGpu, FlashUniform, TileGpu};
 use super::plan::{self, Binning, FlashPipelineKey};
 use super::settings::{validate_beams, Flash, FlashBeam};
@@ -14,44 +15,8 @@ use crate::noise::NoiseVolume;
 
 const LABEL: &str = "flash";
 
-fn missing(slot: Slot) -> Error {
+pub(super) fn missing(slot: Slot) -> Error {
     Error::MissingInput { node: LABEL, slot }
-}
-
-/// A storage buffer that grows to the next power of two and never shrinks.
-#[derive(Default)]
-struct Grow {
-    buffer: Option<wgpu::Buffer>,
-}
-
-impl Grow {
-    /// Makes room for `bytes`; true when a new buffer was created.
-    fn ensure(&mut self, device: &wgpu::Device, label: &str, bytes: u64) -> bool {
-        let need = bytes.max(16).next_power_of_two();
-        if self.buffer.as_ref().is_some_and(|b| b.size() >= need) {
-            return false;
-        }
-        self.buffer = Some(device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some(label),
-            size: need,
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        }));
-        true
-    }
-
-    fn size(&self) -> u64 {
-        self.buffer.as_ref().map_or(0, |b| b.size())
-    }
-}
-
-/// What one bind group binds.
-#[derive(Clone, PartialEq)]
-struct BindKey {
-    color: wgpu::TextureView,
-    depth: wgpu::TextureView,
-    key: FlashPipelineKey,
-    generation: u64,
 }
 
 /// What `prepare` decided for this frame.
@@ -320,43 +285,15 @@ impl EffectNode for FlashNode {
         let (pipeline, scratch, volume) = (&self.pipeline, &self.scratch, &self.volume);
         self.bind.get_or_try_insert(bind_key, |k| {
             let (_, pipe) = pipeline.as_ref().ok_or(missing(Slot::HdrColor))?;
-            fn buf(binding: u32, b: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
-                wgpu::BindGroupEntry {
-                    binding,
-                    resource: b.as_entire_binding(),
-                }
-            }
-            let view = |binding, v| wgpu::BindGroupEntry {
-                binding,
-                resource: wgpu::BindingResource::TextureView(v),
+            let res = BindResources {
+                uniform,
+                beams: bb,
+                tiles: tb,
+                indices: ib,
+                scratch: scratch.as_ref().map(|(_, v)| v),
+                volume: volume.as_deref(),
             };
-            let mut entries = vec![
-                buf(0, uniform),
-                buf(1, bb),
-                buf(2, tb),
-                buf(3, ib),
-                view(4, &k.depth),
-                view(5, &k.color),
-            ];
-            if !k.key.in_place {
-                let (_, s) = scratch.as_ref().ok_or(missing(Slot::HdrColor))?;
-                entries.push(view(6, s));
-            }
-            if k.key.noise_volume {
-                let vol = volume.as_deref().ok_or(missing(Slot::NoiseVolume))?;
-                entries.push(view(7, vol.view()));
-                entries.push(wgpu::BindGroupEntry {
-                    binding: 8,
-                    resource: wgpu::BindingResource::Sampler(vol.sampler()),
-                });
-            }
-            crate::shader::with_error_scope(device, || {
-                Ok(device.create_bind_group(&wgpu::BindGroupDescriptor {
-                    label: Some("sfumato flash"),
-                    layout: &pipe.get_bind_group_layout(0),
-                    entries: &entries,
-                }))
-            })
+            bind_group(device, pipe, k, &res)
         })?;
         self.prepared = Some(Prepared {
             key,
