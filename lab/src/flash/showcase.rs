@@ -114,8 +114,9 @@ fn panel(
     target.upload(&ctx.queue, &color);
     let timings = time_nodes(ctx, &mut composer, &mut nodes, &target, &frame.view, &cfg)?;
     // the timed frames add light again and again: the kept frame starts from the scene, and
-    // (feature `glow`) goes through the glow node after the flash (untimed here: lavapipe
-    // crashed in a debug-label push when both ran under the profiler; glow's own panel times it)
+    // (feature `glow`) goes through the glow node after the flash (untimed here: on lavapipe,
+    // `time_nodes` with two nodes, two glow nodes included, crashes in a debug-label push;
+    // glow's own panel times it)
     #[cfg(feature = "glow")]
     nodes.push(Box::new(sfumato::effects::glow::GlowNode::new(
         sfumato::effects::glow::Glow::NATURAL,
