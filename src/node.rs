@@ -588,7 +588,12 @@ pub fn encode_scoped(
 
 /// A single-sample 2D texture of one mip level and its default view (node-owned resources).
 #[cfg_attr(
-    not(any(feature = "fog", feature = "glow", feature = "flash", feature = "water")),
+    not(any(
+        feature = "fog",
+        feature = "glow",
+        feature = "flash",
+        feature = "water"
+    )),
     allow(dead_code)
 )]
 pub(crate) fn texture_2d(
