@@ -18,6 +18,7 @@ use crate::shader::{ShaderDef, ShaderDefs};
 
 /// Where the probe's noise comes from.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum NoiseSource {
     /// Sample the shared volume (trilinear, explicit mip). Default.
     #[default]
@@ -28,6 +29,7 @@ pub enum NoiseSource {
 
 /// How the probe lays the noise out on screen.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum ProbeLayout {
     /// rgba = the four noise channels at every pixel. Default (used for measurement).
     #[default]
@@ -38,6 +40,11 @@ pub enum ProbeLayout {
 
 /// Parameters of a noise probe (a component: one node per entity).
 #[derive(Component, Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(default)
+)]
 pub struct NoiseProbe {
     /// Noise source. Default [`NoiseSource::Volume`].
     pub source: NoiseSource,

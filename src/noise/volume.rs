@@ -6,6 +6,7 @@ use crate::shader::{ShaderComposer, ShaderDef, ShaderDefs};
 /// Storage format of the noise volume, ordered from cheapest to most precise (the scene picks
 /// the maximum any consumer asks for).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum NoiseFormat {
     /// One channel (r = channel 0 only), 1 byte per texel. 128³: 2 MiB (+ mips).
     R8Unorm,
@@ -63,6 +64,11 @@ pub const MAX_SIZE: u32 = 256;
 
 /// What a consumer asks of the noise volume.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(default)
+)]
 pub struct NoiseVolumeDesc {
     /// Texels per side: a power of two in [16, 256]. Default 128 ("usually more than enough",
     /// thesis Appendix B). The noise period equals the size, so the volume tiles exactly.

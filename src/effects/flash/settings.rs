@@ -31,6 +31,7 @@ const EFFECT: &str = "flash";
 /// Which model the flash node shades. Both draw each beam on a camera-facing ribbon around
 /// its 3D segment (see the module docs of [`crate::effects::flash`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum FlashTier {
     /// The seed, exactly: one noise beam pinned at both nodes, glow `(1 − |y − b|^falloff)²`
     /// (negative bases clamped to 0) plus the ambient bow `(1 − x²)(1 − |y|)`.
@@ -54,6 +55,11 @@ impl FlashTier {
 /// The electric flash settings of one view (a camera component in Bevy, a view entry in
 /// [`crate::Scene`]). Beams come from the world's [`FlashBeam`] entities.
 #[derive(Component, Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(default)
+)]
 pub struct Flash {
     /// Model. Default [`FlashTier::Bolt`].
     pub tier: FlashTier,
@@ -257,6 +263,11 @@ impl Default for Flash {
 /// `bevy` an entity's `GlobalTransform` places it: [`FlashBeam::a`] and [`FlashBeam::b`] are
 /// then read in the entity's local space; without one they are world positions.
 #[derive(Component, Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(default)
+)]
 pub struct FlashBeam {
     /// First node, each |coordinate| ≤ [`POSITION_MAX`]. Default (−1, 0, 0).
     pub a: Vec3,

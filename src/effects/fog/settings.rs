@@ -24,6 +24,7 @@ pub const MAX_STEPS: u32 = 4096;
 
 /// Which model the fog node evaluates. All three share the lights and the mist color.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum FogTier {
     /// The seed, exactly: one closest point per light with `t` clamped to \[0, 1\],
     /// `a = 1/(c + q·d²)`; see the module docs for how several lights combine.
@@ -55,6 +56,7 @@ impl FogTier {
 /// resolutions (e.g. quarter) may be added.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 #[non_exhaustive]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum MarchResolution {
     /// One ray per pixel, composited in the same pass (the exact per-pixel march).
     Full,
@@ -109,6 +111,11 @@ pub const UPSAMPLE_DEPTH_TOLERANCE: f32 = 0.2;
 /// result in a gentle mist. ... A low `q` results in a larger light volume and a high `q` in
 /// just a small corona close to the light." `q` is in 1/world-unit².
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(default)
+)]
 pub struct Attenuation {
     /// Constant term, in \[[`C_MIN`], [`ATTENUATION_MAX`]\]. Default 2 (gentle mist).
     pub c: f32,
@@ -160,6 +167,11 @@ impl Default for Attenuation {
 /// A point light lighting the mist. Lights are entities with this component; the scene builder
 /// collects them (at most [`MAX_LIGHTS`]) into the node's storage buffer.
 #[derive(Component, Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(default)
+)]
 pub struct FogLight {
     /// World position; finite, each |coordinate| ≤ [`POSITION_MAX`]. Default origin.
     ///
@@ -253,6 +265,11 @@ impl Default for FogLight {
 /// is [`Fog::mist_color`], `l_col` is [`FogLight::color`]. How the tiers use them is in the
 /// module docs of [`crate::effects::fog`].
 #[derive(Component, Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(default)
+)]
 pub struct Fog {
     /// Model. Default [`FogTier::Integrated`].
     pub tier: FogTier,

@@ -18,6 +18,7 @@ pub const MAX_MIP_DIMENSION: u32 = 16384;
 
 /// Which glow algorithm runs.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum GlowTier {
     /// The seed's glow: the glow source blurred by `taps` bilinear samples spread over a disk of
     /// `radius` pixels (one pass, plus a sanitizing copy of the color), added onto the color.
@@ -30,6 +31,7 @@ pub enum GlowTier {
 
 /// How the glow is combined with the color.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum GlowComposite {
     /// `out = color + intensity · glow`. `intensity` in `[0, 1e4]`.
     Additive,
@@ -41,6 +43,7 @@ pub enum GlowComposite {
 
 /// Storage format of the bloom mip chain.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum MipFormat {
     /// 8 bytes per texel, stored directly by the compute passes. Default.
     #[default]
@@ -83,6 +86,11 @@ impl MipFormat {
 ///
 /// Fields that belong to the other tier are validated but ignored.
 #[derive(Component, Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(default)
+)]
 pub struct Glow {
     /// Algorithm. Default [`GlowTier::Bloom`].
     pub tier: GlowTier,

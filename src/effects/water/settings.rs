@@ -25,6 +25,7 @@ pub const MAX_STEPS: u32 = 256;
 
 /// Which model the water node evaluates.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum WaterTier {
     /// The seed, exactly: a flat plane whose normal comes from two noise lookups, the reflection
     /// of the environment mixed with the water colour by `saturate(b + (1 − V·N)^f)`.
@@ -48,6 +49,7 @@ impl WaterTier {
 
 /// The directional wave spectrum of the Ocean tier.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum Spectrum {
     /// Phillips (Tessendorf 2001): `P(k) = A e^{−1/(k L_w)²} / k⁴ · cos²θ`, `L_w = U²/g`,
     /// with `A` = [`Water::amplitude`].
@@ -65,6 +67,11 @@ pub enum Spectrum {
 /// (`J < threshold`), foam `saturate((threshold − J)·amount)` is added to the foam of the last
 /// frame, which decays as `e^{−decay·Δt}`.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(default)
+)]
 pub struct Foam {
     /// Foam colour (linear HDR), each component in \[0, [`COLOR_MAX`]\]. Default (0.9, 0.92, 0.95).
     pub color: Vec3,
@@ -98,6 +105,11 @@ impl Default for Foam {
 /// feature `bevy` an entity's `GlobalTransform` moves the centre and scales the size (x, z);
 /// rotation is ignored (water planes stay horizontal).
 #[derive(Component, Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(default)
+)]
 pub struct WaterPlane {
     /// Centre in world space; y is the water height. Each |coordinate| ≤ [`POSITION_MAX`].
     /// Default origin.
@@ -165,6 +177,11 @@ impl Default for WaterPlane {
 /// else [`Water::sky_color`]), `b` = [`Water::b`], `f` = [`Water::f`]. Formulas in the module
 /// docs of [`crate::effects::water`].
 #[derive(Component, Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(default)
+)]
 pub struct Water {
     /// Model. Default [`WaterTier::Ocean`].
     pub tier: WaterTier,
