@@ -78,6 +78,11 @@ pub const COMMON_MODULES: &[(&str, &str, &str)] = &[
         "wgsl/common/fullscreen.wgsl",
         include_str!("../wgsl/common/fullscreen.wgsl"),
     ),
+    (
+        "sfumato::sky_atmosphere",
+        "wgsl/sky/atmosphere.wgsl",
+        include_str!("../wgsl/sky/atmosphere.wgsl"),
+    ),
 ];
 
 /// A naga_oil composer with sfumato's shared modules registered.

@@ -16,6 +16,8 @@ pub mod fog;
 #[cfg(feature = "glow")]
 pub mod glow;
 pub mod registry;
+#[cfg(feature = "sky")]
+pub mod sky;
 
 /// Where an effect runs in the frame when slots do not order it (DESIGN "The frame"): nodes
 /// are ordered producer before consumer by their [`Slot`]s, and by this stage otherwise.

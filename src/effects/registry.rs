@@ -12,6 +12,8 @@ pub trait Visitor {
 /// Calls `v.visit::<E>()` for every effect compiled in, in [`super::Stage`] order.
 pub fn for_each(v: &mut impl Visitor) {
     v.visit::<crate::noise::NoiseProbe>();
+    #[cfg(feature = "sky")]
+    v.visit::<crate::effects::sky::Sky>();
     #[cfg(feature = "fog")]
     v.visit::<crate::effects::fog::Fog>();
     #[cfg(feature = "glow")]
