@@ -26,6 +26,8 @@ pub fn entries() -> Vec<LabEffect> {
         crate::fog::LAB,
         #[cfg(feature = "glow")]
         crate::glow::LAB,
+        #[cfg(feature = "sky")]
+        crate::sky::LAB,
     ]
 }
 

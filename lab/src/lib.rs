@@ -21,6 +21,8 @@ pub mod noise;
 pub mod readback;
 pub mod render;
 pub mod showcase;
+#[cfg(feature = "sky")]
+pub mod sky;
 
 pub use context::HeadlessContext;
 pub use error::{Error, Result};

@@ -25,24 +25,40 @@ pub struct Quality {
     pub ms_dirs: u32,
     /// Steps along each multiple-scattering ray.
     pub ms_steps: u32,
+    /// `Ψ_ms` is evaluated by that quadrature on a `ms_grid²` grid of (altitude, sun cosine)
+    /// (altitude spaced quadratically) and interpolated bilinearly in between: the one
+    /// tabulation of the reference, its own convergence tested with the rest.
+    pub ms_grid: u32,
 }
 
 impl Quality {
     /// The counts the tests compare the GPU against (their convergence is tested).
     pub const REFERENCE: Self = Self {
-        view_steps: 96,
-        light_steps: 48,
-        ms_dirs: 8,
-        ms_steps: 24,
+        view_steps: 64,
+        light_steps: 32,
+        ms_dirs: 10,
+        ms_steps: 16,
+        ms_grid: 12,
     };
 
-    /// Every count doubled (the convergence check).
+    /// The view, sun and grid counts doubled (the convergence check of the radiance; the
+    /// `Ψ_ms` quadrature itself is checked by [`AtmosphereRef::psi_at`] at [`Quality::ms_doubled`]).
     pub fn doubled(self) -> Self {
         Self {
             view_steps: self.view_steps * 2,
             light_steps: self.light_steps * 2,
+            ms_grid: self.ms_grid * 2,
+            ..self
+        }
+    }
+
+    /// The `Ψ_ms` quadrature counts doubled.
+    pub fn ms_doubled(self) -> Self {
+        Self {
             ms_dirs: self.ms_dirs * 2,
             ms_steps: self.ms_steps * 2,
+            light_steps: self.light_steps * 2,
+            ..self
         }
     }
 }
@@ -72,7 +88,10 @@ pub fn classic(sky: &Sky, view: &View, d: DVec3) -> DVec3 {
     let bg = match k.background {
         Background::Constant => k.zenith_color.as_dvec3(),
         _ if d.y < 0.0 => k.ground_color.as_dvec3(),
-        _ => k.horizon_color.as_dvec3().lerp(k.zenith_color.as_dvec3(), d.y),
+        _ => k
+            .horizon_color
+            .as_dvec3()
+            .lerp(k.zenith_color.as_dvec3(), d.y),
     };
     k.cloud_color.as_dvec3().lerp(bg, s)
 }
@@ -93,12 +112,23 @@ pub struct AtmosphereRef {
     sun: DVec3,
     r_planet: f64,
     r_top: f64,
+    /// `Ψ_ms` on the grid, row-major in altitude.
+    psi: Vec<DVec3>,
 }
 
 struct Coeffs {
     rayleigh: DVec3,
     mie: DVec3,
     extinction: DVec3,
+}
+
+/// Distance along `d` from `p` to the ground (radius `r`) ahead: only rays heading down
+/// (`p·d < 0`) can meet it (a camera on the ground looking up does not).
+fn ground_hit(p: DVec3, d: DVec3, r: f64) -> Option<f64> {
+    if p.dot(d) >= 0.0 {
+        return None;
+    }
+    sphere_hit(p, d, r)
 }
 
 /// Distance along `d` from `p` to the nearest crossing ahead of the sphere of radius `r`.
@@ -127,13 +157,52 @@ fn exp3(v: DVec3) -> DVec3 {
 impl AtmosphereRef {
     /// The reference of `sky` at quality `q`.
     pub fn new(sky: &Sky, q: Quality) -> Self {
-        Self {
+        let mut a = Self {
             sky: *sky,
             q,
             sun: sun_direction(sky),
             r_planet: f64::from(sky.atmosphere.planet_radius),
             r_top: f64::from(sky.atmosphere.top_radius),
+            psi: Vec::new(),
+        };
+        if sky.tier == SkyTier::Atmospheric {
+            let n = q.ms_grid.max(2);
+            let mut psi = Vec::with_capacity((n * n) as usize);
+            for i in 0..n {
+                let x = f64::from(i) / f64::from(n - 1);
+                let r = a.r_planet + (a.r_top - a.r_planet) * x * x;
+                for j in 0..n {
+                    let mu = -1.0 + 2.0 * f64::from(j) / f64::from(n - 1);
+                    psi.push(a.psi_at(r.max(a.r_planet + 1e-6), mu));
+                }
+            }
+            a.psi = psi;
         }
+        a
+    }
+
+    /// `Ψ_ms` at radius `r` with the sun at cosine `mu_s` from the local up (the quadrature).
+    pub fn psi_at(&self, r: f64, mu_s: f64) -> DVec3 {
+        let up = DVec3::Y;
+        let sun = DVec3::new((1.0 - mu_s * mu_s).max(0.0).sqrt(), mu_s, 0.0);
+        self.psi_ms_with(up * r, sun, up)
+    }
+
+    fn psi_lookup(&self, x: DVec3) -> DVec3 {
+        let n = self.q.ms_grid.max(2) as usize;
+        let r = x.length();
+        let mu = (x.dot(self.sun) / r).clamp(-1.0, 1.0);
+        let fx = ((r - self.r_planet) / (self.r_top - self.r_planet))
+            .clamp(0.0, 1.0)
+            .sqrt()
+            * (n - 1) as f64;
+        let fy = (mu + 1.0) * 0.5 * (n - 1) as f64;
+        let (i0, j0) = ((fx as usize).min(n - 2), (fy as usize).min(n - 2));
+        let (tx, ty) = (fx - i0 as f64, fy - j0 as f64);
+        let g = |i: usize, j: usize| self.psi[i * n + j];
+        let a = g(i0, j0).lerp(g(i0, j0 + 1), ty);
+        let b = g(i0 + 1, j0).lerp(g(i0 + 1, j0 + 1), ty);
+        a.lerp(b, tx)
     }
 
     fn coeffs(&self, r: f64) -> Coeffs {
@@ -155,7 +224,7 @@ impl AtmosphereRef {
 
     /// Transmittance from `p` along `d` to space (zero when the ray meets the ground).
     fn transmittance_to_space(&self, p: DVec3, d: DVec3, steps: u32) -> DVec3 {
-        if sphere_hit(p, d, self.r_planet).is_some() && p.length() >= self.r_planet - 1e-9 {
+        if ground_hit(p, d, self.r_planet).is_some() && p.length() >= self.r_planet - 1e-9 {
             return DVec3::ZERO;
         }
         let (t0, t1) = match self.segment(p, d) {
@@ -193,10 +262,21 @@ impl AtmosphereRef {
         steps: u32,
         scatter: &dyn Fn(DVec3, &Coeffs) -> DVec3,
     ) -> (DVec3, DVec3) {
+        self.march_sun(p, d, steps, self.sun, scatter)
+    }
+
+    fn march_sun(
+        &self,
+        p: DVec3,
+        d: DVec3,
+        steps: u32,
+        sun: DVec3,
+        scatter: &dyn Fn(DVec3, &Coeffs) -> DVec3,
+    ) -> (DVec3, DVec3) {
         let Some((t0, mut t1)) = self.segment(p, d) else {
             return (DVec3::ZERO, DVec3::ONE);
         };
-        let ground = sphere_hit(p, d, self.r_planet);
+        let ground = ground_hit(p, d, self.r_planet);
         if let Some(tg) = ground {
             t1 = t1.min(tg);
         }
@@ -220,8 +300,12 @@ impl AtmosphereRef {
         if let Some(tg) = ground {
             let g = p + d * tg;
             let n = g.normalize();
-            let mu = n.dot(self.sun);
-            let ts = self.transmittance_to_space(n * self.r_planet * (1.0 + 1e-12), self.sun, self.q.light_steps);
+            let mu = n.dot(sun);
+            let ts = self.transmittance_to_space(
+                n * self.r_planet * (1.0 + 1e-12),
+                sun,
+                self.q.light_steps,
+            );
             let albedo = self.sky.atmosphere.ground_albedo.as_dvec3();
             l += tr * ts * mu.max(0.0) * albedo / std::f64::consts::PI;
         }
@@ -230,11 +314,10 @@ impl AtmosphereRef {
 
     /// `Ψ_ms` at point `x`: the second-order luminance `L₂` over the sphere (isotropic phase)
     /// times the geometric series `1/(1 − f_ms)`.
-    pub fn psi_ms(&self, x: DVec3) -> DVec3 {
+    fn psi_ms_with(&self, x: DVec3, sun: DVec3, up: DVec3) -> DVec3 {
         let n = self.q.ms_dirs;
         let iso = 1.0 / (4.0 * std::f64::consts::PI);
         let (mut l2, mut fms) = (DVec3::ZERO, DVec3::ZERO);
-        let up = x.normalize();
         // a frame around the local up
         let t = if up.x.abs() < 0.9 { DVec3::X } else { DVec3::Z };
         let e1 = up.cross(t).normalize();
@@ -245,8 +328,8 @@ impl AtmosphereRef {
                 let st = (1.0 - ct * ct).max(0.0).sqrt();
                 let phi = 2.0 * std::f64::consts::PI * (f64::from(b) + 0.5) / f64::from(n);
                 let d = up * ct + e1 * (st * phi.cos()) + e2 * (st * phi.sin());
-                let (l, _) = self.march(x, d, self.q.ms_steps, &|y, c| {
-                    let ts = self.transmittance_to_space(y, self.sun, self.q.light_steps);
+                let (l, _) = self.march_sun(x, d, self.q.ms_steps, sun, &|y, c| {
+                    let ts = self.transmittance_to_space(y, sun, self.q.light_steps);
                     (c.rayleigh + c.mie) * ts * iso
                 });
                 let (f, _) = self.march_no_ground(x, d, self.q.ms_steps);
@@ -264,7 +347,7 @@ impl AtmosphereRef {
         let Some((t0, mut t1)) = self.segment(p, d) else {
             return (DVec3::ZERO, DVec3::ONE);
         };
-        if let Some(tg) = sphere_hit(p, d, self.r_planet) {
+        if let Some(tg) = ground_hit(p, d, self.r_planet) {
             t1 = t1.min(tg);
         }
         let dt = (t1 - t0).max(0.0) / f64::from(steps);
@@ -301,7 +384,7 @@ impl AtmosphereRef {
             / ((2.0 + g * g) * (1.0 + g * g - 2.0 * g * c).powf(1.5));
         let (l, tr) = self.march(cam, d, self.q.view_steps, &|x, co| {
             let ts = self.transmittance_to_space(x, self.sun, self.q.light_steps);
-            ts * (co.rayleigh * pr + co.mie * pm) + self.psi_ms(x) * (co.rayleigh + co.mie)
+            ts * (co.rayleigh * pr + co.mie * pm) + self.psi_lookup(x) * (co.rayleigh + co.mie)
         });
         let e = self.sky.sun.illuminance.as_dvec3();
         let mut out = l * e;
@@ -309,11 +392,12 @@ impl AtmosphereRef {
         let s = &self.sky.sun;
         let alpha = f64::from(s.angular_radius);
         let ang = c.clamp(-1.0, 1.0).acos();
-        if ang < alpha && sphere_hit(cam, d, self.r_planet).is_none() {
+        if ang < alpha && ground_hit(cam, d, self.r_planet).is_none() {
             let rho = ang / alpha;
             let mu = (1.0 - rho * rho).max(0.0).sqrt();
             let u = f64::from(s.limb_darkening);
-            let disk = (1.0 - u * (1.0 - mu)) / ((1.0 - u / 3.0) * std::f64::consts::PI * alpha * alpha);
+            let disk =
+                (1.0 - u * (1.0 - mu)) / ((1.0 - u / 3.0) * std::f64::consts::PI * alpha * alpha);
             out += tr * e * disk;
         }
         if self.sky.clouds.enabled() {
@@ -338,7 +422,7 @@ impl AtmosphereRef {
         let Some(tc) = sphere_hit(cam, d, rm) else {
             return behind;
         };
-        if sphere_hit(cam, d, self.r_planet).is_some_and(|tg| tg < tc) {
+        if ground_hit(cam, d, self.r_planet).is_some_and(|tg| tg < tc) {
             return behind;
         }
         let p = cam + d * tc;
