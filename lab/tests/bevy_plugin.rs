@@ -585,3 +585,45 @@ fn bevy_f16_helpers_round_trip() {
     }
     assert!(f16_to_f32(0x7e00).is_nan());
 }
+
+/// The sky as a camera component: every pixel of the test camera is background (depth cleared
+/// to reverse-Z 0), so the sky replaces the clear colour everywhere; its absence creates
+/// nothing, a clear sky no noise volume, clouds the volume.
+#[cfg(feature = "sky")]
+#[test]
+fn bevy_sky_draws_the_background_and_prunes() {
+    use sfumato::effects::sky::Sky;
+    let _serial = serial();
+    let mut h = Harness::new();
+    h.camera().remove::<DrawSquare>();
+    let base = h.render();
+    assert_nothing_created(&h.stats(), "no sky");
+
+    h.camera().insert(Sky::CLEAR_NOON);
+    let img = h.render();
+    assert_finite(&img, "sky");
+    let s = h.stats();
+    let k = s.effect("sky").expect("sky stats");
+    assert_eq!((k.views, k.nodes), (1, 1), "{k:?}");
+    assert!(k.error.is_none(), "{k:?}");
+    assert!(!s.noise_volume, "a clear sky reads no noise: {s:?}");
+    let c = SIZE / 2;
+    let top = at(&img, c, 4);
+    println!("sky: base {:?} -> top {top:?}", at(&base, c, 4));
+    // above the horizon a clear noon sky is blue: more blue than red, and not the clear colour
+    assert!(top[2] > 1.2 * top[0] && top[2] > 0.05, "{top:?}");
+    assert!(img != base);
+    let ms = h.gpu_ms("sfumato_sky").expect("render/sfumato_sky/elapsed_gpu");
+    assert!(ms.is_finite() && ms > 0.0, "sky GPU time {ms}");
+
+    h.camera().insert(Sky::SCATTERED);
+    let img = h.render();
+    assert_finite(&img, "clouds");
+    let s = h.stats();
+    assert!(s.noise_volume && s.noise_bytes > 0, "clouds read the volume: {s:?}");
+
+    h.camera().remove::<Sky>();
+    let img = h.render();
+    assert_finite(&img, "sky removed");
+    assert_nothing_created(&h.stats(), "sky removed");
+}

@@ -19,14 +19,15 @@ use sfumato::View;
 pub struct Quality {
     /// Midpoint steps along the view ray.
     pub view_steps: u32,
-    /// Steps along each sun ray (transmittance).
+    /// Steps along each sun ray (transmittance); the sun rays inside the `Ψ_ms` quadrature
+    /// take a quarter of them.
     pub light_steps: u32,
     /// Directions per axis of the multiple-scattering sphere integral (`ms_dirs²` in all).
     pub ms_dirs: u32,
     /// Steps along each multiple-scattering ray.
     pub ms_steps: u32,
     /// `Ψ_ms` is evaluated by that quadrature on a `ms_grid²` grid of (altitude, sun cosine)
-    /// (altitude spaced quadratically) and interpolated bilinearly in between: the one
+    /// (altitude and sun cosine spaced quadratically from the ground and from a grazing sun) and interpolated bilinearly in between: the one
     /// tabulation of the reference, its own convergence tested with the rest.
     pub ms_grid: u32,
 }
@@ -35,7 +36,7 @@ impl Quality {
     /// The counts the tests compare the GPU against (their convergence is tested).
     pub const REFERENCE: Self = Self {
         view_steps: 64,
-        light_steps: 32,
+        light_steps: 96,
         ms_dirs: 10,
         ms_steps: 16,
         ms_grid: 12,
@@ -172,7 +173,9 @@ impl AtmosphereRef {
                 let x = f64::from(i) / f64::from(n - 1);
                 let r = a.r_planet + (a.r_top - a.r_planet) * x * x;
                 for j in 0..n {
-                    let mu = -1.0 + 2.0 * f64::from(j) / f64::from(n - 1);
+                    // denser toward the grazing sun, where the planet's shadow moves fastest
+                    let y = -1.0 + 2.0 * f64::from(j) / f64::from(n - 1);
+                    let mu = y * y.abs();
                     psi.push(a.psi_at(r.max(a.r_planet + 1e-6), mu));
                 }
             }
@@ -196,7 +199,7 @@ impl AtmosphereRef {
             .clamp(0.0, 1.0)
             .sqrt()
             * (n - 1) as f64;
-        let fy = (mu + 1.0) * 0.5 * (n - 1) as f64;
+        let fy = (mu.signum() * mu.abs().sqrt() + 1.0) * 0.5 * (n - 1) as f64;
         let (i0, j0) = ((fx as usize).min(n - 2), (fy as usize).min(n - 2));
         let (tx, ty) = (fx - i0 as f64, fy - j0 as f64);
         let g = |i: usize, j: usize| self.psi[i * n + j];
@@ -329,7 +332,7 @@ impl AtmosphereRef {
                 let phi = 2.0 * std::f64::consts::PI * (f64::from(b) + 0.5) / f64::from(n);
                 let d = up * ct + e1 * (st * phi.cos()) + e2 * (st * phi.sin());
                 let (l, _) = self.march_sun(x, d, self.q.ms_steps, sun, &|y, c| {
-                    let ts = self.transmittance_to_space(y, sun, self.q.light_steps);
+                    let ts = self.transmittance_to_space(y, sun, (self.q.light_steps / 4).max(1));
                     (c.rayleigh + c.mie) * ts * iso
                 });
                 let (f, _) = self.march_no_ground(x, d, self.q.ms_steps);
