@@ -613,14 +613,19 @@ fn bevy_sky_draws_the_background_and_prunes() {
     // above the horizon a clear noon sky is blue: more blue than red, and not the clear colour
     assert!(top[2] > 1.2 * top[0] && top[2] > 0.05, "{top:?}");
     assert!(img != base);
-    let ms = h.gpu_ms("sfumato_sky").expect("render/sfumato_sky/elapsed_gpu");
+    let ms = h
+        .gpu_ms("sfumato_sky")
+        .expect("render/sfumato_sky/elapsed_gpu");
     assert!(ms.is_finite() && ms > 0.0, "sky GPU time {ms}");
 
     h.camera().insert(Sky::SCATTERED);
     let img = h.render();
     assert_finite(&img, "clouds");
     let s = h.stats();
-    assert!(s.noise_volume && s.noise_bytes > 0, "clouds read the volume: {s:?}");
+    assert!(
+        s.noise_volume && s.noise_bytes > 0,
+        "clouds read the volume: {s:?}"
+    );
 
     h.camera().remove::<Sky>();
     let img = h.render();

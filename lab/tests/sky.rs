@@ -339,25 +339,29 @@ fn cubemap_exists_only_when_consumed_and_its_faces_match_the_sky_pass() {
             )
             .unwrap()
             .pixels;
-            let mut worst = 0.0f64;
+            let (mut worst, mut sum) = (0.0f64, 0.0f64);
             for (a, b) in face.iter().zip(&screen) {
                 for ch in 0..3 {
                     let (a, b) = (f64::from(a[ch]), f64::from(b[ch]));
-                    // f16 storage of the cube: 2⁻¹¹ relative, plus f32 direction rounding
-                    worst = worst.max((a - b).abs() / (b.abs() + 1e-3));
+                    let rel = (a - b).abs() / (b.abs() + 1e-3);
+                    worst = worst.max(rel);
+                    sum += rel;
                 }
             }
-            // Classic: f16 storage of the cube (2⁻¹¹ relative) plus f32 direction rounding;
-            // Atmospheric: the same plus the clouds' gain on the noise (6) amplifying the
-            // direction rounding at cloud edges (lavapipe: 4.5e-3)
-            let tol = if sky.tier == SkyTier::Classic {
-                2e-3
+            let mean = sum / (face.len() * 3) as f64;
+            // Classic: f16 storage of the cube (2⁻¹¹ relative) plus f32 direction rounding.
+            // Atmospheric: the same on average; the worst texel (lavapipe: 1.7e-2) sits where
+            // the clouds' steep coverage (gain 12) and the sky-view LUT's azimuth (an acos,
+            // steep in the sun's vertical plane) amplify the f32 direction differences of the
+            // two paths (a normalised face vector against the inverse view-projection)
+            let (tol_worst, tol_mean) = if sky.tier == SkyTier::Classic {
+                (2e-3, 1e-3)
             } else {
-                1e-2
+                (3e-2, 2e-3)
             };
             assert!(
-                worst < tol,
-                "{:?} face {f}: worst relative difference {worst}",
+                worst < tol_worst && mean < tol_mean,
+                "{:?} face {f}: worst relative difference {worst}, mean {mean}",
                 sky.tier
             );
         }

@@ -62,6 +62,10 @@ fn classic_background(d: vec3<f32>) -> vec3<f32> {
 }
 
 fn classic_sky(d: vec3<f32>) -> vec3<f32> {
+    // the seed's dome is the upper hemisphere: below the horizon the background alone
+    if d.y < 0.0 {
+        return classic_background(d);
+    }
     // the dome's horizontal position, panned by the wind and along z (morphing)
     let u = vec3<f32>(d.x * sky.tiling, d.z * sky.tiling, 0.0) + sky.noise_phase;
     let n = turbulence(u);

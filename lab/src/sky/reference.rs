@@ -85,7 +85,12 @@ pub fn classic(sky: &Sky, view: &View, d: DVec3) -> DVec3 {
         ph[2],
     );
     let n = noise4(u)[3];
-    let s = (n * f64::from(k.scale) + f64::from(k.bias)).clamp(0.0, 1.0);
+    // clouds on the upper hemisphere only (the seed's dome)
+    let s = if d.y < 0.0 {
+        1.0
+    } else {
+        (n * f64::from(k.scale) + f64::from(k.bias)).clamp(0.0, 1.0)
+    };
     let bg = match k.background {
         Background::Constant => k.zenith_color.as_dvec3(),
         _ if d.y < 0.0 => k.ground_color.as_dvec3(),
@@ -103,6 +108,9 @@ pub fn classic_cloud_amount(sky: &Sky, view: &View, d: DVec3) -> f64 {
     let ph = noise_phase(sky, view).map(f64::from);
     let t = f64::from(k.tiling);
     let u = DVec3::new(d.x * t + ph[0], d.z * t + ph[1], ph[2]);
+    if d.y < 0.0 {
+        return 0.0;
+    }
     1.0 - (noise4(u)[3] * f64::from(k.scale) + f64::from(k.bias)).clamp(0.0, 1.0)
 }
 

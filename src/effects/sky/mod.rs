@@ -9,8 +9,8 @@
 //!
 //! # Classic (the seed)
 //! `u = (d.x·tiling + φx, d.z·tiling + φz, φm)` with `d` the unit view direction (the sky
-//! dome's horizontal position; the dome covers the whole sphere, mirror-symmetric about the
-//! horizon) and `φ = wrap(t·wind)` the wind and morph phases wrapped to one tile on the CPU in
+//! dome's horizontal position; the dome is the upper hemisphere: below the horizon the
+//! background alone) and `φ = wrap(t·wind)` the wind and morph phases wrapped to one tile on the CPU in
 //! f64 (so clouds move smoothly at any run time); `n` = the turbulence (channel a of the shared
 //! noise volume, or ALU noise), `s = saturate(n·scale + bias)`,
 //! `out = s·background + (1 − s)·cloud_color`. The saturated value weights the *sky*: cloud

@@ -148,15 +148,15 @@ impl Default for Atmosphere {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CloudLayer {
     /// Extinction of a fully covered point in 1/km, in \[0, 1e3\]; 0 turns the layer off (no
-    /// noise volume, no cloud code). Default 20.
+    /// noise volume, no cloud code). Default 4.
     pub density: f32,
     /// Altitude of the layer's base above the ground, in \[0, 100\] km. Default 2.
     pub bottom: f32,
     /// Thickness, in \[0.001, 20\] km. Default 0.6.
     pub thickness: f32,
-    /// Gain on the noise (the seed's scale), in \[0, 1e3\]. Default 6.
+    /// Gain on the noise (the seed's scale), in \[0, 1e3\]. Default 12.
     pub scale: f32,
-    /// Bias on the noise, in \[−1e3, 1e3\]. Default −0.55.
+    /// Bias on the noise, in \[−1e3, 1e3\]. Default −0.6.
     pub bias: f32,
     /// Noise tiles per km of horizontal distance, in \[1e-5, 100\]. Default 0.05.
     pub noise_scale: f32,
@@ -170,7 +170,7 @@ pub struct CloudLayer {
     /// Single-scattering albedo of the cloud, in \[0, 1\]. Default 0.9.
     pub albedo: f32,
     /// Ambient term added to the sun-lit phase term (sky and multiple scattering), in \[0, 10\].
-    /// Default 0.35.
+    /// Default 0.9.
     pub ambient: f32,
     /// Henyey–Greenstein anisotropy of the cloud, in \[−0.9, 0.9\]. Default 0.4.
     pub g: f32,
@@ -184,17 +184,17 @@ impl CloudLayer {
     };
     /// Scattered cumulus.
     pub const SCATTERED: Self = Self {
-        density: 20.0,
+        density: 4.0,
         bottom: 2.0,
         thickness: 0.6,
-        scale: 6.0,
-        bias: -0.55,
+        scale: 12.0,
+        bias: -0.6,
         noise_scale: 0.05,
         light_samples: 4,
         fade_start: 30.0,
         fade_end: 120.0,
         albedo: 0.9,
-        ambient: 0.35,
+        ambient: 0.9,
         g: 0.4,
     };
     /// A closed grey deck.
@@ -387,7 +387,7 @@ impl Sky {
         },
         clouds: CloudLayer {
             bottom: 3.0,
-            bias: -0.45,
+            bias: -0.8,
             ..CloudLayer::SCATTERED
         },
         ..Self::CLEAR_NOON
