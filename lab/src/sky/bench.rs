@@ -4,8 +4,9 @@
 //! vertical field of view, every pixel background (the full sky view: the worst case). Times
 //! are of the configured size (1920×1080 by default); the error of each row is measured on a
 //! 32×18 render of the same view against the f64 reference ([`reference`], [`BENCH_QUALITY`];
-//! the brute-force multiple scattering is too slow for 2 million pixels), so it is the error of
-//! the method at that knob, not of the bench's resolution.
+//! the brute-force multiple scattering is too slow for 2 million pixels), both nearest-upscaled
+//! to the bench size for the CSV contract, so it is the error of the method at that knob, not
+//! of the bench's resolution.
 //!
 //! Knobs (`knob` = value):
 //! - `tier` = classic / atmospheric (Classic against its own f64 formula with analytic noise;
@@ -55,9 +56,7 @@ fn run_row(
     cfg: &BenchConfig,
     composer: &mut ShaderComposer,
     sky: Sky,
-    knob: &str,
-    value: &str,
-    is_default: bool,
+    (knob, value, is_default): (&str, &str, bool),
     emit: &mut dyn FnMut(BenchCase),
 ) -> Result<()> {
     let (w, h) = (cfg.width, cfg.height);
@@ -79,6 +78,17 @@ fn run_row(
     let out = super::render(ctx, composer, &sky, &frame, false)?.pixels;
     let px: Vec<(u32, u32)> = (0..18).flat_map(|y| (0..32).map(move |x| (x, y))).collect();
     let reference = reference::pixels(&sky, &small, &px, BENCH_QUALITY);
+    // the CSV contract compares images of the bench size: both are nearest-upscaled, which
+    // keeps the relative RMSE, max error and FLIP of the 32×18 images (each pixel repeated)
+    let up = |x: u32, y: u32| ((y * 18 / h).min(17) * 32 + (x * 32 / w).min(31)) as usize;
+    let out: Vec<[f32; 4]> = (0..h)
+        .flat_map(|y| (0..w).map(move |x| (x, y)))
+        .map(|(x, y)| out[up(x, y)])
+        .collect();
+    let reference: Vec<[f64; 4]> = (0..h)
+        .flat_map(|y| (0..w).map(move |x| (x, y)))
+        .map(|(x, y)| reference[up(x, y)])
+        .collect();
     emit(BenchCase {
         effect: "sky",
         scene: "full sky view".into(),
@@ -111,12 +121,10 @@ pub fn run(
         cfg,
         &mut c,
         Sky::CLASSIC,
-        "tier",
-        "classic",
-        false,
+        ("tier", "classic", false),
         emit,
     )?;
-    run_row(ctx, cfg, &mut c, d, "tier", "atmospheric", true, emit)?;
+    run_row(ctx, cfg, &mut c, d, ("tier", "atmospheric", true), emit)?;
     let sizes = [
         (
             "small",
@@ -151,9 +159,7 @@ pub fn run(
             cfg,
             &mut c,
             s,
-            "lut_size",
-            name,
-            name == "default",
+            ("lut_size", name, name == "default"),
             emit,
         )?;
     }
@@ -165,9 +171,7 @@ pub fn run(
             cfg,
             &mut c,
             s,
-            "cloud_light_samples",
-            &n.to_string(),
-            n == 4,
+            ("cloud_light_samples", &n.to_string(), n == 4),
             emit,
         )?;
     }
@@ -184,13 +188,13 @@ pub fn run(
         };
         let value = format!("{size}_{}", format.name());
         let def = size == 128 && format == NoiseFormat::Rgba8Unorm;
-        run_row(ctx, cfg, &mut c, s, "noise_volume", &value, def, emit)?;
+        run_row(ctx, cfg, &mut c, s, ("noise_volume", &value, def), emit)?;
     }
     let alu = Sky {
         noise_source: NoiseSource::Alu,
         ..d
     };
-    run_row(ctx, cfg, &mut c, alu, "noise_alu", "alu", false, emit)?;
+    run_row(ctx, cfg, &mut c, alu, ("noise_alu", "alu", false), emit)?;
     for f in [64u32, 128, 256] {
         let s = Sky {
             cubemap: CubemapSettings {
@@ -205,9 +209,7 @@ pub fn run(
             cfg,
             &mut c,
             s,
-            "cubemap",
-            &f.to_string(),
-            f == 128,
+            ("cubemap", &f.to_string(), f == 128),
             emit,
         )?;
     }

@@ -278,7 +278,7 @@ impl SkyNode {
         }
         let f = self.params.cubemap.face_size;
         if p.cube.is_some() {
-            if !self.cube.as_ref().is_some_and(|c| c.texture.width() == f) {
+            if self.cube.as_ref().is_none_or(|c| c.texture.width() != f) {
                 self.cube = Some(Cube::new(device, f));
                 self.cube_key = None;
                 self.generation += 1;
