@@ -473,3 +473,89 @@ fn a_volume_is_asked_only_by_clouds() {
     assert!(!r.node.stats().noise_volume);
     assert_eq!(r.node.stats().pipelines, 4, "3 LUT kernels + the sky pass");
 }
+
+#[test]
+fn classic_background_from_the_host_cubemap() {
+    use sfumato::node::PrepareContext;
+    use sfumato_lab::harness::Offscreen;
+    let ctx = ctx();
+    let mut c = ShaderComposer::new().unwrap();
+    // a host cube of one colour per face (Rgba16Float: filterable, 4² per face)
+    let cube = ctx.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("host cube"),
+        size: wgpu::Extent3d {
+            width: 4,
+            height: 4,
+            depth_or_array_layers: 6,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: wgpu::TextureFormat::Rgba16Float,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+        view_formats: &[],
+    });
+    let colors: Vec<[f32; 4]> = (0..6).map(|f| [0.1 * f as f32, 0.5, 1.0, 1.0]).collect();
+    let data: Vec<u16> = colors
+        .iter()
+        .flat_map(|c| [*c; 16])
+        .flat_map(|p| p.map(sfumato_lab::readback::f32_to_f16))
+        .collect();
+    ctx.queue.write_texture(
+        cube.as_image_copy(),
+        bytemuck::cast_slice(&data),
+        wgpu::TexelCopyBufferLayout {
+            offset: 0,
+            bytes_per_row: Some(4 * 8),
+            rows_per_image: Some(4),
+        },
+        cube.size(),
+    );
+    let cube_view = cube.create_view(&wgpu::TextureViewDescriptor {
+        dimension: Some(wgpu::TextureViewDimension::Cube),
+        ..Default::default()
+    });
+    // scale 0, bias 1: s = 1, the background alone
+    let mut sky = alu(Sky::CLASSIC);
+    sky.classic.background = Background::HostCubemap;
+    sky.classic.scale = 0.0;
+    sky.classic.bias = 1.0;
+    let view = face_view(4, 8);
+    let frame = SkyFrame::all_sky(view);
+    let target = Offscreen::new(&ctx.device, 8, 8, wgpu::TextureFormat::Rgba32Float, true);
+    target.upload(&ctx.queue, &frame.color);
+    target
+        .write_depth(&ctx.device, &ctx.queue, &mut c, &frame.depth)
+        .unwrap();
+    let mut node = SkyNode::new(sky, None).unwrap();
+    let targets = target.targets().unwrap();
+    let mut cx = PrepareContext {
+        device: &ctx.device,
+        queue: &ctx.queue,
+        composer: &mut c,
+        view: &view,
+    };
+    // without the host's cubemap: a typed error
+    assert!(matches!(
+        node.prepare(&mut cx, &targets),
+        Err(sfumato::Error::MissingInput { .. })
+    ));
+    let targets = targets.with_environment(&cube_view);
+    node.prepare(&mut cx, &targets).unwrap();
+    let mut enc = ctx.device.create_command_encoder(&Default::default());
+    node.encode(&mut enc, &targets).unwrap();
+    ctx.queue.submit([enc.finish()]);
+    let out = target.read(&ctx.device, &ctx.queue).unwrap();
+    // the +Z face's view sees face 4's colour (0.4 in f16: 2⁻¹² relative) away from the face
+    // borders, where filtering blends the neighbouring faces (seamless cube sampling)
+    for y in 2..6 {
+        for x in 2..6 {
+            let p = out[y * 8 + x];
+            assert!(
+                (p[0] - 0.4).abs() < 2e-4 && (p[1] - 0.5).abs() < 1e-6,
+                "{x},{y}: {p:?}"
+            );
+        }
+    }
+    ctx.check_errors().unwrap();
+}

@@ -56,6 +56,7 @@
 //! Every written value is finite and clamped to `[0, 65504]`; alpha is 1. Non-background
 //! pixels are never written.
 
+mod bindings;
 mod gpu;
 pub mod node;
 pub(crate) mod plan;
@@ -76,6 +77,34 @@ use crate::error::Result;
 use crate::node::Slot;
 use crate::noise::{NoiseVolume, NoiseVolumeDesc};
 
+const INPUTS: &[Slot] = &[Slot::HdrColor, Slot::Depth];
+const INPUTS_VOLUME: &[Slot] = &[Slot::HdrColor, Slot::Depth, Slot::NoiseVolume];
+const INPUTS_CUBE: &[Slot] = &[Slot::HdrColor, Slot::Depth, Slot::EnvironmentCubemap];
+const INPUTS_CUBE_VOLUME: &[Slot] = &[
+    Slot::HdrColor,
+    Slot::Depth,
+    Slot::NoiseVolume,
+    Slot::EnvironmentCubemap,
+];
+const OUTPUTS: &[Slot] = &[Slot::HdrColor, Slot::EnvironmentCubemap];
+
+/// The slots `sky` reads (shared with [`crate::Effect::reads`]).
+pub(crate) fn reads(sky: &Sky) -> &'static [Slot] {
+    let host_cube =
+        sky.tier == SkyTier::Classic && sky.classic.background == Background::HostCubemap;
+    match (sky.volume_request().is_some(), host_cube) {
+        (false, false) => INPUTS,
+        (true, false) => INPUTS_VOLUME,
+        (false, true) => INPUTS_CUBE,
+        (true, true) => INPUTS_CUBE_VOLUME,
+    }
+}
+
+/// The slots the sky writes.
+pub(crate) fn writes() -> &'static [Slot] {
+    OUTPUTS
+}
+
 /// Sky: one [`SkyNode`] per view entity with [`Sky`].
 impl Effect for Sky {
     const NAME: &'static str = "sky";
@@ -85,11 +114,11 @@ impl Effect for Sky {
     type Node = SkyNode;
 
     fn reads(&self) -> &'static [Slot] {
-        node::reads(self)
+        reads(self)
     }
 
     fn writes(&self) -> &'static [Slot] {
-        node::writes()
+        writes()
     }
 
     fn validate(&self, _: &()) -> Result<()> {

@@ -6,90 +6,18 @@
 use std::collections::HashMap;
 use std::sync::Arc;
 
-use super::gpu::{SkyUniform, LUT_FORMAT};
+use super::bindings::{create_group, Cube, HostViews, Lut, Luts, Resources};
+use super::gpu::SkyUniform;
 use super::plan::{self, SkyPipelineKey, SkyPlan, TargetInfo};
-use super::settings::{Background, Sky};
+use super::settings::Sky;
 use crate::error::{Error, Result};
 use crate::node::{compute_pass, EffectNode, FrameTargets, NodeStats, PrepareContext, Slot};
 use crate::noise::NoiseVolume;
 
-const LABEL: &str = "sky";
+pub(super) const LABEL: &str = "sky";
 
-fn missing(slot: Slot) -> Error {
+pub(super) fn missing(slot: Slot) -> Error {
     Error::MissingInput { node: LABEL, slot }
-}
-
-/// A node-owned 2D texture (a LUT) with its view.
-struct Lut {
-    texture: wgpu::Texture,
-    view: wgpu::TextureView,
-}
-
-impl Lut {
-    fn new(device: &wgpu::Device, label: &str, size: [u32; 2]) -> Self {
-        let usage = wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::STORAGE_BINDING;
-        let (texture, view) = crate::node::texture_2d(device, label, size, LUT_FORMAT, usage);
-        Self { texture, view }
-    }
-    fn size(&self) -> [u32; 2] {
-        [self.texture.width(), self.texture.height()]
-    }
-    fn bytes(&self) -> u64 {
-        u64::from(self.texture.width()) * u64::from(self.texture.height()) * 8
-    }
-}
-
-/// The three LUTs of the Atmospheric tier.
-struct Luts {
-    transmittance: Lut,
-    multiscattering: Lut,
-    sky_view: Lut,
-}
-
-/// The environment cubemap: the texture, its `D2Array` storage view and its `Cube` view.
-struct Cube {
-    texture: wgpu::Texture,
-    storage: wgpu::TextureView,
-    cube: wgpu::TextureView,
-}
-
-impl Cube {
-    fn new(device: &wgpu::Device, size: u32) -> Self {
-        let texture = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("sfumato sky environment cubemap"),
-            size: wgpu::Extent3d {
-                width: size,
-                height: size,
-                depth_or_array_layers: 6,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: LUT_FORMAT,
-            usage: wgpu::TextureUsages::TEXTURE_BINDING
-                | wgpu::TextureUsages::STORAGE_BINDING
-                | wgpu::TextureUsages::COPY_SRC,
-            view_formats: &[],
-        });
-        let storage = texture.create_view(&wgpu::TextureViewDescriptor {
-            label: Some("sfumato sky cubemap storage"),
-            dimension: Some(wgpu::TextureViewDimension::D2Array),
-            ..Default::default()
-        });
-        let cube = texture.create_view(&wgpu::TextureViewDescriptor {
-            label: Some("sfumato sky cubemap"),
-            dimension: Some(wgpu::TextureViewDimension::Cube),
-            ..Default::default()
-        });
-        Self {
-            texture,
-            storage,
-            cube,
-        }
-    }
-    fn bytes(&self) -> u64 {
-        u64::from(self.texture.width()).pow(2) * 6 * 8
-    }
 }
 
 /// Counters of the work a node has done (diagnostics and tests).
@@ -147,7 +75,7 @@ pub struct SkyNode {
     generation: u64,
     own: Option<OwnGroups>,
     screen: crate::bind_cache::BindCache<ScreenKey, wgpu::BindGroup>,
-    atmosphere_key: Option<Vec<u32>>,
+    atmosphere_key: Option<[u32; 24]>,
     sky_view_key: Option<[u32; 6]>,
     cube_key: Option<Sky>,
     frames_since_cube: u32,
@@ -320,100 +248,23 @@ impl SkyNode {
         &self,
         device: &wgpu::Device,
         key: &SkyPipelineKey,
-        host: Option<(
-            &wgpu::TextureView,
-            &wgpu::TextureView,
-            Option<&wgpu::TextureView>,
-        )>,
+        host: Option<HostViews<'_>>,
     ) -> Result<wgpu::BindGroup> {
-        let pipe = self.pipeline(key)?;
-        let uniform = self
-            .uniform
-            .as_ref()
-            .ok_or(Error::NotPrepared { node: LABEL })?;
-        let sampler = self
-            .sampler
-            .as_ref()
-            .ok_or(Error::NotPrepared { node: LABEL })?;
-        let luts = self.luts.as_ref();
-        let lut = |f: fn(&Luts) -> &Lut| {
-            luts.map(|l| &f(l).view)
-                .ok_or(Error::NotPrepared { node: LABEL })
+        let res = Resources {
+            uniform: self
+                .uniform
+                .as_ref()
+                .ok_or(Error::NotPrepared { node: LABEL })?,
+            sampler: self
+                .sampler
+                .as_ref()
+                .ok_or(Error::NotPrepared { node: LABEL })?,
+            luts: self.luts.as_ref(),
+            cube: self.cube.as_ref(),
+            volume: self.volume.as_deref(),
         };
-        let mut entries = Vec::new();
-        for b in key.bindings() {
-            use wgpu::BindingResource as R;
-            let resource = match b {
-                0 => uniform.as_entire_binding(),
-                1 => R::TextureView(host.ok_or(missing(Slot::Depth))?.1),
-                2 => R::TextureView(host.ok_or(missing(Slot::HdrColor))?.0),
-                3 => R::TextureView(
-                    &self
-                        .cube
-                        .as_ref()
-                        .ok_or(Error::NotPrepared { node: LABEL })?
-                        .storage,
-                ),
-                4 => R::TextureView(
-                    self.volume
-                        .as_ref()
-                        .ok_or(missing(Slot::NoiseVolume))?
-                        .view(),
-                ),
-                5 => R::Sampler(
-                    self.volume
-                        .as_ref()
-                        .ok_or(missing(Slot::NoiseVolume))?
-                        .sampler(),
-                ),
-                6 | 11 => R::TextureView(lut(|l| &l.transmittance)?),
-                7 | 12 => R::TextureView(lut(|l| &l.multiscattering)?),
-                8 | 13 => R::TextureView(lut(|l| &l.sky_view)?),
-                9 => R::Sampler(sampler),
-                _ => R::TextureView(
-                    host.and_then(|h| h.2)
-                        .ok_or(missing(Slot::EnvironmentCubemap))?,
-                ),
-            };
-            entries.push(wgpu::BindGroupEntry {
-                binding: b,
-                resource,
-            });
-        }
-        Ok(device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("sfumato sky"),
-            layout: &pipe.get_bind_group_layout(0),
-            entries: &entries,
-        }))
+        create_group(device, self.pipeline(key)?, key, &res, host)
     }
-}
-
-const INPUTS: &[Slot] = &[Slot::HdrColor, Slot::Depth];
-const INPUTS_VOLUME: &[Slot] = &[Slot::HdrColor, Slot::Depth, Slot::NoiseVolume];
-const INPUTS_CUBE: &[Slot] = &[Slot::HdrColor, Slot::Depth, Slot::EnvironmentCubemap];
-const INPUTS_CUBE_VOLUME: &[Slot] = &[
-    Slot::HdrColor,
-    Slot::Depth,
-    Slot::NoiseVolume,
-    Slot::EnvironmentCubemap,
-];
-const OUTPUTS: &[Slot] = &[Slot::HdrColor, Slot::EnvironmentCubemap];
-
-/// The slots `sky` reads (shared with [`crate::Effect::reads`]).
-pub(super) fn reads(sky: &Sky) -> &'static [Slot] {
-    let host_cube =
-        sky.tier == super::SkyTier::Classic && sky.classic.background == Background::HostCubemap;
-    match (sky.volume_request().is_some(), host_cube) {
-        (false, false) => INPUTS,
-        (true, false) => INPUTS_VOLUME,
-        (false, true) => INPUTS_CUBE,
-        (true, true) => INPUTS_CUBE_VOLUME,
-    }
-}
-
-/// The slots the sky writes.
-pub(super) fn writes() -> &'static [Slot] {
-    OUTPUTS
 }
 
 impl EffectNode for SkyNode {
@@ -422,11 +273,11 @@ impl EffectNode for SkyNode {
     }
 
     fn inputs(&self) -> &'static [Slot] {
-        reads(&self.params)
+        super::reads(&self.params)
     }
 
     fn outputs(&self) -> &'static [Slot] {
-        OUTPUTS
+        super::writes()
     }
 
     fn set_consumed(&mut self, slots: &[Slot]) {
@@ -458,10 +309,11 @@ impl EffectNode for SkyNode {
         } else {
             None
         };
-        let keys = std::iter::once(p.screen)
-            .chain(p.cube)
-            .chain(p.luts.iter().flatten().map(|(k, _)| *k));
-        for k in keys.collect::<Vec<_>>() {
+        let luts = p.luts.map(|l| l.map(|(k, _)| k));
+        let keys = [Some(p.screen), p.cube]
+            .into_iter()
+            .chain(luts.into_iter().flatten().map(Some));
+        for k in keys.flatten() {
             self.ensure_pipeline(cx, k)?;
         }
         let device = cx.device;
@@ -490,7 +342,7 @@ impl EffectNode for SkyNode {
         if p.luts.is_some() {
             let ak = plan::atmosphere_key(&u);
             let sk = plan::sky_view_key(&u);
-            pending.atmosphere = self.atmosphere_key.as_ref() != Some(&ak);
+            pending.atmosphere = self.atmosphere_key != Some(ak);
             pending.sky_view = pending.atmosphere || self.sky_view_key != Some(sk);
             if pending.atmosphere {
                 self.atmosphere_key = Some(ak);

@@ -358,23 +358,25 @@ pub(crate) fn uniform(sky: &Sky, view: &View, width: u32, height: u32) -> SkyUni
 
 /// What the transmittance and multiple-scattering LUTs depend on (the atmosphere and the LUT
 /// sizes, bit for bit).
-pub(crate) fn atmosphere_key(u: &SkyUniform) -> Vec<u32> {
-    let mut k: Vec<u32> = bytemuck::cast_slice(&u.rayleigh[..]).to_vec();
-    for v in [u.mie_scat, u.mie_abs, u.ozone, u.albedo] {
-        k.extend(v.map(f32::to_bits));
+pub(crate) fn atmosphere_key(u: &SkyUniform) -> [u32; 24] {
+    let mut k = [0u32; 24];
+    let vals = [u.rayleigh, u.mie_scat, u.mie_abs, u.ozone, u.albedo]
+        .into_iter()
+        .flatten()
+        .chain([
+            u.rayleigh_h,
+            u.mie_h,
+            u.ozone_center,
+            u.ozone_width,
+            u.planet_r,
+            u.top_r,
+        ])
+        .map(f32::to_bits)
+        .chain(u.transmittance_size)
+        .chain([u.ms_size]);
+    for (slot, v) in k.iter_mut().zip(vals) {
+        *slot = v;
     }
-    for s in [
-        u.rayleigh_h,
-        u.mie_h,
-        u.ozone_center,
-        u.ozone_width,
-        u.planet_r,
-        u.top_r,
-    ] {
-        k.push(s.to_bits());
-    }
-    k.extend(u.transmittance_size);
-    k.push(u.ms_size);
     k
 }
 
