@@ -179,7 +179,7 @@ pub fn cases() -> Vec<StabilityCase> {
         }),
         case!("camera_inside_cloud_layer", |ctx| {
             let sky = Sky {
-                origin_altitude: 2.3,
+                origin_altitude: 2.45, // inside, off the layer's middle sphere (see the report on r = r_mid)
                 ..alu(Sky::SCATTERED)
             };
             run(
