@@ -122,8 +122,8 @@ pub fn volume_for(
     })
 }
 
-/// Renders `frame` with a fresh node of `sky` into an Rgba32Float target; `consumed` tells the
-/// node that another node reads its cubemap.
+/// Renders `frame` with a fresh node of `sky` into an Rgba32Float target; with `consumed` a
+/// [`CubeConsumer`] runs after it (so the sky makes its cubemap).
 ///
 /// # Errors
 /// Node, readback and device errors.
@@ -155,15 +155,16 @@ pub fn render_with(
     let target = Offscreen::new(&ctx.device, w, h, wgpu::TextureFormat::Rgba32Float, true);
     target.upload(&ctx.queue, &frame.color);
     target.write_depth(&ctx.device, &ctx.queue, composer, &frame.depth)?;
-    let slots: &[Slot] = if consumed {
-        &[Slot::EnvironmentCubemap]
-    } else {
-        &[]
-    };
-    node.set_consumed(slots);
+    // a consumer after the sky makes the node produce its cubemap (run_nodes tells it which
+    // slots the list reads, as the Scene and the Bevy plugin do)
+    let mut consumer = CubeConsumer::default();
+    let mut list: Vec<&mut dyn EffectNode> = vec![node];
+    if consumed {
+        list.push(&mut consumer);
+    }
     crate::render::render_once(
         ctx,
-        &mut [node],
+        &mut list,
         crate::render::RenderOnce {
             target: &target,
             view: &frame.view,
@@ -171,6 +172,44 @@ pub fn render_with(
             in_place: None,
         },
     )
+}
+
+/// A node that only reads [`Slot::EnvironmentCubemap`] (a stand-in for water): records whether
+/// it was handed one.
+#[derive(Default)]
+pub struct CubeConsumer {
+    /// Whether its last `prepare` got an environment cubemap.
+    pub got_environment: bool,
+}
+
+impl EffectNode for CubeConsumer {
+    fn label(&self) -> &'static str {
+        "cube_consumer"
+    }
+    fn inputs(&self) -> &'static [Slot] {
+        &[Slot::EnvironmentCubemap]
+    }
+    fn outputs(&self) -> &'static [Slot] {
+        &[]
+    }
+    fn prepare(
+        &mut self,
+        _: &mut sfumato::node::PrepareContext<'_>,
+        t: &sfumato::FrameTargets<'_>,
+    ) -> sfumato::Result<()> {
+        self.got_environment = t.environment().is_some();
+        Ok(())
+    }
+    fn encode(
+        &mut self,
+        _: &mut wgpu::CommandEncoder,
+        _: &sfumato::FrameTargets<'_>,
+    ) -> sfumato::Result<()> {
+        Ok(())
+    }
+    fn stats(&self) -> sfumato::NodeStats {
+        sfumato::NodeStats::default()
+    }
 }
 
 /// Reads the 6 faces of the node's cubemap (Rgba16Float), face-major then row-major.
