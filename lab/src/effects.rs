@@ -28,6 +28,8 @@ pub fn entries() -> Vec<LabEffect> {
         crate::flash::LAB,
         #[cfg(feature = "glow")]
         crate::glow::LAB,
+        #[cfg(feature = "sky")]
+        crate::sky::LAB,
         #[cfg(feature = "water")]
         crate::water::LAB,
     ]

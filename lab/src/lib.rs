@@ -23,6 +23,8 @@ pub mod noise;
 pub mod readback;
 pub mod render;
 pub mod showcase;
+#[cfg(feature = "sky")]
+pub mod sky;
 #[cfg(feature = "water")]
 pub mod water;
 

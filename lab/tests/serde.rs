@@ -88,6 +88,22 @@ fn water_presets_and_planes_round_trip() {
     round_trip("plane", &WaterPlane::DEFAULT);
 }
 
+#[cfg(feature = "sky")]
+#[test]
+fn sky_presets_round_trip() {
+    use sfumato::effects::sky::Sky;
+    for (n, s) in [
+        ("CLEAR_NOON", Sky::CLEAR_NOON),
+        ("SCATTERED", Sky::SCATTERED),
+        ("OVERCAST", Sky::OVERCAST),
+        ("SUNSET", Sky::SUNSET),
+        ("FROM_ORBIT", Sky::FROM_ORBIT),
+        ("CLASSIC", Sky::CLASSIC),
+    ] {
+        round_trip(n, &s);
+    }
+}
+
 #[test]
 fn noise_settings_round_trip() {
     use sfumato::noise::{NoiseProbe, NoiseVolumeDesc};

@@ -18,6 +18,8 @@ pub mod fog;
 #[cfg(feature = "glow")]
 pub mod glow;
 pub mod registry;
+#[cfg(feature = "sky")]
+pub mod sky;
 #[cfg(feature = "water")]
 pub mod water;
 
