@@ -1,16 +1,17 @@
 //! Water: Classic (the seed) and Ocean side by side over the synthetic sea frame (a sea floor
-//! seen through shallow water, a pillar), reflecting a small gradient-sky cubemap the showcase
-//! creates (the host's sky pixels are painted with the same gradient). With `--frames` the
+//! seen through shallow water, a pillar), under the procedural sky at sunset when the `sky`
+//! feature is on (the sky's cubemap reflected), else reflecting a small gradient-sky cubemap
+//! the showcase creates (the host's sky pixels painted with the same gradient). With `--frames` the
 //! waves move (each frame is rendered at its own time by a fresh node, so the foam shown is
 //! the foam of the frame's folds; it accumulates over the frames of one node).
 
 use glam::DVec3;
 
-use super::frame::{render, Scenery, WaterFrame};
+use super::frame::{Scenery, WaterFrame};
 use super::stability::sea_case;
 use crate::context::HeadlessContext;
 use crate::showcase::ShowcaseImage;
-use sfumato::effects::water::{Water, WaterNode, WaterTier};
+use sfumato::effects::water::{Water, WaterTier};
 use sfumato::shader::ShaderComposer;
 
 /// The sunset sky in direction `d` (unit): a warm horizon, a blue zenith, a sun glow, dark
@@ -110,7 +111,6 @@ pub fn render_frame(
     time: f64,
 ) -> crate::Result<ShowcaseImage> {
     let pw = (width / 2).max(1);
-    let (_sky, env) = sunset_cubemap(ctx);
     let mut hdr = vec![[0.0f32, 0.0, 0.0, 1.0]; (width * height) as usize];
     let mut composer = ShaderComposer::new()?;
     for (panel, tier) in [WaterTier::Classic, WaterTier::Ocean]
@@ -131,47 +131,16 @@ pub fn render_frame(
             Scenery::default(),
         );
         case.frame.view.time = time;
-        // a sea to the horizon, and the host's sky pixels painted with the same sunset
+        // a sea to the horizon
         case.planes = vec![sfumato::effects::water::WaterPlane::new(
             glam::Vec3::ZERO,
             glam::Vec2::splat(2e4),
         )];
-        for y in 0..height {
-            for x in 0..pw {
-                let i = (y * pw + x) as usize;
-                if case.frame.depth[i] == 0.0 {
-                    let c = sunset(super::frame::pixel_dir(&case.frame.view, x, y));
-                    case.frame.color[i] = [c.x as f32, c.y as f32, c.z as f32, 1.0];
-                }
-            }
-        }
-        let vol = match water.volume_request() {
-            Some(d) => Some(std::sync::Arc::new(sfumato::noise::NoiseVolume::new(
-                &ctx.device,
-                &ctx.queue,
-                &mut composer,
-                d,
-            )?)),
-            None => None,
-        };
-        let mut node = WaterNode::new(water, &case.planes, vol)?;
-        let img = render(
-            ctx,
-            &mut composer,
-            &mut node,
-            &case.frame,
-            wgpu::TextureFormat::Rgba16Float,
-            true,
-            Some(&env),
-        )?;
-        let x0 = panel as u32 * pw;
-        for y in 0..height {
-            for x in 0..pw {
-                if x0 + x < width {
-                    hdr[(y * width + x0 + x) as usize] = img[(y * pw + x) as usize];
-                }
-            }
-        }
+        #[cfg(feature = "sky")]
+        let img = under_the_sky(ctx, &mut composer, &case)?;
+        #[cfg(not(feature = "sky"))]
+        let img = under_the_gradient(ctx, &mut composer, &mut case)?;
+        paste(&mut hdr, width, height, panel as u32 * pw, pw, &img);
     }
     Ok(ShowcaseImage {
         name: "water",
@@ -180,4 +149,95 @@ pub fn render_frame(
         hdr,
         timings: Default::default(),
     })
+}
+
+/// The case's sea reflecting [`sunset_cubemap`], the host's sky pixels painted with the same
+/// gradient (the showcase without the sky feature).
+#[cfg(not(feature = "sky"))]
+fn under_the_gradient(
+    ctx: &HeadlessContext,
+    composer: &mut ShaderComposer,
+    case: &mut super::stability::WaterCase,
+) -> crate::Result<Vec<[f32; 4]>> {
+    let (_sky, env) = sunset_cubemap(ctx);
+    let (pw, height) = (case.frame.width, case.frame.height);
+    for y in 0..height {
+        for x in 0..pw {
+            let i = (y * pw + x) as usize;
+            if case.frame.depth[i] == 0.0 {
+                let c = sunset(super::frame::pixel_dir(&case.frame.view, x, y));
+                case.frame.color[i] = [c.x as f32, c.y as f32, c.z as f32, 1.0];
+            }
+        }
+    }
+    let vol = match case.water.volume_request() {
+        Some(d) => Some(std::sync::Arc::new(sfumato::noise::NoiseVolume::new(
+            &ctx.device,
+            &ctx.queue,
+            composer,
+            d,
+        )?)),
+        None => None,
+    };
+    let mut node = sfumato::effects::water::WaterNode::new(case.water, &case.planes, vol)?;
+    super::frame::render(
+        ctx,
+        composer,
+        &mut node,
+        &case.frame,
+        wgpu::TextureFormat::Rgba16Float,
+        true,
+        Some(&env),
+    )
+}
+
+/// Copies a `pw`-wide panel into the frame at column `x0`.
+fn paste(hdr: &mut [[f32; 4]], width: u32, height: u32, x0: u32, pw: u32, img: &[[f32; 4]]) {
+    for y in 0..height {
+        for x in 0..pw {
+            if x0 + x < width {
+                hdr[(y * width + x0 + x) as usize] = img[(y * pw + x) as usize];
+            }
+        }
+    }
+}
+
+/// The case's sea under `Sky::SUNSET`, both run by a [`sfumato::Scene`]: the sky fills the
+/// background pixels and renders the environment cubemap (made because the water reads it),
+/// the water reflects it; the scene creates the one noise volume both ask for.
+#[cfg(feature = "sky")]
+fn under_the_sky(
+    ctx: &HeadlessContext,
+    composer: &mut ShaderComposer,
+    case: &super::stability::WaterCase,
+) -> crate::Result<Vec<[f32; 4]>> {
+    use sfumato::effects::sky::Sky;
+    let mut world = bevy_ecs::world::World::new();
+    world.spawn((case.water, Sky::SUNSET));
+    for p in &case.planes {
+        world.spawn(*p);
+    }
+    let mut scene = sfumato::Scene::build(&mut world, &ctx.device, &ctx.queue)?;
+    let f = &case.frame;
+    let target = crate::harness::Offscreen::new(
+        &ctx.device,
+        f.width,
+        f.height,
+        wgpu::TextureFormat::Rgba16Float,
+        true,
+    );
+    target.upload(&ctx.queue, &f.color);
+    target.write_depth(&ctx.device, &ctx.queue, composer, &f.depth)?;
+    let mut enc = ctx.device.create_command_encoder(&Default::default());
+    scene.render(
+        &ctx.device,
+        &ctx.queue,
+        &f.view,
+        &mut enc,
+        &target.targets()?,
+    )?;
+    ctx.queue.submit([enc.finish()]);
+    let out = target.read(&ctx.device, &ctx.queue)?;
+    ctx.check_errors()?;
+    Ok(out)
 }

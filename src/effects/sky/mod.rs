@@ -59,6 +59,7 @@
 mod bindings;
 mod gpu;
 pub mod node;
+mod params;
 pub(crate) mod plan;
 pub mod settings;
 
