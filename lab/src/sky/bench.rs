@@ -3,7 +3,7 @@
 //! Scene: a camera 20 m up looking 15° above the horizon toward the sun's azimuth with a 60°
 //! vertical field of view, every pixel background (the full sky view: the worst case). Times
 //! are of the configured size (1920×1080 by default); the error of each row is measured on a
-//! 32×18 render of the same view against the f64 reference ([`reference`], [`BENCH_QUALITY`];
+//! 32×18 render of the same view against the f64 reference ([`reference`](mod@super::reference), [`BENCH_QUALITY`];
 //! the brute-force multiple scattering is too slow for 2 million pixels), both nearest-upscaled
 //! to the bench size for the CSV contract, so it is the error of the method at that knob, not
 //! of the bench's resolution.

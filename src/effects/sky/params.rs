@@ -18,7 +18,7 @@ pub struct Sun {
     /// (normalised). Default (0, 0.77, −0.64): about 50° above the horizon.
     pub direction: Vec3,
     /// Illuminance at the top of the atmosphere (linear RGB, relative units; the sky's radiance
-    /// scales with it), each in \[0, [`COLOR_MAX`]\]. Default (10, 10, 10).
+    /// scales with it), each in \[0, [`COLOR_MAX`](super::settings::COLOR_MAX)\]. Default (10, 10, 10).
     pub illuminance: Vec3,
     /// Angular radius of the disk in radians, in \[1e-4, 0.2\]. Default 0.004675 (the real sun).
     /// The disk's radiance is `illuminance / (π r²)`, clamped with the output to 65504.
@@ -128,7 +128,7 @@ pub struct CloudLayer {
     /// Noise tiles per km of horizontal distance, in \[1e-5, 100\]. Default 0.05.
     pub noise_scale: f32,
     /// Sun-ward optical-depth samples from the crossing through the half shell toward the sun
-    /// (0: no self-shadowing), in \[0, [`MAX_LIGHT_SAMPLES`]\]. Default 4.
+    /// (0: no self-shadowing), in \[0, [`MAX_LIGHT_SAMPLES`](super::settings::MAX_LIGHT_SAMPLES)\]. Default 4.
     pub light_samples: u32,
     /// Distance along the ray where the horizon fade starts, km, in \[0, 1e5\]. Default 30.
     pub fade_start: f32,
@@ -195,16 +195,16 @@ pub struct ClassicSky {
     pub scale: f32,
     /// `bias` added after the gain, in \[−1e4, 1e4\]. Default −0.3.
     pub bias: f32,
-    /// Cloud colour, each in \[0, [`COLOR_MAX`]\]. Default (1, 1, 1).
+    /// Cloud colour, each in \[0, [`COLOR_MAX`](super::settings::COLOR_MAX)\]. Default (1, 1, 1).
     pub cloud_color: Vec3,
     /// The background the clouds are blended over. Default [`Background::Gradient`].
     pub background: Background,
-    /// Zenith colour (and the constant background), each in \[0, [`COLOR_MAX`]\]. Default
+    /// Zenith colour (and the constant background), each in \[0, [`COLOR_MAX`](super::settings::COLOR_MAX)\]. Default
     /// (0.18, 0.35, 0.8).
     pub zenith_color: Vec3,
-    /// Horizon colour, each in \[0, [`COLOR_MAX`]\]. Default (0.65, 0.78, 0.95).
+    /// Horizon colour, each in \[0, [`COLOR_MAX`](super::settings::COLOR_MAX)\]. Default (0.65, 0.78, 0.95).
     pub horizon_color: Vec3,
-    /// Colour below the horizon, each in \[0, [`COLOR_MAX`]\]. Default (0.3, 0.3, 0.32).
+    /// Colour below the horizon, each in \[0, [`COLOR_MAX`](super::settings::COLOR_MAX)\]. Default (0.3, 0.3, 0.32).
     pub ground_color: Vec3,
 }
 
@@ -253,13 +253,13 @@ impl Wind {
     serde(default)
 )]
 pub struct LutSizes {
-    /// Transmittance LUT (μ × r), each in \[4, [`MAX_LUT_SIDE`]\]. Default 256×64.
+    /// Transmittance LUT (μ × r), each in \[4, [`MAX_LUT_SIDE`](super::settings::MAX_LUT_SIDE)\]. Default 256×64.
     pub transmittance: [u32; 2],
-    /// Multiple-scattering LUT side (μ_s × r), in \[4, [`MAX_LUT_SIDE`]\]. Default 32.
+    /// Multiple-scattering LUT side (μ_s × r), in \[4, [`MAX_LUT_SIDE`](super::settings::MAX_LUT_SIDE)\]. Default 32.
     pub multiscattering: u32,
-    /// Sky-view LUT (azimuth × elevation), each in \[4, [`MAX_LUT_SIDE`]\]. Default 192×108.
+    /// Sky-view LUT (azimuth × elevation), each in \[4, [`MAX_LUT_SIDE`](super::settings::MAX_LUT_SIDE)\]. Default 192×108.
     pub sky_view: [u32; 2],
-    /// Ray-march steps per sky-view texel, in \[1, [`MAX_SKY_VIEW_STEPS`]\]. Default 32.
+    /// Ray-march steps per sky-view texel, in \[1, [`MAX_SKY_VIEW_STEPS`](super::settings::MAX_SKY_VIEW_STEPS)\]. Default 32.
     pub sky_view_steps: u32,
 }
 
@@ -282,7 +282,7 @@ impl LutSizes {
     serde(default)
 )]
 pub struct CubemapSettings {
-    /// Face size in texels, in \[4, [`MAX_LUT_SIDE`]\]. Default 128.
+    /// Face size in texels, in \[4, [`MAX_LUT_SIDE`](super::settings::MAX_LUT_SIDE)\]. Default 128.
     pub face_size: u32,
     /// Re-render every N frames (1: every frame); 0: only when the sky's settings change.
     /// Any settings change re-renders at once. In \[0, 1e6\]. Default 1.
