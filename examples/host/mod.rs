@@ -4,6 +4,9 @@
 
 use std::path::Path;
 
+use sfumato::wgpu::util::DeviceExt;
+use sfumato::View;
+
 /// The host's GPU: adapter, device and queue (Vulkan, Metal or DX12; `WGPU_BACKEND` honoured).
 pub struct Host {
     pub adapter: wgpu::Adapter,
@@ -110,6 +113,123 @@ impl Host {
         }
         Ok(out)
     }
+
+    /// A `Depth32Float` depth buffer of `size` the nodes can sample (`TEXTURE_BINDING`) and the
+    /// host's raster pass writes.
+    #[allow(dead_code)] // the glow example draws no geometry
+    pub fn depth_target(&self, size: wgpu::Extent3d) -> (wgpu::Texture, wgpu::TextureView) {
+        let depth = self.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("host depth"),
+            size,
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: wgpu::TextureFormat::Depth32Float,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+            view_formats: &[],
+        });
+        let view = depth.create_view(&Default::default());
+        (depth, view)
+    }
+
+    /// The host's own raster pass: `tris` (position, colour per vertex; see [`quad`]) drawn
+    /// with `view`'s camera into `color` (keeping what it holds) and `depth` (cleared to the
+    /// far plane, standard depth), recorded into `encoder`.
+    #[allow(dead_code)] // the glow example draws no geometry
+    pub fn draw_scene(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        color: &wgpu::TextureView,
+        format: wgpu::TextureFormat,
+        depth: &wgpu::TextureView,
+        view: &View,
+        tris: &[[f32; 6]],
+    ) {
+        let device = &self.device;
+        let vertices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("host scene"),
+            contents: bytemuck::cast_slice(tris),
+            usage: wgpu::BufferUsages::VERTEX,
+        });
+        let clip_from_world = (view.clip_from_view.as_dmat4() * view.view_from_world()).as_mat4();
+        let uniform = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("host camera"),
+            contents: bytemuck::bytes_of(&clip_from_world.to_cols_array()),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("host scene"),
+            source: wgpu::ShaderSource::Wgsl(SCENE.into()),
+        });
+        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("host scene"),
+            layout: None,
+            vertex: wgpu::VertexState {
+                module: &module,
+                entry_point: Some("vs"),
+                compilation_options: Default::default(),
+                buffers: &[Some(wgpu::VertexBufferLayout {
+                    array_stride: 24,
+                    step_mode: wgpu::VertexStepMode::Vertex,
+                    attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3],
+                })],
+            },
+            primitive: Default::default(),
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: wgpu::TextureFormat::Depth32Float,
+                depth_write_enabled: Some(true),
+                depth_compare: Some(wgpu::CompareFunction::Less),
+                stencil: Default::default(),
+                bias: Default::default(),
+            }),
+            multisample: Default::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &module,
+                entry_point: Some("fs"),
+                compilation_options: Default::default(),
+                targets: &[Some(format.into())],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+        let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("host camera"),
+            layout: &pipeline.get_bind_group_layout(0),
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: uniform.as_entire_binding(),
+            }],
+        });
+        {
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("host scene"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: color,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Load,
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: depth,
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(1.0),
+                        store: wgpu::StoreOp::Store,
+                    }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            pass.set_pipeline(&pipeline);
+            pass.set_bind_group(0, &bind, &[]);
+            pass.set_vertex_buffer(0, vertices.slice(..));
+            pass.draw(0..tris.len() as u32, 0..1);
+        }
+    }
 }
 
 /// Writes linear HDR pixels as an sRGB PNG after a Reinhard tonemap, creating the folder.
@@ -202,5 +322,25 @@ fn f16_value(h: u16) -> f32 {
         0x1f if m == 0.0 => f32::INFINITY,
         0x1f => f32::NAN,
         _ => (1.0 + m / 1024.0) * 2f32.powi(e - 15),
+    }
+}
+
+/// The host raster pass's shader: position and colour, one camera matrix.
+#[allow(dead_code)]
+const SCENE: &str = "
+struct U { clip_from_world: mat4x4<f32> }
+@group(0) @binding(0) var<uniform> u: U;
+struct V { @builtin(position) pos: vec4<f32>, @location(0) color: vec3<f32> }
+@vertex fn vs(@location(0) p: vec3<f32>, @location(1) c: vec3<f32>) -> V {
+    return V(u.clip_from_world * vec4<f32>(p, 1.0), c);
+}
+@fragment fn fs(v: V) -> @location(0) vec4<f32> { return vec4<f32>(v.color, 1.0); }
+";
+
+/// A quad as two triangles: corners `a, b, c, d` in order, one colour.
+#[allow(dead_code)]
+pub fn quad(v: &mut Vec<[f32; 6]>, [a, b, c, d]: [[f32; 3]; 4], col: [f32; 3]) {
+    for p in [a, b, c, a, c, d] {
+        v.push([p[0], p[1], p[2], col[0], col[1], col[2]]);
     }
 }
