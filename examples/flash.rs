@@ -14,8 +14,6 @@ use sfumato::noise::NoiseSource;
 use sfumato::shader::ShaderComposer;
 use sfumato::{FrameTargets, View};
 
-/// The host's own scene shader: world-space triangles with a colour, depth-tested.
-
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let ((width, height), dir) = host::args((960, 540));
     let out = dir.join("flash.png");

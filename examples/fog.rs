@@ -13,8 +13,6 @@ use sfumato::node::{color_read_write_supported, run_nodes, EffectNode, PrepareCo
 use sfumato::shader::ShaderComposer;
 use sfumato::{FrameTargets, View};
 
-/// The host's own scene shader: world-space triangles with a colour, depth-tested.
-
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let ((width, height), dir) = host::args((960, 540));
     let out = dir.join("fog.png");
