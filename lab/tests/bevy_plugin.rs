@@ -781,3 +781,52 @@ fn bevy_sky_draws_the_background_and_prunes() {
     assert_finite(&img, "sky removed");
     assert_nothing_created(&h.stats(), "sky removed");
 }
+
+/// Sky and water on one camera: the sky's environment cubemap (made because the water reads
+/// it) reaches the water through the plugin. A flat mirror (`normal_scale` 0, `b` 1: the
+/// reflection alone) 1 unit below a level camera shows at row `SIZE − 1 − r` the sky the camera
+/// sees at row `r`; the bound is the cubemap's own agreement with the sky pass (≤ 3e-2 of the
+/// value, `lab/tests/sky.rs`) plus filtering across one 128² face texel.
+#[cfg(all(feature = "sky", feature = "water"))]
+#[test]
+fn bevy_water_reflects_the_sky_cubemap_of_the_same_camera() {
+    use sfumato::effects::sky::Sky;
+    use sfumato::effects::water::{Water, WaterPlane};
+    let _serial = serial();
+    let mut h = Harness::new();
+    h.camera().remove::<DrawSquare>();
+    h.app
+        .world_mut()
+        .spawn((WaterPlane::DEFAULT, Transform::from_xyz(0.0, -1.0, 0.0)));
+    let water = Water {
+        noise_source: sfumato::noise::NoiseSource::Alu,
+        normal_scale: 0.0,
+        b: 1.0,
+        ..Water::CLASSIC
+    };
+    h.camera().insert((Sky::CLEAR_NOON, water));
+    let img = h.render();
+    assert_finite(&img, "sky and water");
+    let s = h.stats();
+    for name in ["sky", "water"] {
+        let e = s.effect(name).expect("stats");
+        assert!(e.error.is_none() && e.nodes == 1, "{name}: {e:?}");
+    }
+    let c = SIZE / 2;
+    for r in [4u32, 12, 24] {
+        let sky = at(&img, c, r);
+        let mirror = at(&img, c, SIZE - 1 - r);
+        let fallback = water.sky_color;
+        let peak = sky[0].max(sky[1]).max(sky[2]);
+        assert!(
+            (0..3).any(|ch| (sky[ch] - fallback[ch]).abs() > 0.2 * peak),
+            "the sky at row {r} {sky:?} must differ from the fallback {fallback}"
+        );
+        for ch in 0..3 {
+            assert!(
+                (mirror[ch] - sky[ch]).abs() <= 0.05 * peak + 1e-3,
+                "row {r}: reflection {mirror:?} against the sky {sky:?}"
+            );
+        }
+    }
+}

@@ -469,8 +469,10 @@ fn encode_effect<E: Effect>(
     if let Some(env) = &environment {
         targets = targets.with_environment(env);
     }
-    let consumed = cx.view_reads.get(&entity).cloned().unwrap_or_default();
     let cx = &mut *cx;
+    if let Some(node) = state.node.as_mut() {
+        node.set_consumed(cx.view_reads.get(&entity).map_or(&[], Vec::as_slice));
+    }
     let composer = match cx.composer() {
         Ok(c) => c,
         Err(e) => {
@@ -482,7 +484,6 @@ fn encode_effect<E: Effect>(
     let Some(node) = state.node.as_mut() else {
         return;
     };
-    node.set_consumed(&consumed);
     let prepared = {
         let mut pcx = PrepareContext {
             device: device.wgpu_device(),

@@ -208,7 +208,12 @@ impl<E: Effect> Default for EffectViews<E> {
 /// Also forgets this frame's per-view slot reads and produced resources (the next frame's
 /// request and pass systems fill them again).
 pub(crate) fn record_noise_stats(mut cx: ResMut<SfumatoRenderContext>, stats: Res<SfumatoStats>) {
-    cx.view_reads.clear();
+    // views read this frame keep their (emptied) lists; those not read are dropped
+    cx.view_reads.retain(|_, v| {
+        let read = !v.is_empty();
+        v.clear();
+        read
+    });
     cx.view_environment.clear();
     let mut s = stats.lock();
     s.noise_volume = cx.noise.is_some();

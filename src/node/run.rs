@@ -100,17 +100,18 @@ pub(crate) fn run_ordered(
     targets: &FrameTargets<'_>,
 ) -> Result<()> {
     let (slots, n) = consumed(list);
+    // the environment node `i` reads: the latest one produced before it, else the host's
+    let handed = |node: &dyn EffectNode, produced: &Option<wgpu::TextureView>| {
+        node.inputs()
+            .contains(&Slot::EnvironmentCubemap)
+            .then(|| produced.clone())
+            .flatten()
+    };
     let mut produced: Option<wgpu::TextureView> = None;
-    // the environment each node was prepared with (encode must see the same targets)
-    let mut given: Vec<Option<wgpu::TextureView>> = Vec::with_capacity(list.len());
     for i in 0..list.len() {
         let node = list.get(i);
         node.set_consumed(&slots[..n]);
-        let env = node
-            .inputs()
-            .contains(&Slot::EnvironmentCubemap)
-            .then(|| produced.clone())
-            .flatten();
+        let env = handed(node, &produced);
         let t = env
             .as_ref()
             .map_or(*targets, |v| targets.with_environment(v));
@@ -119,13 +120,19 @@ pub(crate) fn run_ordered(
         if let Some(v) = node.output(Slot::EnvironmentCubemap) {
             produced = Some(v);
         }
-        given.push(env);
     }
-    for (i, env) in given.iter().enumerate() {
+    // encode sees the same targets as prepare: outputs are what each `prepare` left
+    produced = None;
+    for i in 0..list.len() {
+        let node = list.get(i);
+        let env = handed(node, &produced);
         let t = env
             .as_ref()
             .map_or(*targets, |v| targets.with_environment(v));
-        encode_scoped(list.get(i), encoder, &t)?;
+        encode_scoped(node, encoder, &t)?;
+        if let Some(v) = node.output(Slot::EnvironmentCubemap) {
+            produced = Some(v);
+        }
     }
     Ok(())
 }
